@@ -1,0 +1,342 @@
+"""Equilibrium of a whisker against one round obstacle: the residuals of each contact phase.
+
+Each phase is a frozen object with a residual ``r(x)`` over its unknowns plus the path
+parameter, ``x = (u, tau)``, and its Jacobian, which :mod:`tactile.mechanics.continuation`
+traces. The obstacle lies on the whisker's left; loads are nondimensional (``EI = 1``,
+``L = 1``). See docs/mechanics.md for the derivation.
+
+Phases
+------
+:class:`Slide`
+    Tangent contact sliding with ``T = mu_eff N``; unknowns ``(P, s_c)``.
+:class:`Stick`
+    Tangent contact rolling without slip, slip coordinate ``xi = s_c - R theta_c`` frozen;
+    unknowns ``(P, s_c, chi_c)``.
+:class:`Tip`
+    After pull-off: the tip rests on the disk (not tangent) and slides with
+    ``T = mu_eff N``; unknowns ``(P, chi_c)``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from functools import lru_cache
+from typing import NamedTuple
+
+import numpy as np
+from numpy.typing import NDArray
+
+from tactile.mechanics.drive import Drive
+from tactile.mechanics.elastica import segment
+
+__all__ = ["Loads", "Slide", "Stick", "Tip", "friction_chi"]
+
+_FD_STEP = 1e-7
+
+
+def friction_chi(mu_eff: float) -> float:
+    """Tangent angle at the contact measured from ``-F`` when ``T = mu_eff N`` (radians)."""
+    return -(0.5 * math.pi + math.atan(mu_eff))
+
+
+class Loads(NamedTuple):
+    """Physical state at one point of a branch (nondimensional, world frame).
+
+    Attributes
+    ----------
+    Fx, Fy : float
+        Force the whisker exerts on its base (= contact force on the whisker), ``EI/L^2``.
+    M : float
+        Moment about the base point, counter-clockwise positive, ``EI/L``.
+    normal_force, friction_force : float
+        ``N >= 0`` and ``T`` (positive toward the tip along the contact tangent), ``EI/L^2``.
+    contact_arc_length : float
+        ``s_c``, units of ``L``.
+    contact_angle : float
+        Whisker tangent angle at the contact in the world frame, radians.
+    strain_energy : float
+        ``U``, units of ``EI/L``.
+    slip_coordinate : float
+        ``xi = s_c - R theta_disk``, the contact's position measured along the disk
+        (units of ``L``); it changes only while the contact slides.
+    chord : tuple of float
+        Contact point minus base point in the world frame, units of ``L``.
+    """
+
+    Fx: float
+    Fy: float
+    M: float
+    normal_force: float
+    friction_force: float
+    contact_arc_length: float
+    contact_angle: float
+    strain_energy: float
+    slip_coordinate: float
+    chord: tuple[float, float]
+
+
+class _Tangent(NamedTuple):
+    """Tangent-contact terms at ``(P, s_c, chi_c)`` shared by the phases."""
+
+    residual: tuple[float, float]  # D - delta
+    d_dP: tuple[float, float]
+    d_ds: tuple[float, float]
+    theta: float  # Theta = theta_c - theta_b
+    moment: float
+    energy: float
+    chord: tuple[float, float]  # base frame
+    dtheta_dP: float
+    dtheta_ds: float
+
+
+@lru_cache(maxsize=32)
+def _tangent_terms(P: float, s_c: float, chi_c: float, radius: float, delta) -> _Tangent:  # type: ignore[no-untyped-def]
+    """Centre mismatch of a tangent contact and its partials in ``(P, s_c)``.
+
+    The modelled centre is ``c = r(s_c) + R nu(theta_c)``; it is compared with the drive's
+    centre ``(1, R) + delta`` as ``D(P, s_c) - delta`` where
+    ``D = Delta/p + (s_c - 1, 0) + R (-sin Theta, cos Theta - 1)`` and
+    ``Delta = Rot(Theta) A_hat - (q, 0)`` is formed from cancellation-free pieces.
+    Cached: the events and loads at an accepted point reuse the residual's evaluation.
+    """
+    if P < 0.0:
+        # A pulling force is a pushing one along the opposite direction: F = -P t(gamma)
+        # = |P| t(gamma) = -|P| t(gamma + pi). Evaluating it this way keeps the residual
+        # smooth through P = 0, where the contact releases.
+        t = _tangent_terms(-P, s_c, _wrap(chi_c + math.pi), radius, delta)
+        return t._replace(d_dP=(-t.d_dP[0], -t.d_dP[1]), dtheta_dP=-t.dtheta_dP)
+    p = math.sqrt(P)
+    q = p * s_c
+    seg = segment(q, chi_c)
+    hs, hc = seg.half_sin, seg.half_cos
+    sin_t, cos_t1 = 2.0 * hs * hc, -2.0 * hs * hs
+    cos_t = 1.0 + cos_t1
+    dev1, dev2 = seg.chord_dev
+    d1 = cos_t * dev1 - sin_t * dev2 + q * cos_t1
+    d2 = sin_t * dev1 + cos_t * dev2 + q * sin_t
+    big_dx = d1 / p + (s_c - 1.0) - radius * sin_t
+    big_dy = d2 / p + radius * cos_t1
+    mh = seg.moment_hat
+    jx, jy = -d2, d1 + q
+    d_ds = (1.0 + mh * (jx - p * radius * cos_t), mh * (jy - p * radius * sin_t))
+    d_dp = (
+        (-d1 / (p * p) + s_c * mh * (jx / p - radius * cos_t)) / (2.0 * p),
+        (-d2 / (p * p) + s_c * mh * (jy / p - radius * sin_t)) / (2.0 * p),
+    )
+    return _Tangent(
+        (float(big_dx - delta[0]), float(big_dy - delta[1])),
+        (float(d_dp[0]), float(d_dp[1])),
+        (float(d_ds[0]), float(d_ds[1])),
+        float(2.0 * math.atan2(hs, hc)),
+        float(p * mh),
+        float(p * seg.energy_hat),
+        (float((d1 + q) / p), float(d2 / p)),
+        float(mh * s_c / (2.0 * p)),
+        float(mh * p),
+    )
+
+
+def _wrap(angle: float) -> float:
+    """Angle wrapped into ``(-pi, pi]``."""
+    return math.pi - (math.pi - angle) % (2.0 * math.pi)
+
+
+def _world_loads(
+    drive: Drive,
+    tau: float,
+    P: float,
+    chi_c: float,
+    theta: float,
+    moment: float,
+    energy: float,
+    chord: tuple[float, float],
+    s_c: float,
+    normal_dir: float,
+) -> Loads:
+    """Assemble :class:`Loads` from base-frame quantities.
+
+    ``normal_dir`` is the angle (base frame) of the whisker tangent at the contact for
+    tangent contact, or of the disk tangent for tip contact: ``N`` and ``T`` are measured
+    in that frame.
+    """
+    pose, _ = drive.base_pose(tau)
+    th_b = float(pose[2])
+    # Force on the whisker: F = -P t(gamma), gamma = Theta - chi_c in the base frame.
+    gamma = th_b + theta - chi_c
+    fx, fy = -P * math.cos(gamma), -P * math.sin(gamma)
+    a = th_b + normal_dir
+    friction = fx * math.cos(a) + fy * math.sin(a)
+    normal = fx * math.sin(a) - fy * math.cos(a)
+    c, s = math.cos(th_b), math.sin(th_b)
+    chord_w = (c * chord[0] - s * chord[1], s * chord[0] + c * chord[1])
+    xi = s_c - drive.radius * (th_b + normal_dir)
+    return Loads(fx, fy, moment, normal, friction, s_c, th_b + theta, energy, xi, chord_w)
+
+
+@dataclass(frozen=True)
+class Slide:
+    """Tangent contact sliding with ``T = mu_eff N``. Unknowns ``x = (P, s_c, tau)``.
+
+    Parameters
+    ----------
+    mu_eff : float
+        ``+mu`` while the contact slides outward along the whisker (``d xi > 0``),
+        ``-mu`` inward.
+    """
+
+    mu_eff: float
+    name = "slide"
+    n = 2
+
+    @property
+    def chi(self) -> float:
+        """Fixed ``chi_c`` of the phase (radians)."""
+        return friction_chi(self.mu_eff)
+
+    def residual(
+        self, x: NDArray[np.float64], drive: Drive
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Residual, shape (2,), and Jacobian, shape (2, 3), at ``x = (P, s_c, tau)``."""
+        P, s_c, tau = x.tolist()
+        delta, ddelta = drive.offset(tau)
+        t = _tangent_terms(P, s_c, self.chi, drive.radius, delta)
+        jac = np.array([[t.d_dP[0], t.d_ds[0], -ddelta[0]], [t.d_dP[1], t.d_ds[1], -ddelta[1]]])
+        return np.array(t.residual), jac
+
+    def slip_gradient(self, x: NDArray[np.float64], drive: Drive) -> NDArray[np.float64]:
+        """Gradient of the slip coordinate ``xi`` with respect to ``x``, shape (3,)."""
+        P, s_c, tau = x.tolist()
+        return _xi_gradient(P, s_c, self.chi, tau, drive)
+
+    def loads(self, x: NDArray[np.float64], drive: Drive) -> Loads:
+        """Physical state at ``x``."""
+        P, s_c, tau = x.tolist()
+        return _tangent_loads(P, s_c, self.chi, tau, drive)
+
+
+def _tangent_loads(P: float, s_c: float, chi: float, tau: float, drive: Drive) -> Loads:
+    delta, _ = drive.offset(tau)
+    t = _tangent_terms(P, s_c, chi, drive.radius, delta)
+    return _world_loads(drive, tau, P, chi, t.theta, t.moment, t.energy, t.chord, s_c, t.theta)
+
+
+def _xi_gradient(P: float, s_c: float, chi: float, tau: float, drive: Drive) -> NDArray[np.float64]:
+    """``d xi / d(P, s_c, tau)`` for ``xi = s_c - R (theta_b + Theta(sqrt(P) s_c))``."""
+    delta, _ = drive.offset(tau)
+    t = _tangent_terms(P, s_c, chi, drive.radius, delta)
+    r = drive.radius
+    _, dpose = drive.base_pose(tau)
+    return np.array([-r * t.dtheta_dP, 1.0 - r * t.dtheta_ds, -r * dpose[2]])
+
+
+@dataclass(frozen=True)
+class Stick:
+    """Tangent contact rolling without slip. Unknowns ``x = (P, s_c, chi_c, tau)``.
+
+    Parameters
+    ----------
+    xi : float
+        The frozen slip coordinate ``s_c - R theta_c`` (``theta_c`` in the world frame).
+    """
+
+    xi: float
+    name = "stick"
+    n = 3
+
+    def residual(
+        self, x: NDArray[np.float64], drive: Drive
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Residual, shape (3,), and Jacobian, shape (3, 4), at ``x = (P, s_c, chi_c, tau)``."""
+        P, s_c, chi, tau = x.tolist()
+        delta, ddelta = drive.offset(tau)
+        pose, dpose = drive.base_pose(tau)
+        r = drive.radius
+        t = _tangent_terms(P, s_c, chi, r, delta)
+        h = _FD_STEP * (1.0 + abs(chi))
+        th = _tangent_terms(P, s_c, chi + h, r, delta)
+        res = np.array([*t.residual, s_c - r * (pose[2] + t.theta) - self.xi])
+        jac = np.array(
+            [
+                [t.d_dP[0], t.d_ds[0], (th.residual[0] - t.residual[0]) / h, -ddelta[0]],
+                [t.d_dP[1], t.d_ds[1], (th.residual[1] - t.residual[1]) / h, -ddelta[1]],
+                [
+                    -r * t.dtheta_dP,
+                    1.0 - r * t.dtheta_ds,
+                    -r * (th.theta - t.theta) / h,
+                    -r * dpose[2],
+                ],
+            ]
+        )
+        return res, jac
+
+    def loads(self, x: NDArray[np.float64], drive: Drive) -> Loads:
+        """Physical state at ``x``."""
+        P, s_c, chi, tau = x.tolist()
+        return _tangent_loads(P, s_c, chi, tau, drive)
+
+
+@dataclass(frozen=True)
+class Tip:
+    """Tip contact after pull-off, sliding with ``T = mu_eff N`` along the disk.
+
+    Unknowns ``x = (P, chi_c, tau)``, where ``chi_c`` is the tip tangent measured from
+    ``-F``. ``N`` and ``T`` refer to the disk's normal and tangent at the contact point.
+
+    Parameters
+    ----------
+    mu_eff : float
+        Signed friction coefficient, as for :class:`Slide`.
+    length : float
+        Whisker length ``L_w`` (units of ``L``): the contact sits at the tip.
+    """
+
+    mu_eff: float
+    length: float
+    name = "tip"
+    n = 2
+
+    def _terms(self, P: float, chi: float, tau: float, drive: Drive):  # type: ignore[no-untyped-def]
+        delta, _ = drive.offset(tau)
+        t = _tangent_terms(P, self.length, chi, 0.0, (0.0, 0.0))
+        # Tip position relative to the disk centre (1, R) + delta, in the base frame.
+        dx = t.chord[0] - 1.0 - delta[0]
+        dy = t.chord[1] - drive.radius - delta[1]
+        dist = math.hypot(dx, dy)
+        nx, ny = dx / dist, dy / dist
+        gamma = t.theta - chi
+        fx, fy = -math.cos(gamma), -math.sin(gamma)
+        res = (dist - drive.radius, (-ny * fx + nx * fy) - self.mu_eff * (nx * fx + ny * fy))
+        return res, t, (nx, ny)
+
+    def residual(
+        self, x: NDArray[np.float64], drive: Drive
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Residual, shape (2,), and forward-difference Jacobian, shape (2, 3)."""
+        r0 = np.array(self._terms(*(float(v) for v in x), drive)[0])
+        jac = np.empty((2, 3))
+        for j in range(3):
+            h = _FD_STEP * (1.0 + abs(float(x[j])))
+            xh = np.array(x, dtype=float)
+            xh[j] += h
+            jac[:, j] = (np.array(self._terms(*(float(v) for v in xh), drive)[0]) - r0) / h
+        return r0, jac
+
+    def penetration(self, x: NDArray[np.float64], drive: Drive) -> float:
+        """``t_tip . n_disk``: must stay ``<= 0`` or the whisker cuts into the disk."""
+        _, t, (nx, ny) = self._terms(float(x[0]), float(x[1]), float(x[2]), drive)
+        return math.cos(t.theta) * nx + math.sin(t.theta) * ny
+
+    def disk_angle(self, x: NDArray[np.float64], drive: Drive) -> float:
+        """Angle of the disk tangent at the contact point in the base frame (radians)."""
+        _, _, (nx, ny) = self._terms(float(x[0]), float(x[1]), float(x[2]), drive)
+        return math.atan2(nx, -ny)
+
+    def loads(self, x: NDArray[np.float64], drive: Drive) -> Loads:
+        """Physical state at ``x``; ``contact_angle`` is the whisker's tip angle."""
+        P, chi, tau = (float(v) for v in x)
+        _, t, _ = self._terms(P, chi, tau, drive)
+        alpha = self.disk_angle(x, drive)
+        return _world_loads(
+            drive, tau, P, chi, t.theta, t.moment, t.energy, t.chord, self.length, alpha
+        )

@@ -1,0 +1,317 @@
+"""Pseudo-arclength continuation of a quasi-static branch, with event location.
+
+The branch is the curve ``r(x) = 0`` in ``x = (u, tau)``, ``r: R^(n+1) -> R^n``. Steps are
+taken along the curve's unit tangent (the null vector of the Jacobian), and Newton
+corrects on the hyperplane orthogonal to it, so the branch is followed through limit
+points (folds) where natural-parameter stepping in ``tau`` breaks down.
+
+Events are scalar functions ``g(x, t)`` of a point and its tangent, written so that the
+branch is admissible while ``g >= 0`` (the fold is ``g = t_tau``). An event fires when
+``g`` goes negative between two accepted points, and is located by Brent's method on the
+corrected curve between them. A point that starts on an event boundary (``g`` zero to
+round-off) does not fire it unless the branch moves to the wrong side.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import NamedTuple
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.optimize import brentq
+
+__all__ = ["Options", "Event", "Point", "TraceResult", "correct", "solve_small", "tangent", "trace"]
+
+Residual = Callable[[NDArray[np.float64]], tuple[NDArray[np.float64], NDArray[np.float64]]]
+
+
+@dataclass(frozen=True)
+class Options:
+    """Tunables of the continuation (all keyword arguments have working defaults).
+
+    Parameters
+    ----------
+    step : float
+        Initial arclength step.
+    step_max, step_min : float
+        Bounds of the adaptive step; a step below ``step_min`` ends the trace as a failure.
+    tol : float
+        Residual tolerance (max norm, nondimensional) that every accepted point meets.
+    max_newton : int
+        Newton iterations per correction.
+    max_steps : int
+        Hard cap on accepted steps, so a trace can never hang.
+    event_xtol : float
+        Brent tolerance on the arclength of an event.
+    turn : float
+        Target turn of the tangent per step (radians): steps shrink where the branch
+        bends, e.g. approaching a fold.
+    """
+
+    step: float = 0.01
+    step_max: float = 0.03
+    step_min: float = 1e-11
+    tol: float = 1e-10
+    max_newton: int = 12
+    max_steps: int = 200_000
+    event_xtol: float = 1e-13
+    turn: float = 0.03
+
+
+class Event(NamedTuple):
+    """A scalar event function along the branch.
+
+    Attributes
+    ----------
+    name : str
+        Identifier reported back in :class:`TraceResult`.
+    fun : callable
+        ``g(x, t) -> float``; admissible while ``g >= 0``, the event fires where ``g``
+        becomes negative.
+    terminal : bool
+        Stop the trace at the event (``True``) or record it and go on.
+    """
+
+    name: str
+    fun: Callable[[NDArray[np.float64], NDArray[np.float64]], float]
+    terminal: bool = True
+
+
+class Point(NamedTuple):
+    """An accepted branch point: ``x``, unit tangent ``t``, and the event name if any."""
+
+    x: NDArray[np.float64]
+    t: NDArray[np.float64]
+    event: str | None
+
+
+class TraceResult(NamedTuple):
+    """Outcome of :func:`trace`.
+
+    Attributes
+    ----------
+    points : list of Point
+        Accepted points in order, the start point first, event points included.
+    event : str or None
+        Name of the terminal event that stopped the trace, or ``None``.
+    success : bool
+        ``False`` when the trace stopped without meeting its tolerance.
+    message : str
+        Why it stopped.
+    nfev : int
+        Residual evaluations.
+    """
+
+    points: list[Point]
+    event: str | None
+    success: bool
+    message: str
+    nfev: int
+
+
+def solve_small(a: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Solve ``a x = b`` for the small bordered systems of continuation.
+
+    3x3 systems (two unknowns plus the path parameter, the common case) use Cramer's rule
+    written out, several times faster than :func:`numpy.linalg.solve` whose per-call
+    overhead dominates at this size; larger ones go to LAPACK.
+
+    Raises
+    ------
+    numpy.linalg.LinAlgError
+        If ``a`` is singular to working precision.
+    """
+    if a.shape != (3, 3):
+        return np.linalg.solve(a, b)
+    (a00, a01, a02), (a10, a11, a12), (a20, a21, a22) = a.tolist()
+    b0, b1, b2 = b.tolist()
+    c0 = a11 * a22 - a12 * a21
+    c1 = a12 * a20 - a10 * a22
+    c2 = a10 * a21 - a11 * a20
+    det = a00 * c0 + a01 * c1 + a02 * c2
+    size = max(
+        abs(a00), abs(a01), abs(a02), abs(a10), abs(a11), abs(a12), abs(a20), abs(a21), abs(a22)
+    )
+    if not (abs(det) > 1e-14 * size**3) or not math.isfinite(det):
+        raise np.linalg.LinAlgError("singular matrix")
+    x0 = b0 * c0 + a01 * (a12 * b2 - b1 * a22) + a02 * (b1 * a21 - a11 * b2)
+    x1 = a00 * (b1 * a22 - a12 * b2) + b0 * c1 + a02 * (a10 * b2 - b1 * a20)
+    x2 = a00 * (a11 * b2 - b1 * a21) + a01 * (b1 * a20 - a10 * b2) + b0 * c2
+    return np.array([x0 / det, x1 / det, x2 / det])
+
+
+def tangent(jac: NDArray[np.float64], orient: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Unit null vector of ``jac`` (shape ``(n, n+1)``) with ``t . orient > 0``.
+
+    Solves the bordered system ``[jac; orient] t = [0; 1]``.
+    """
+    n = jac.shape[0]
+    a = np.vstack([jac, orient])
+    rhs = np.zeros(n + 1)
+    rhs[n] = 1.0
+    t = solve_small(a, rhs)
+    return t / np.linalg.norm(t)
+
+
+def correct(
+    fun: Residual, x_pred: NDArray[np.float64], t: NDArray[np.float64], tol: float, max_newton: int
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], bool, int]:
+    """Newton on ``[r(x); t . (x - x_pred)] = 0``.
+
+    Returns
+    -------
+    x : ndarray, shape (n+1,)
+        Corrected point.
+    jac : ndarray, shape (n, n+1)
+        Jacobian at ``x``.
+    t_new : ndarray, shape (n+1,)
+        Unit tangent at ``x`` oriented like ``t`` (``t`` itself on failure).
+    ok : bool
+        Whether ``max |r| <= tol`` at ``x``.
+    nfev : int
+        Residual evaluations used.
+    """
+    x = np.array(x_pred, dtype=float)
+    n = len(x) - 1
+    a = np.empty((n + 1, n + 1))
+    a[n] = t
+    g = np.empty(n + 1)
+    for k in range(1, max_newton + 1):
+        try:
+            r, jac = fun(x)
+        except (ValueError, ZeroDivisionError, FloatingPointError):
+            return x, np.zeros((n, n + 1)), t, False, k
+        if not (np.all(np.isfinite(r)) and np.all(np.isfinite(jac))):
+            return x, jac, t, False, k
+        a[:n] = jac
+        if k > 1 and np.max(np.abs(r)) <= tol:
+            # The point returned is the one evaluated, so it meets the tolerance as stated;
+            # the tangent there comes from the same bordered matrix.
+            try:
+                t_new = solve_small(a, _unit(n))
+            except np.linalg.LinAlgError:
+                return x, jac, t, False, k
+            return x, jac, t_new / math.sqrt(t_new @ t_new), True, k
+        g[:n] = r
+        g[n] = t @ (x - x_pred)
+        try:
+            dx = solve_small(a, -g)
+        except np.linalg.LinAlgError:
+            return x, jac, t, False, k
+        x = x + dx
+    return x, jac, t, False, max_newton
+
+
+def _unit(n: int) -> NDArray[np.float64]:
+    e = np.zeros(n + 1)
+    e[n] = 1.0
+    return e
+
+
+def trace(
+    fun: Residual,
+    x0: NDArray[np.float64],
+    orient: NDArray[np.float64],
+    events: Sequence[Event],
+    options: Options | None = None,
+) -> TraceResult:
+    """Follow the branch through ``x0`` until a terminal event.
+
+    Parameters
+    ----------
+    fun : callable
+        ``fun(x) -> (r, jac)`` with ``r`` of shape ``(n,)`` and ``jac`` of shape
+        ``(n, n+1)``.
+    x0 : ndarray, shape (n+1,)
+        A point on the branch (``|r(x0)| <= tol``).
+    orient : ndarray, shape (n+1,)
+        Direction to start in; the first tangent has ``t . orient > 0``.
+    events : sequence of Event
+        Event functions; at least one should be terminal (or the trace runs to
+        ``max_steps``).
+    options : Options
+        Step and tolerance settings.
+
+    Returns
+    -------
+    TraceResult
+    """
+    options = options or Options()
+    nfev = 1
+    r0, jac0 = fun(x0)
+    t0 = tangent(jac0, orient)
+    points = [Point(np.asarray(x0, dtype=float), t0, None)]
+    g_prev = np.array([ev.fun(x0, t0) for ev in events])
+    h = options.step
+    x, t = points[0].x, t0
+    for _ in range(options.max_steps):
+        x_new, jac, t_new, ok, k = correct(fun, x + h * t, t, options.tol, options.max_newton)
+        nfev += k
+        if not ok or t_new @ t < 0.9:
+            h *= 0.5
+            if h < options.step_min:
+                return TraceResult(
+                    points,
+                    None,
+                    False,
+                    f"continuation step fell below {options.step_min:g} at tau={x[-1]:.10g}",
+                    nfev,
+                )
+            continue
+        g_new = np.array([ev.fun(x_new, t_new) for ev in events])
+        crossed = [i for i in range(len(events)) if _fires(g_prev[i], g_new[i])]
+        if crossed:
+            located = sorted((_locate(fun, events[i], x, t, h, options), i) for i in crossed)
+            for (_s, x_ev, t_ev, n_ev), i in located:
+                nfev += n_ev
+                points.append(Point(x_ev, t_ev, events[i].name))
+                if events[i].terminal:
+                    return TraceResult(points, events[i].name, True, events[i].name, nfev)
+        points.append(Point(x_new, t_new, None))
+        # Steer the step by the turn of the tangent (curvature) and by Newton's effort.
+        turn = math.acos(min(1.0, float(t_new @ t)))
+        x, t, g_prev = x_new, t_new, g_new
+        factor = 1.5 if turn < 1e-12 else min(1.5, max(0.5, options.turn / turn))
+        if k >= 6:
+            factor = min(factor, 0.6)
+        h = min(h * factor, options.step_max)
+    return TraceResult(points, None, False, f"no terminal event in {options.max_steps} steps", nfev)
+
+
+_START_SLACK = 1e-9
+
+
+def _fires(a: float, b: float) -> bool:
+    """``g`` went from admissible (``>= 0``, up to round-off slack) to negative."""
+    return b < 0.0 and a >= -_START_SLACK
+
+
+def _locate(
+    fun: Residual,
+    event: Event,
+    x: NDArray[np.float64],
+    t: NDArray[np.float64],
+    h: float,
+    options: Options,
+) -> tuple[float, NDArray[np.float64], NDArray[np.float64], int]:
+    """Arclength ``s`` in ``(0, h]`` from ``x`` along ``t`` where ``event`` fires, and the point."""
+    count = [0]
+
+    def on_branch(s: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        xs, _, ts, _, k = correct(fun, x + s * t, t, options.tol, options.max_newton)
+        count[0] += k
+        return xs, ts
+
+    def g(s: float) -> float:
+        return event.fun(*on_branch(s))
+
+    g0 = g(0.0)
+    if g0 <= 0.0:
+        s_root = 0.0
+    else:
+        s_root = brentq(g, 0.0, h, xtol=options.event_xtol, rtol=4 * np.finfo(float).eps)
+    xs, ts = on_branch(s_root)
+    return s_root, xs, ts, count[0]

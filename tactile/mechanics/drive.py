@@ -1,0 +1,204 @@
+"""Driving programs: how the whisker's base moves relative to the obstacle.
+
+A drive maps a monotonic path parameter ``tau`` to the base pose and to the obstacle
+centre seen from the base. The contact solver only needs the centre in the base frame
+(``x`` along the clamped tangent), written as a nominal point ``(a, R)`` plus a deviation
+``delta(tau)``, with ``a = 1`` (first contact at arc length 1). Translation and rotation
+compute ``delta`` without cancellation, so tiny controls keep their relative accuracy; a
+general pose path computes it directly.
+
+All lengths are in units of ``L`` (the distance from the base to the first contact),
+angles in radians. The obstacle lies on the whisker's left (``+y`` of the base frame):
+:mod:`tactile.mechanics.quasistatic` mirrors problems with the obstacle on the right.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from tactile.errors import TactileInputError, check_finite, check_nonnegative
+
+__all__ = ["Drive", "Translation", "Rotation", "PosePath", "MODES"]
+
+Vec = tuple[float, ...]
+
+
+@dataclass(frozen=True)
+class Drive:
+    """Base class: a single monotonic path parameter drives the base.
+
+    Parameters
+    ----------
+    radius : float
+        Obstacle radius ``m = R / L``.
+    reverse_at : float or None
+        For the straight drives, the control at which the motion reverses (protraction
+        then retraction back toward 0). ``None`` drives monotonically.
+
+    Notes
+    -----
+    Subclasses implement :meth:`_pose` and :meth:`_offset` in terms of the *control*
+    ``lam``; the base class maps ``tau -> lam`` (identity, or up-then-down when
+    ``reverse_at`` is set).
+    """
+
+    radius: float
+    reverse_at: float | None = None
+
+    def __post_init__(self) -> None:
+        check_nonnegative("radius", self.radius)
+        if self.reverse_at is not None:
+            x = check_finite("reverse_at", self.reverse_at)
+            if x <= 0:
+                raise TactileInputError(f"reverse_at: must be > 0, got {self.reverse_at!r}")
+
+    # -- path parameter -> control ---------------------------------------------------
+    def control(self, tau: float) -> tuple[float, float]:
+        """Return the control ``lam(tau)`` and ``d lam / d tau``."""
+        x = self.reverse_at
+        if x is None or tau <= x:
+            return tau, 1.0
+        return 2.0 * x - tau, -1.0
+
+    @property
+    def breakpoints(self) -> tuple[float, ...]:
+        """Path parameters at which the motion has a kink (the reversal)."""
+        return () if self.reverse_at is None else (self.reverse_at,)
+
+    def path_end(self, until: float | None) -> float:
+        """Path parameter at which the program ends (``inf`` when it runs to detachment)."""
+        if self.reverse_at is not None:
+            return 2.0 * self.reverse_at
+        return math.inf if until is None else until
+
+    # -- kinematics ------------------------------------------------------------------
+    def base_pose(self, tau: float) -> tuple[Vec, Vec]:
+        """Base pose ``(x_b, y_b, theta_b)`` in the world frame and its ``tau`` derivative."""
+        lam, rate = self.control(tau)
+        pose, dpose = self._pose(lam)
+        return pose, (dpose[0] * rate, dpose[1] * rate, dpose[2] * rate)
+
+    def offset(self, tau: float) -> tuple[Vec, Vec]:
+        """Centre deviation ``delta = c_base - (1, R)`` and ``d delta / d tau`` (2-tuples)."""
+        lam, rate = self.control(tau)
+        d, dd = self._offset(lam)
+        return d, (dd[0] * rate, dd[1] * rate)
+
+    def _pose(self, lam: float) -> tuple[Vec, Vec]:
+        raise NotImplementedError
+
+    def _offset(self, lam: float) -> tuple[Vec, Vec]:
+        raise NotImplementedError
+
+
+@dataclass(frozen=True)
+class Translation(Drive):
+    """The base moves by ``d`` along ``+y`` (toward the obstacle), ``theta_b = 0``.
+
+    The obstacle centre is at ``(1, m)``; the control is ``d`` in units of ``L``.
+    """
+
+    def _pose(self, lam: float) -> tuple[Vec, Vec]:
+        return (0.0, lam, 0.0), (0.0, 1.0, 0.0)
+
+    def _offset(self, lam: float) -> tuple[Vec, Vec]:
+        return (0.0, -lam), (0.0, -1.0)
+
+
+@dataclass(frozen=True)
+class Rotation(Drive):
+    """The base turns by ``theta_0`` counter-clockwise about its own point.
+
+    The obstacle centre is at ``(1, m)``; the control is ``theta_0`` in radians.
+    """
+
+    def _pose(self, lam: float) -> tuple[Vec, Vec]:
+        return (0.0, 0.0, lam), (0.0, 0.0, 1.0)
+
+    def _offset(self, lam: float) -> tuple[Vec, Vec]:
+        # Rot(-lam) (1, R) - (1, R), with cos - 1 = -2 sin^2(lam/2) to keep tiny angles exact.
+        s, c1 = math.sin(lam), -2.0 * math.sin(0.5 * lam) ** 2
+        r = self.radius
+        c = math.cos(lam)
+        return (c1 + r * s, -s + r * c1), (-s + r * c, -c - r * s)
+
+
+@dataclass(frozen=True)
+class PosePath(Drive):
+    """A prescribed sequence of base poses, linearly interpolated.
+
+    Parameters
+    ----------
+    radius : float
+        Obstacle radius ``R`` (units of ``L``).
+    poses : ndarray, shape (n, 3)
+        Base poses ``(x_b, y_b, theta_b)`` in the world frame (``L``, ``L``, rad); the path
+        parameter ``tau`` runs from 0 to ``n - 1`` through them.
+    center : ndarray, shape (2,)
+        Obstacle centre in the world frame (units of ``L``).
+
+    Notes
+    -----
+    Lengths are in units of ``L``, so the first pose must be the first-contact pose: the
+    undeformed whisker touches the obstacle at arc length 1, i.e. the centre sits at
+    ``(1, R)`` in the base frame. Finding that pose (onset) belongs to the scene layer.
+    """
+
+    poses: tuple[tuple[float, float, float], ...] = ()
+    center: tuple[float, float] = (1.0, 0.0)
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        p = np.asarray(self.poses, dtype=float)
+        if p.ndim != 2 or p.shape[1] != 3 or p.shape[0] < 2:
+            raise TactileInputError(f"poses: must have shape (n >= 2, 3), got {p.shape}")
+        if not np.all(np.isfinite(p)):
+            raise TactileInputError("poses: must be finite")
+        object.__setattr__(self, "poses", tuple(tuple(float(v) for v in row) for row in p))
+        object.__setattr__(self, "center", (float(self.center[0]), float(self.center[1])))
+        gap = self._offset(0.0)[0]
+        if not (abs(gap[0]) <= 1e-9 and abs(gap[1]) <= 1e-9):
+            raise TactileInputError(
+                "poses[0]: the undeformed whisker must touch the obstacle at arc length 1 "
+                f"(centre at (1, R) in the base frame), off by {gap}"
+            )
+
+    @property
+    def breakpoints(self) -> tuple[float, ...]:
+        """Every interior pose is a kink of the path."""
+        return tuple(float(i) for i in range(1, len(self.poses) - 1))
+
+    def path_end(self, until: float | None) -> float:
+        """The path ends at its last pose (or earlier at ``until``)."""
+        end = float(len(self.poses) - 1)
+        return end if until is None else min(end, until)
+
+    def control(self, tau: float) -> tuple[float, float]:
+        """The control of a pose path is its path parameter."""
+        return tau, 1.0
+
+    def _pose(self, lam: float) -> tuple[Vec, Vec]:
+        p = self.poses
+        i = int(min(max(math.floor(lam), 0), len(p) - 2))
+        a, b = p[i], p[i + 1]
+        slope = (b[0] - a[0], b[1] - a[1], b[2] - a[2])
+        f = lam - i
+        return (a[0] + f * slope[0], a[1] + f * slope[1], a[2] + f * slope[2]), slope
+
+    def _offset(self, lam: float) -> tuple[Vec, Vec]:
+        pose, dpose = self._pose(lam)
+        th, dth = pose[2], dpose[2]
+        c, s = math.cos(th), math.sin(th)
+        rx, ry = self.center[0] - pose[0], self.center[1] - pose[1]
+        cbx, cby = c * rx + s * ry, -s * rx + c * ry
+        # d/dtau of Rot(-th) (c - b) = Rot(-th) (-db) - dth J^T Rot(-th)(c - b)
+        dcx = -(c * dpose[0] + s * dpose[1]) + dth * cby
+        dcy = -(-s * dpose[0] + c * dpose[1]) - dth * cbx
+        return (cbx - 1.0, cby - self.radius), (dcx, dcy)
+
+
+#: The straight drives by mode name, as the CLI spells them.
+MODES: dict[str, type[Drive]] = {"translation": Translation, "rotation": Rotation}

@@ -1,0 +1,606 @@
+"""Quasi-static contact histories: the phase machine over a driving program.
+
+:func:`sweep` follows a whisker from first contact through sliding, sticking, pull-off
+and the tip phase until it leaves the obstacle, the program ends, or the motion is
+blocked. Each phase is traced by pseudo-arclength continuation
+(:mod:`tactile.mechanics.continuation`); phase changes and detachments are events located
+on the branch. Energies are integrated along the traced path.
+
+Event vocabulary (``StatePoint.event``):
+
+``onset``, ``fold`` (slip-off), ``pull-off``, ``release`` (normal force reaches zero),
+``stick`` (slip would reverse), ``slide+`` / ``slide-`` (stick reaches the friction cone),
+``blocked-base`` (the obstacle reaches the whisker's base), ``base`` (the contact reaches
+the base), ``lock`` (force beyond ``force_limit``: friction lock), ``tip-wrap`` (the
+whisker would cut into the disk behind its tip), ``tip-stick`` (the tip's slip would
+reverse), ``breakpoint``, ``end``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import NamedTuple
+
+import numpy as np
+from numpy.typing import NDArray
+
+from tactile.errors import TactileInputError, check_nonnegative
+from tactile.mechanics.contact import Loads, Slide, Stick, Tip, friction_chi
+from tactile.mechanics.continuation import Event, Options, Point, trace
+from tactile.mechanics.drive import Drive, Translation
+
+__all__ = ["ContactProblem", "StatePoint", "Detachment", "SweepResult", "sweep", "STATUS"]
+
+#: Termination status codes and their meaning (``SweepResult.status``).
+STATUS = {
+    0: "the program ran to its end or to detachment",
+    1: "the motion is blocked",
+    2: "the continuation failed to meet its tolerance",
+}
+
+#: Continuation settings used when none are given.
+DEFAULT_OPTIONS = Options()
+
+
+@dataclass(frozen=True)
+class ContactProblem:
+    """A uniform, straight whisker driven against one disk (nondimensional).
+
+    Parameters
+    ----------
+    drive : Drive
+        The driving program (also carries the obstacle radius ``m = R/L``).
+    length : float
+        Whisker length ``L_w / L``; must exceed 1 so that contact can happen.
+    mu : float
+        Coulomb friction coefficient, ``>= 0``.
+    force_limit : float
+        Contact force (units of ``EI/L^2``) beyond which the motion is reported blocked by
+        friction lock.
+    """
+
+    drive: Drive
+    length: float
+    mu: float = 0.0
+    force_limit: float = 1e6
+
+    def __post_init__(self) -> None:
+        check_nonnegative("mu", self.mu)
+        if not (math.isfinite(self.length) and self.length > 1.0):
+            raise TactileInputError(
+                f"length: L_w/L must be > 1 for contact to happen, got {self.length!r}"
+            )
+
+
+class StatePoint(NamedTuple):
+    """One state of the history.
+
+    Attributes
+    ----------
+    path : float
+        Monotonic path parameter ``tau``.
+    control : float
+        The drive's control at ``tau`` (``L`` or rad); rises and falls under reversal.
+    phase : str
+        ``"slide"``, ``"stick"`` or ``"tip"``.
+    loads : Loads
+        The physical state.
+    event : str or None
+        Event located at this point, if any.
+    """
+
+    path: float
+    control: float
+    phase: str
+    loads: Loads
+    event: str | None
+
+
+@dataclass(frozen=True)
+class Detachment:
+    """How the tangent contact ended.
+
+    Attributes
+    ----------
+    kind : str
+        ``"pull-off"`` (contact arc length reached ``L_w``), ``"slip-off"`` (the
+        quasi-static branch folds), ``"blocked"`` or ``"none"``.
+    control, contact_arc_length : float or None
+        Where it happened.
+    message : str or None
+        Human-readable detail.
+    """
+
+    kind: str
+    control: float | None = None
+    contact_arc_length: float | None = None
+    message: str | None = None
+
+
+@dataclass(frozen=True)
+class SweepResult:
+    """A quasi-static contact history and its outcome.
+
+    Attributes
+    ----------
+    success : bool
+        Every state meets the residual tolerance and the phase machine ended on a physical
+        outcome. ``False`` means the solver stopped early; ``message`` says why.
+    status : int
+        Key into :data:`STATUS`.
+    message : str
+        Termination message.
+    points : tuple of StatePoint
+        The traced history, onset first.
+    work, strain_energy, dissipated : ndarray, shape (n,)
+        ``W``, ``U`` and ``U_f = W - U`` at each point (units of ``EI/L``).
+    detachment : Detachment
+        How the tangent contact ended.
+    release_control : float or None
+        Control at which contact is finally lost (end of the tip phase, slip-off with a
+        clear path, or normal force reaching zero); ``None`` while still in contact.
+    macro_friction : float or None
+        Translation only: ``mu_macro = W / int |Fx| dd`` (paper Eq. 12).
+    nfev : int
+        Residual evaluations.
+    """
+
+    success: bool
+    status: int
+    message: str
+    points: tuple[StatePoint, ...]
+    work: NDArray[np.float64]
+    strain_energy: NDArray[np.float64]
+    dissipated: NDArray[np.float64]
+    detachment: Detachment
+    release_control: float | None
+    macro_friction: float | None
+    nfev: int = 0
+    power: NDArray[np.float64] = field(default_factory=lambda: np.zeros(0), repr=False)
+
+
+class _Segment(NamedTuple):
+    phase: object
+    points: list[Point]
+
+
+def sweep(
+    problem: ContactProblem,
+    *,
+    until: float | None = None,
+    at: NDArray[np.float64] | None = None,
+    options: Options = DEFAULT_OPTIONS,
+) -> SweepResult:
+    """Follow the contact from first touch until detachment, ``until`` or blocking.
+
+    Parameters
+    ----------
+    problem : ContactProblem
+        Whisker, obstacle, friction and drive.
+    until : float, optional
+        Stop when the path parameter reaches this value (for the straight drives without
+        reversal, the control). Ignored when the drive reverses (it ends at control 0).
+    at : array_like, optional
+        Control values to report exactly, matched in order along the path. Without it the
+        history holds every continuation point.
+    options : Options
+        Continuation settings.
+
+    Returns
+    -------
+    SweepResult
+    """
+    drive = problem.drive
+    tau_end = drive.path_end(until)
+    targets = None if at is None else np.asarray(at, dtype=float)
+    first = _first_step(tau_end, targets)
+    x1 = _onset_state(problem, first)
+    segments: list[_Segment] = []
+    nfev = 0
+    phase: object = Slide(problem.mu)
+    x = x1
+    outcome = Detachment("none")
+    release = None
+    status, message = 0, "completed"
+    while True:
+        events = _events(problem, phase, tau_end, float(x[-1]))
+        orient = np.zeros(len(x))
+        orient[-1] = 1.0
+        res = trace(lambda z, ph=phase: ph.residual(z, drive), x, orient, events, options)
+        nfev += res.nfev
+        segments.append(_Segment(phase, res.points))
+        if not res.success:
+            status, message = 2, res.message
+            break
+        last = res.points[-1]
+        ev = res.event
+        loads = phase.loads(last.x, drive)
+        lam = drive.control(float(last.x[-1]))[0]
+        if ev == "end":
+            break
+        if ev == "breakpoint":
+            phase, x = _after_kink(problem, phase, last.x)
+            continue
+        if ev == "fold":
+            if isinstance(phase, Tip):
+                release = lam
+                message = f"the tip slips off the obstacle (fold) at control {lam:.10g}"
+                break
+            clear = _clears(problem, float(last.x[-1]))
+            release = lam if clear else None
+            outcome = Detachment(
+                "slip-off",
+                lam,
+                loads.contact_arc_length,
+                "the quasi-static branch folds (limit point)"
+                + (
+                    ""
+                    if clear
+                    else "; the undeformed whisker still meets the obstacle, so it "
+                    "snaps dynamically to a state not tracked here"
+                ),
+            )
+            break
+        if ev == "pull-off":
+            outcome = Detachment(
+                "pull-off", lam, loads.contact_arc_length, "the contact reached the whisker's tip"
+            )
+            if drive.radius == 0.0:
+                release = lam
+                break
+            phase, x = Tip(problem.mu, problem.length), _tip_start(phase, last.x)
+            continue
+        if ev == "release":
+            release = lam
+            if isinstance(phase, Tip):
+                message = "the tip leaves the obstacle (normal force reaches zero)"
+            else:
+                outcome = Detachment(
+                    "none", None, None, f"contact released as N -> 0 at control {lam:.10g}"
+                )
+            break
+        if ev == "stick":
+            phase, x = Stick(loads.slip_coordinate), _stick_start(phase, last.x)
+            continue
+        if ev in ("slide+", "slide-"):
+            mu_eff = problem.mu if ev == "slide+" else -problem.mu
+            phase, x = Slide(mu_eff), np.delete(last.x, 2)
+            continue
+        if ev in ("blocked-base", "base", "lock"):
+            why = {
+                "blocked-base": "the obstacle reaches the whisker's base",
+                "base": "the contact point reaches the whisker's base",
+                "lock": f"friction lock: the contact force exceeds {problem.force_limit:g}",
+            }[ev]
+            outcome = Detachment("blocked", lam, loads.contact_arc_length, why)
+            status, message = 1, why
+            break
+        if ev in ("tip-wrap", "tip-stick") and len(res.points) <= 2:
+            # The tip branch is inadmissible from its first point: no quasi-static tip
+            # contact exists, so the whisker springs free at pull-off.
+            release = lam
+            message = (
+                "no admissible tip contact after pull-off (the tip would "
+                + ("cut into the obstacle" if ev == "tip-wrap" else "stick")
+                + "): the whisker springs free"
+            )
+            break
+        if ev in ("tip-wrap", "tip-stick"):
+            status, message = (
+                1,
+                {
+                    "tip-wrap": "the whisker would cut into the obstacle behind its tip",
+                    "tip-stick": "the tip's slip reverses (tip stick is not modelled)",
+                }[ev],
+            )
+            outcome = Detachment(outcome.kind, outcome.control, outcome.contact_arc_length, message)
+            break
+        status, message = 2, f"unexpected event {ev!r}"
+        break
+    return _assemble(problem, segments, targets, outcome, release, status, message, nfev)
+
+
+def _first_step(tau_end: float, targets: NDArray[np.float64] | None) -> float:
+    """Path parameter of the first solved state: small, and not past anything requested."""
+    first = 1e-3
+    if targets is not None and np.any(targets > 0):
+        first = min(first, 0.5 * float(np.min(targets[targets > 0])))
+    return min(first, 0.5 * tau_end)
+
+
+def _onset_state(problem: ContactProblem, tau: float) -> NDArray[np.float64]:
+    """Solve the sliding state at a small path parameter from the linear-beam guess."""
+    drive = problem.drive
+    phase = Slide(problem.mu)
+    delta, _ = drive.offset(tau)
+    depth = max(-float(delta[1]), 1e-300)
+    normal = 3.0 * depth
+    x = np.array([normal / abs(math.sin(phase.chi)), 1.0 + float(delta[0]), tau])
+    for _ in range(30):
+        r, jac = phase.residual(x, drive)
+        step = np.linalg.solve(jac[:, :2], -r)
+        x[:2] += step
+        x[0] = max(x[0], 1e-3 * normal)
+        if np.max(np.abs(r)) < 1e-14 and np.max(np.abs(step)) < 1e-14 * (1 + x[0]):
+            break
+    return x
+
+
+def _events(problem: ContactProblem, phase: object, tau_end: float, tau0: float) -> list[Event]:
+    """The event functions that apply in ``phase`` from path parameter ``tau0`` on."""
+    drive = problem.drive
+    evs: list[Event] = []
+    if math.isfinite(tau_end):
+        evs.append(Event("end", lambda x, t: x[-1] - tau_end))
+    nxt = [b for b in drive.breakpoints if b > tau0 + 1e-12]
+    if nxt:
+        bp = min(nxt)
+        evs.append(Event("breakpoint", lambda x, t: x[-1] - bp))
+    evs.append(Event("fold", lambda x, t: t[-1]))
+    evs.append(Event("release", lambda x, t: x[0]))
+    evs.append(Event("lock", lambda x, t: problem.force_limit - abs(x[0])))
+    if isinstance(phase, Tip):
+        evs.append(Event("tip-wrap", lambda x, t: -phase.penetration(x, drive)))
+        if problem.mu > 0:
+            evs.append(Event("tip-stick", lambda x, t: _tip_slip_rate(phase, x, t, drive)))
+        return evs
+    r = drive.radius
+
+    def base_gap(x: NDArray[np.float64], t: NDArray[np.float64]) -> float:
+        delta, _ = drive.offset(float(x[-1]))
+        return math.hypot(1.0 + delta[0], r + delta[1]) - r
+
+    evs.append(Event("blocked-base", base_gap))
+    evs.append(Event("base", lambda x, t: x[1]))
+    evs.append(Event("pull-off", lambda x, t: problem.length - x[1]))
+    if isinstance(phase, Slide) and problem.mu > 0:
+        sign = math.copysign(1.0, phase.mu_eff)
+        evs.append(Event("stick", lambda x, t: sign * (phase.slip_gradient(x, drive) @ t)))
+    if isinstance(phase, Stick):
+        lo, hi = friction_chi(problem.mu), friction_chi(-problem.mu)
+        evs.append(Event("slide+", lambda x, t: x[2] - lo))
+        evs.append(Event("slide-", lambda x, t: hi - x[2]))
+    return evs
+
+
+def _tip_slip_rate(
+    phase: Tip, x: NDArray[np.float64], t: NDArray[np.float64], drive: Drive
+) -> float:
+    """Outward slip of the tip along the disk: ``-d alpha_world / ds`` (finite difference)."""
+    h = 1e-6
+    a0 = phase.disk_angle(x, drive) + drive.base_pose(float(x[-1]))[0][2]
+    xh = x + h * t
+    a1 = phase.disk_angle(xh, drive) + drive.base_pose(float(xh[-1]))[0][2]
+    return -(a1 - a0) / h
+
+
+def _after_kink(problem: ContactProblem, phase: object, x: NDArray[np.float64]):  # type: ignore[no-untyped-def]
+    """Choose the phase that is consistent just after a kink of the drive."""
+    if not isinstance(phase, Slide) or problem.mu == 0.0:
+        return phase, x
+    drive = problem.drive
+    after = x.copy()
+    after[-1] += 1e-12
+    _, jac = phase.residual(after, drive)
+    from tactile.mechanics.continuation import tangent
+
+    orient = np.zeros(len(x))
+    orient[-1] = 1.0
+    t = tangent(jac, orient)
+    if math.copysign(1.0, phase.mu_eff) * (phase.slip_gradient(after, drive) @ t) > 0:
+        return phase, x
+    return Stick(phase.loads(x, drive).slip_coordinate), _stick_start(phase, x)
+
+
+def _stick_start(phase: Slide, x: NDArray[np.float64]) -> NDArray[np.float64]:
+    return np.array([x[0], x[1], phase.chi, x[2]])
+
+
+def _tip_start(phase: object, x: NDArray[np.float64]) -> NDArray[np.float64]:
+    chi = phase.chi if isinstance(phase, Slide) else float(x[2])
+    return np.array([x[0], chi, x[-1]])
+
+
+def _clears(problem: ContactProblem, tau: float) -> bool:
+    """Whether the undeformed whisker at ``tau`` misses the obstacle."""
+    delta, _ = problem.drive.offset(tau)
+    r = problem.drive.radius
+    cx, cy = 1.0 + delta[0], r + delta[1]
+    nearest = min(max(cx, 0.0), problem.length)
+    return math.hypot(cx - nearest, cy) > r
+
+
+def _assemble(  # type: ignore[no-untyped-def]
+    problem, segments, targets, outcome, release, status, message, nfev
+) -> SweepResult:
+    """Turn traced segments into the history, with energies and requested samples."""
+    drive = problem.drive
+    rows: list[tuple[StatePoint, NDArray[np.float64]]] = [
+        (StatePoint(0.0, 0.0, "slide", _ZERO_LOADS, "onset"), np.zeros(3))
+    ]
+    # A run is a list of (row index, x in the run's phase layout): the point shared by two
+    # phases appears in both, each time in its own layout.
+    runs: list[list[tuple[int, NDArray[np.float64]]]] = []
+    for n_seg, seg in enumerate(segments):
+        run = [(0, _onset_x(seg.points[0].x))] if n_seg == 0 else []
+        for k, pt in enumerate(seg.points):
+            x = np.asarray(pt.x, dtype=float)
+            if k == 0 and n_seg > 0:
+                run.append((len(rows) - 1, x))
+                continue
+            tau = float(x[-1])
+            row = StatePoint(
+                tau, drive.control(tau)[0], seg.phase.name, seg.phase.loads(x, drive), pt.event
+            )
+            rows.append((row, x))
+            run.append((len(rows) - 1, x))
+        runs.extend(_split_run(run, rows, drive.breakpoints))
+    if targets is not None:
+        rows, runs, keep = _insert_targets(problem, segments, rows, runs, targets)
+    else:
+        keep = list(range(len(rows)))
+    taus = np.array([r.path for r, _ in rows])
+    power = np.array([_power(drive, r) for r, _ in rows])
+    work = np.zeros(len(rows))
+    for run in runs:
+        if len(run) >= 2:
+            idx = [i for i, _ in run]
+            xs = np.array([x for _, x in run])
+            work[idx] = work[idx[0]] + _cumulative_work(power[idx], taus[idx], xs)
+    out = [rows[i][0] for i in keep]
+    w = work[keep]
+    u = np.array([r.loads.strain_energy for r in out])
+    macro = None
+    if isinstance(drive, Translation) and drive.reverse_at is None and len(runs):
+        fx = np.array([abs(r.loads.Fx) for r, _ in rows])
+        denom = float(np.trapezoid(fx, taus))
+        macro = float(work[-1] / denom) if denom > 0 else None
+    success = status in (0, 1)
+    return SweepResult(
+        success,
+        status,
+        message,
+        tuple(out),
+        w,
+        u,
+        w - u,
+        outcome,
+        release,
+        macro,
+        nfev,
+        power[keep],
+    )
+
+
+_ZERO_LOADS = Loads(0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 1.0, (1.0, 0.0))
+
+
+def _onset_x(first: NDArray[np.float64]) -> NDArray[np.float64]:
+    """The unloaded state at first contact in the layout of the first slide phase."""
+    return np.array([0.0, 1.0, 0.0]) if len(first) == 3 else np.zeros(len(first))
+
+
+def _split_run(run, rows, breakpoints):  # type: ignore[no-untyped-def]
+    """Split a run where the drive has a kink; the kink point belongs to both halves."""
+    out, cur = [], [run[0]]
+    for item in run[1:]:
+        cur.append(item)
+        if any(abs(rows[item[0]][0].path - b) < 1e-12 for b in breakpoints):
+            out.append(cur)
+            cur = [item]
+    out.append(cur)
+    return out
+
+
+def _power(drive: Drive, row: StatePoint) -> float:
+    """``dW/dtau = -F . db/dtau - M dtheta_b/dtau``: what the drive does on the whisker."""
+    _, dpose = drive.base_pose(row.path)
+    ld = row.loads
+    return -(ld.Fx * dpose[0] + ld.Fy * dpose[1]) - ld.M * dpose[2]
+
+
+_GL3_X, _GL3_W = np.polynomial.legendre.leggauss(3)
+
+
+def _cumulative_work(
+    power: NDArray[np.float64], tau: NDArray[np.float64], xs: NDArray[np.float64]
+) -> NDArray[np.float64]:
+    """Cumulative ``int power dtau`` along a smooth run of branch points.
+
+    ``power`` and ``tau`` are smooth functions of the branch's arclength, but not of
+    ``tau`` near a fold (``dP/dtau`` blows up there). So both are interpolated by cubics
+    in the chord-length parameter ``rho`` over four-point stencils and
+    ``int power(rho) tau'(rho) drho`` is integrated exactly by 3-point Gauss-Legendre on
+    each interval: fourth-order accurate, folds included.
+
+    Parameters
+    ----------
+    power, tau : ndarray, shape (n,)
+        Integrand and path parameter at the run's points.
+    xs : ndarray, shape (n, d)
+        The points themselves (their chord lengths parameterise the run).
+
+    Returns
+    -------
+    ndarray, shape (n,)
+        The integral from the first point to each point.
+    """
+    n = len(tau)
+    rho = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(xs, axis=0), axis=1))])
+    deg = min(3, n - 1)
+    lo = np.clip(np.arange(n - 1) - 1, 0, n - 1 - deg)
+    sten = lo[:, None] + np.arange(deg + 1)  # (n-1, deg+1) node indices per interval
+    r0 = rho[:-1]
+    h = np.diff(rho)
+    nodes = (rho[sten] - r0[:, None]) / h[:, None]  # interval mapped to [0, 1]
+    vander = nodes[:, :, None] ** np.arange(deg + 1)  # (n-1, deg+1, deg+1)
+    cp = np.linalg.solve(vander, power[sten][:, :, None])[:, :, 0]
+    ct = np.linalg.solve(vander, tau[sten][:, :, None])[:, :, 0]
+    g = 0.5 * (1.0 + _GL3_X)  # Gauss points on [0, 1]
+    powers = np.arange(deg + 1)
+    val = cp @ (g[None, :] ** powers[:, None])  # (n-1, 3)
+    dmat = powers[1:, None] * g[None, :] ** (powers[1:, None] - 1)
+    dtau = ct[:, 1:] @ dmat  # d tau / d(normalised rho)
+    pieces = 0.5 * (val * dtau) @ _GL3_W
+    return np.concatenate([[0.0], np.cumsum(pieces)])
+
+
+def _insert_targets(problem, segments, rows, runs, targets):  # type: ignore[no-untyped-def]
+    """Add exact states at the requested controls, matched in order along the path.
+
+    Returns the new rows and runs, and the indices of the requested states.
+    """
+    drive = problem.drive
+    found: list[tuple[int, float]] = []  # (index of the interval's right node, tau)
+    j = 1
+    for a in targets:
+        while j < len(rows):
+            c0, c1 = rows[j - 1][0].control, rows[j][0].control
+            if c0 != c1 and (c0 - a) * (c1 - a) <= 0:
+                break
+            j += 1
+        if j >= len(rows):
+            break
+        t0, t1 = rows[j - 1][0].path, rows[j][0].path
+        tau = t0 + (a - c0) / (c1 - c0) * (t1 - t0)
+        found.append((j, tau))
+    extra: dict[int, list[tuple[StatePoint, NDArray[np.float64]]]] = {}
+    for j, tau in found:  # noqa: B007
+        phase, x = _phase_at(segments, rows[j][0], tau, drive)
+        row = StatePoint(tau, drive.control(tau)[0], phase.name, phase.loads(x, drive), None)
+        extra.setdefault(j, []).append((row, x))
+    new_rows, old_to_new, keep = [], {}, []
+    for i, r in enumerate(rows):
+        for e in extra.get(i, []):
+            keep.append(len(new_rows))
+            new_rows.append(e)
+        old_to_new[i] = len(new_rows)
+        new_rows.append(r)
+    new_runs = []
+    for run in runs:
+        items = [(old_to_new[run[0][0]], run[0][1])]
+        for i, x in run[1:]:
+            items.extend((k, new_rows[k][1]) for k in range(old_to_new[i - 1] + 1, old_to_new[i]))
+            items.append((old_to_new[i], x))
+        new_runs.append(items)
+    return new_rows, new_runs, keep
+
+
+def _phase_at(segments, row: StatePoint, tau: float, drive: Drive):  # type: ignore[no-untyped-def]
+    """Solve the phase active at ``row`` at path parameter ``tau``, warm from ``row``."""
+    for seg in segments:
+        taus = [float(p.x[-1]) for p in seg.points]
+        if taus[0] - 1e-15 <= row.path <= taus[-1] + 1e-15 and seg.phase.name == row.phase:
+            j = int(np.argmin(np.abs(np.array(taus) - tau)))
+            x = np.array(seg.points[j].x, dtype=float)
+            x[-1] = tau
+            n = seg.phase.n
+            for _ in range(30):
+                r, jac = seg.phase.residual(x, drive)
+                step = np.linalg.solve(jac[:, :n], -r)
+                x[:n] += step
+                if np.max(np.abs(r)) < 1e-13 and np.max(np.abs(step)) < 1e-13 * (1 + abs(x[0])):
+                    break
+            return seg.phase, x
+    raise RuntimeError("no traced phase contains the requested point")  # pragma: no cover
