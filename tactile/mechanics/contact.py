@@ -1,20 +1,22 @@
 """Equilibrium of a whisker against one round obstacle: the residuals of each contact phase.
 
 Each phase is a frozen object with a residual ``r(x)`` over its unknowns plus the path
-parameter, ``x = (u, tau)``, and its Jacobian, which :mod:`tactile.mechanics.continuation`
+parameter, ``x = (u, tau)``, and its Jacobian. The load magnitude enters as
+``z = asinh(P)``: linear in ``P`` for small loads (onset), logarithmic for large ones, so
+continuation steps stay relative when a load diverges (pinching, friction lock), which :mod:`tactile.mechanics.continuation`
 traces. The obstacle lies on the whisker's left; loads are nondimensional (``EI = 1``,
 ``L = 1``). See docs/mechanics.md for the derivation.
 
 Phases
 ------
 :class:`Slide`
-    Tangent contact sliding with ``T = mu_eff N``; unknowns ``(P, s_c)``.
+    Tangent contact sliding with ``T = mu_eff N``; unknowns ``(z, s_c)``.
 :class:`Stick`
     Tangent contact rolling without slip, slip coordinate ``xi = s_c - R theta_c`` frozen;
-    unknowns ``(P, s_c, chi_c)``.
+    unknowns ``(z, s_c, chi_c)``.
 :class:`Tip`
     After pull-off: the tip rests on the disk (not tangent) and slides with
-    ``T = mu_eff N``; unknowns ``(P, chi_c)``.
+    ``T = mu_eff N``; unknowns ``(z, chi_c)``.
 """
 
 from __future__ import annotations
@@ -30,7 +32,7 @@ from numpy.typing import NDArray
 from tactile.mechanics.drive import Drive
 from tactile.mechanics.elastica import segment
 
-__all__ = ["Loads", "Slide", "Stick", "Tip", "friction_chi"]
+__all__ = ["Loads", "Slide", "Stick", "Tip", "friction_chi", "whisker_shape"]
 
 _FD_STEP = 1e-7
 
@@ -176,7 +178,7 @@ def _world_loads(
 
 @dataclass(frozen=True)
 class Slide:
-    """Tangent contact sliding with ``T = mu_eff N``. Unknowns ``x = (P, s_c, tau)``.
+    """Tangent contact sliding with ``T = mu_eff N``. Unknowns ``x = (z, s_c, tau)``.
 
     Parameters
     ----------
@@ -197,22 +199,25 @@ class Slide:
     def residual(
         self, x: NDArray[np.float64], drive: Drive
     ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """Residual, shape (2,), and Jacobian, shape (2, 3), at ``x = (P, s_c, tau)``."""
-        P, s_c, tau = x.tolist()
+        """Residual, shape (2,), and Jacobian, shape (2, 3), at ``x = (z, s_c, tau)``."""
+        z, s_c, tau = x.tolist()
         delta, ddelta = drive.offset(tau)
-        t = _tangent_terms(P, s_c, self.chi, drive.radius, delta)
-        jac = np.array([[t.d_dP[0], t.d_ds[0], -ddelta[0]], [t.d_dP[1], t.d_ds[1], -ddelta[1]]])
+        t = _tangent_terms(math.sinh(z), s_c, self.chi, drive.radius, delta)
+        dz = math.cosh(z)
+        jac = np.array(
+            [[t.d_dP[0] * dz, t.d_ds[0], -ddelta[0]], [t.d_dP[1] * dz, t.d_ds[1], -ddelta[1]]]
+        )
         return np.array(t.residual), jac
 
     def slip_gradient(self, x: NDArray[np.float64], drive: Drive) -> NDArray[np.float64]:
         """Gradient of the slip coordinate ``xi`` with respect to ``x``, shape (3,)."""
-        P, s_c, tau = x.tolist()
-        return _xi_gradient(P, s_c, self.chi, tau, drive)
+        z, s_c, tau = x.tolist()
+        return _xi_gradient(z, s_c, self.chi, tau, drive)
 
     def loads(self, x: NDArray[np.float64], drive: Drive) -> Loads:
         """Physical state at ``x``."""
-        P, s_c, tau = x.tolist()
-        return _tangent_loads(P, s_c, self.chi, tau, drive)
+        z, s_c, tau = x.tolist()
+        return _tangent_loads(math.sinh(z), s_c, self.chi, tau, drive)
 
 
 def _tangent_loads(P: float, s_c: float, chi: float, tau: float, drive: Drive) -> Loads:
@@ -221,18 +226,18 @@ def _tangent_loads(P: float, s_c: float, chi: float, tau: float, drive: Drive) -
     return _world_loads(drive, tau, P, chi, t.theta, t.moment, t.energy, t.chord, s_c, t.theta)
 
 
-def _xi_gradient(P: float, s_c: float, chi: float, tau: float, drive: Drive) -> NDArray[np.float64]:
-    """``d xi / d(P, s_c, tau)`` for ``xi = s_c - R (theta_b + Theta(sqrt(P) s_c))``."""
+def _xi_gradient(z: float, s_c: float, chi: float, tau: float, drive: Drive) -> NDArray[np.float64]:
+    """``d xi / d(z, s_c, tau)`` for ``xi = s_c - R (theta_b + Theta(sqrt(P) s_c))``."""
     delta, _ = drive.offset(tau)
-    t = _tangent_terms(P, s_c, chi, drive.radius, delta)
+    t = _tangent_terms(math.sinh(z), s_c, chi, drive.radius, delta)
     r = drive.radius
     _, dpose = drive.base_pose(tau)
-    return np.array([-r * t.dtheta_dP, 1.0 - r * t.dtheta_ds, -r * dpose[2]])
+    return np.array([-r * t.dtheta_dP * math.cosh(z), 1.0 - r * t.dtheta_ds, -r * dpose[2]])
 
 
 @dataclass(frozen=True)
 class Stick:
-    """Tangent contact rolling without slip. Unknowns ``x = (P, s_c, chi_c, tau)``.
+    """Tangent contact rolling without slip. Unknowns ``x = (z, s_c, chi_c, tau)``.
 
     Parameters
     ----------
@@ -247,8 +252,9 @@ class Stick:
     def residual(
         self, x: NDArray[np.float64], drive: Drive
     ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """Residual, shape (3,), and Jacobian, shape (3, 4), at ``x = (P, s_c, chi_c, tau)``."""
-        P, s_c, chi, tau = x.tolist()
+        """Residual, shape (3,), and Jacobian, shape (3, 4), at ``x = (z, s_c, chi_c, tau)``."""
+        z, s_c, chi, tau = x.tolist()
+        P, dz = math.sinh(z), math.cosh(z)
         delta, ddelta = drive.offset(tau)
         pose, dpose = drive.base_pose(tau)
         r = drive.radius
@@ -258,10 +264,10 @@ class Stick:
         res = np.array([*t.residual, s_c - r * (pose[2] + t.theta) - self.xi])
         jac = np.array(
             [
-                [t.d_dP[0], t.d_ds[0], (th.residual[0] - t.residual[0]) / h, -ddelta[0]],
-                [t.d_dP[1], t.d_ds[1], (th.residual[1] - t.residual[1]) / h, -ddelta[1]],
+                [t.d_dP[0] * dz, t.d_ds[0], (th.residual[0] - t.residual[0]) / h, -ddelta[0]],
+                [t.d_dP[1] * dz, t.d_ds[1], (th.residual[1] - t.residual[1]) / h, -ddelta[1]],
                 [
-                    -r * t.dtheta_dP,
+                    -r * t.dtheta_dP * dz,
                     1.0 - r * t.dtheta_ds,
                     -r * (th.theta - t.theta) / h,
                     -r * dpose[2],
@@ -272,15 +278,15 @@ class Stick:
 
     def loads(self, x: NDArray[np.float64], drive: Drive) -> Loads:
         """Physical state at ``x``."""
-        P, s_c, chi, tau = x.tolist()
-        return _tangent_loads(P, s_c, chi, tau, drive)
+        z, s_c, chi, tau = x.tolist()
+        return _tangent_loads(math.sinh(z), s_c, chi, tau, drive)
 
 
 @dataclass(frozen=True)
 class Tip:
     """Tip contact after pull-off, sliding with ``T = mu_eff N`` along the disk.
 
-    Unknowns ``x = (P, chi_c, tau)``, where ``chi_c`` is the tip tangent measured from
+    Unknowns ``x = (z, chi_c, tau)``, where ``chi_c`` is the tip tangent measured from
     ``-F``. ``N`` and ``T`` refer to the disk's normal and tangent at the contact point.
 
     Parameters
@@ -296,9 +302,9 @@ class Tip:
     name = "tip"
     n = 2
 
-    def _terms(self, P: float, chi: float, tau: float, drive: Drive):  # type: ignore[no-untyped-def]
+    def _terms(self, z: float, chi: float, tau: float, drive: Drive):  # type: ignore[no-untyped-def]
         delta, _ = drive.offset(tau)
-        t = _tangent_terms(P, self.length, chi, 0.0, (0.0, 0.0))
+        t = _tangent_terms(math.sinh(z), self.length, chi, 0.0, (0.0, 0.0))
         # Tip position relative to the disk centre (1, R) + delta, in the base frame.
         dx = t.chord[0] - 1.0 - delta[0]
         dy = t.chord[1] - drive.radius - delta[1]
@@ -334,9 +340,65 @@ class Tip:
 
     def loads(self, x: NDArray[np.float64], drive: Drive) -> Loads:
         """Physical state at ``x``; ``contact_angle`` is the whisker's tip angle."""
-        P, chi, tau = (float(v) for v in x)
-        _, t, _ = self._terms(P, chi, tau, drive)
+        z, chi, tau = x.tolist()
+        _, t, _ = self._terms(z, chi, tau, drive)
         alpha = self.disk_angle(x, drive)
         return _world_loads(
-            drive, tau, P, chi, t.theta, t.moment, t.energy, t.chord, self.length, alpha
+            drive, tau, math.sinh(z), chi, t.theta, t.moment, t.energy, t.chord, self.length, alpha
         )
+
+
+def whisker_shape(
+    P: float,
+    s_c: float,
+    chi_c: float,
+    base: tuple[float, float, float],
+    length: float,
+    n: int = 65,
+) -> NDArray[np.float64]:
+    """Points along the deformed whisker, base to tip, in the world frame.
+
+    Parameters
+    ----------
+    P, s_c, chi_c : float
+        Load magnitude (``EI/L^2``), loaded arc length (``L``) and ``chi_c`` (rad) of the
+        state, as in :func:`tactile.mechanics.elastica.segment`.
+    base : tuple of float
+        Base pose ``(x_b, y_b, theta_b)`` (``L``, ``L``, rad).
+    length : float
+        Whisker length ``L_w`` (``L``); beyond ``s_c`` the whisker is straight.
+    n : int
+        Points on the loaded part (the straight part adds its tip).
+
+    Returns
+    -------
+    ndarray, shape (n + 1, 2) or (n, 2)
+        Positions in units of ``L``; the tip point is added when ``s_c < L_w``.
+    """
+    if P < 0.0:
+        P, chi_c = -P, _wrap(chi_c + math.pi)
+    s = np.linspace(0.0, s_c, n)
+    if P == 0.0:
+        local = np.stack([s, np.zeros_like(s)], axis=1)
+        theta_c = 0.0
+    else:
+        p = math.sqrt(P)
+        v = p * (s_c - s)
+        seg = segment(v, np.full_like(v, chi_c))
+        full = segment(p * s_c, chi_c)
+        theta_c = float(full.theta)
+        c, sn = math.cos(theta_c), math.sin(theta_c)
+        # r(s) = r(s_c) - Rot(Theta_c) A_hat(v) / p, with r(s_c) the chord to the contact.
+        ax = (seg.chord_dev[0] + v) / p
+        ay = seg.chord_dev[1] / p
+        cx = ((full.chord_dev[0] + p * s_c) * c - full.chord_dev[1] * sn) / p
+        cy = ((full.chord_dev[0] + p * s_c) * sn + full.chord_dev[1] * c) / p
+        local = np.stack([cx - (c * ax - sn * ay), cy - (sn * ax + c * ay)], axis=1)
+    if s_c < length:
+        tip = local[-1] + (length - s_c) * np.array([math.cos(theta_c), math.sin(theta_c)])
+        local = np.vstack([local, tip])
+    cb, sb = math.cos(base[2]), math.sin(base[2])
+    world = np.empty_like(local)
+    world[:, 0] = base[0] + cb * local[:, 0] - sb * local[:, 1]
+    world[:, 1] = base[1] + sb * local[:, 0] + cb * local[:, 1]
+    return world

@@ -182,7 +182,7 @@ def correct(
     for k in range(1, max_newton + 1):
         try:
             r, jac = fun(x)
-        except (ValueError, ZeroDivisionError, FloatingPointError):
+        except (ValueError, ZeroDivisionError, FloatingPointError, OverflowError):
             return x, np.zeros((n, n + 1)), t, False, k
         if not (np.all(np.isfinite(r)) and np.all(np.isfinite(jac))):
             return x, jac, t, False, k

@@ -26,11 +26,11 @@ import numpy as np
 from numpy.typing import NDArray
 
 from tactile.errors import TactileInputError, check_nonnegative
-from tactile.mechanics.contact import Loads, Slide, Stick, Tip, friction_chi
+from tactile.mechanics.contact import Loads, Slide, Stick, Tip, friction_chi, whisker_shape
 from tactile.mechanics.continuation import Event, Options, Point, trace
 from tactile.mechanics.drive import Drive, Translation
 
-__all__ = ["ContactProblem", "StatePoint", "Detachment", "SweepResult", "sweep", "STATUS"]
+__all__ = ["ContactProblem", "StatePoint", "Detachment", "SweepResult", "sweep", "shape", "STATUS"]
 
 #: Termination status codes and their meaning (``SweepResult.status``).
 STATUS = {
@@ -88,6 +88,9 @@ class StatePoint(NamedTuple):
         The physical state.
     event : str or None
         Event located at this point, if any.
+    unknowns : tuple of float
+        ``(P, s_c, chi_c)``: load magnitude, loaded arc length and loaded-point tangent
+        from ``-F`` (see :mod:`tactile.mechanics.elastica`); enough to rebuild the shape.
     """
 
     path: float
@@ -95,6 +98,7 @@ class StatePoint(NamedTuple):
     phase: str
     loads: Loads
     event: str | None
+    unknowns: tuple[float, float, float] = (0.0, 1.0, 0.0)
 
 
 @dataclass(frozen=True)
@@ -271,7 +275,12 @@ def sweep(
             why = {
                 "blocked-base": "the obstacle reaches the whisker's base",
                 "base": "the contact point reaches the whisker's base",
-                "lock": f"friction lock: the contact force exceeds {problem.force_limit:g}",
+                "lock": f"the contact force exceeds {problem.force_limit:g} EI/L^2: "
+                + (
+                    "the obstacle pins the whisker against its base"
+                    if loads.contact_arc_length < 0.5 or problem.mu == 0.0
+                    else "friction lock"
+                ),
             }[ev]
             outcome = Detachment("blocked", lam, loads.contact_arc_length, why)
             status, message = 1, why
@@ -301,6 +310,16 @@ def sweep(
     return _assemble(problem, segments, targets, outcome, release, status, message, nfev)
 
 
+def shape(problem: ContactProblem, point: StatePoint, n: int = 65) -> NDArray[np.float64]:
+    """The deformed whisker of a history state, world frame, shape ``(n or n+1, 2)``.
+
+    Computed on request only: sweeps never build shapes themselves.
+    """
+    pose, _ = problem.drive.base_pose(point.path)
+    P, s_c, chi = point.unknowns
+    return whisker_shape(P, s_c, chi, pose, problem.length, n)
+
+
 def _first_step(tau_end: float, targets: NDArray[np.float64] | None) -> float:
     """Path parameter of the first solved state: small, and not past anything requested."""
     first = 1e-3
@@ -316,12 +335,12 @@ def _onset_state(problem: ContactProblem, tau: float) -> NDArray[np.float64]:
     delta, _ = drive.offset(tau)
     depth = max(-float(delta[1]), 1e-300)
     normal = 3.0 * depth
-    x = np.array([normal / abs(math.sin(phase.chi)), 1.0 + float(delta[0]), tau])
+    x = np.array([math.asinh(normal / abs(math.sin(phase.chi))), 1.0 + float(delta[0]), tau])
     for _ in range(30):
         r, jac = phase.residual(x, drive)
         step = np.linalg.solve(jac[:, :2], -r)
         x[:2] += step
-        x[0] = max(x[0], 1e-3 * normal)
+        x[0] = max(x[0], 1e-3 * normal)  # x[0] = asinh(P) ~ P here
         if np.max(np.abs(r)) < 1e-14 and np.max(np.abs(step)) < 1e-14 * (1 + x[0]):
             break
     return x
@@ -339,7 +358,8 @@ def _events(problem: ContactProblem, phase: object, tau_end: float, tau0: float)
         evs.append(Event("breakpoint", lambda x, t: x[-1] - bp))
     evs.append(Event("fold", lambda x, t: t[-1]))
     evs.append(Event("release", lambda x, t: x[0]))
-    evs.append(Event("lock", lambda x, t: problem.force_limit - abs(x[0])))
+    z_limit = math.asinh(problem.force_limit)
+    evs.append(Event("lock", lambda x, t: z_limit - abs(x[0])))
     if isinstance(phase, Tip):
         evs.append(Event("tip-wrap", lambda x, t: -phase.penetration(x, drive)))
         if problem.mu > 0:
@@ -429,11 +449,7 @@ def _assemble(  # type: ignore[no-untyped-def]
             if k == 0 and n_seg > 0:
                 run.append((len(rows) - 1, x))
                 continue
-            tau = float(x[-1])
-            row = StatePoint(
-                tau, drive.control(tau)[0], seg.phase.name, seg.phase.loads(x, drive), pt.event
-            )
-            rows.append((row, x))
+            rows.append((_row(seg.phase, x, drive, pt.event), x))
             run.append((len(rows) - 1, x))
         runs.extend(_split_run(run, rows, drive.breakpoints))
     if targets is not None:
@@ -471,6 +487,23 @@ def _assemble(  # type: ignore[no-untyped-def]
         nfev,
         power[keep],
     )
+
+
+def _row(phase, x: NDArray[np.float64], drive: Drive, event: str | None) -> StatePoint:  # type: ignore[no-untyped-def]
+    """A history row for branch point ``x`` of ``phase``."""
+    tau = float(x[-1])
+    return StatePoint(
+        tau, drive.control(tau)[0], phase.name, phase.loads(x, drive), event, _unknowns(phase, x)
+    )
+
+
+def _unknowns(phase, x: NDArray[np.float64]) -> tuple[float, float, float]:  # type: ignore[no-untyped-def]
+    """``(P, s_c, chi_c)`` of a branch point in any phase layout."""
+    if isinstance(phase, Slide):
+        return math.sinh(x[0]), float(x[1]), phase.chi
+    if isinstance(phase, Stick):
+        return math.sinh(x[0]), float(x[1]), float(x[2])
+    return math.sinh(x[0]), phase.length, float(x[1])
 
 
 _ZERO_LOADS = Loads(0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 1.0, (1.0, 0.0))
@@ -568,7 +601,7 @@ def _insert_targets(problem, segments, rows, runs, targets):  # type: ignore[no-
     extra: dict[int, list[tuple[StatePoint, NDArray[np.float64]]]] = {}
     for j, tau in found:  # noqa: B007
         phase, x = _phase_at(segments, rows[j][0], tau, drive)
-        row = StatePoint(tau, drive.control(tau)[0], phase.name, phase.loads(x, drive), None)
+        row = _row(phase, x, drive, None)
         extra.setdefault(j, []).append((row, x))
     new_rows, old_to_new, keep = [], {}, []
     for i, r in enumerate(rows):
