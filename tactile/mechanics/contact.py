@@ -1,11 +1,13 @@
 """Equilibrium of a whisker against one round obstacle: the residuals of each contact phase.
 
 Each phase is a frozen object with a residual ``r(x)`` over its unknowns plus the path
-parameter, ``x = (u, tau)``, and its Jacobian. The load magnitude enters as
+parameter, ``x = (u, tau)``, and its Jacobian, which
+:mod:`tactile.mechanics.continuation` traces. The load magnitude enters as
 ``z = asinh(P)``: linear in ``P`` for small loads (onset), logarithmic for large ones, so
-continuation steps stay relative when a load diverges (pinching, friction lock), which :mod:`tactile.mechanics.continuation`
-traces. The obstacle lies on the whisker's left; loads are nondimensional (``EI = 1``,
-``L = 1``). See docs/mechanics.md for the derivation.
+continuation steps stay relative when a load diverges (pinching, friction lock).
+
+The obstacle lies on the whisker's left; loads are nondimensional (``EI = 1``, ``L = 1``).
+See docs/mechanics.md for the derivation.
 
 Phases
 ------

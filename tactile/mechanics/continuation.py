@@ -217,6 +217,8 @@ def trace(
     orient: NDArray[np.float64],
     events: Sequence[Event],
     options: Options | None = None,
+    *,
+    stop: tuple[str, float] | None = None,
 ) -> TraceResult:
     """Follow the branch through ``x0`` until a terminal event.
 
@@ -234,6 +236,10 @@ def trace(
         ``max_steps``).
     options : Options
         Step and tolerance settings.
+    stop : (str, float), optional
+        A path parameter the trace must land on exactly and stop at, reported as a
+        terminal event with that name (the end of the program, or a kink of the drive,
+        past which the branch is not smooth and must not be stepped over).
 
     Returns
     -------
@@ -247,10 +253,20 @@ def trace(
     g_prev = np.array([ev.fun(x0, t0) for ev in events])
     h = options.step
     x, t = points[0].x, t0
+    e_tau = np.zeros(len(x0))
+    e_tau[-1] = 1.0
     for _ in range(options.max_steps):
-        x_new, jac, t_new, ok, k = correct(fun, x + h * t, t, options.tol, options.max_newton)
+        x_pred = x + h * t
+        landing = stop is not None and x_pred[-1] >= stop[1] and t[-1] > 0
+        if landing:
+            # Land exactly on the stop: Newton at fixed tau from the predictor.
+            x_pred[-1] = stop[1]  # type: ignore[index]
+            x_new, jac, _, ok, k = correct(fun, x_pred, e_tau, options.tol, options.max_newton)
+            t_new = tangent(jac, t) if ok else t
+        else:
+            x_new, jac, t_new, ok, k = correct(fun, x_pred, t, options.tol, options.max_newton)
         nfev += k
-        if not ok or t_new @ t < 0.9:
+        if not ok or (not landing and t_new @ t < 0.9):
             h *= 0.5
             if h < options.step_min:
                 return TraceResult(
@@ -262,6 +278,9 @@ def trace(
                 )
             continue
         g_new = np.array([ev.fun(x_new, t_new) for ev in events])
+        if landing and not np.any([_fires(a, b) for a, b in zip(g_prev, g_new, strict=True)]):
+            points.append(Point(x_new, t_new, stop[0]))  # type: ignore[index]
+            return TraceResult(points, stop[0], True, stop[0], nfev)  # type: ignore[index]
         crossed = [i for i in range(len(events)) if _fires(g_prev[i], g_new[i])]
         if crossed:
             located = sorted((_locate(fun, events[i], x, t, h, options), i) for i in crossed)

@@ -56,10 +56,14 @@ class Drive:
                 raise TactileInputError(f"reverse_at: must be > 0, got {self.reverse_at!r}")
 
     # -- path parameter -> control ---------------------------------------------------
-    def control(self, tau: float) -> tuple[float, float]:
-        """Return the control ``lam(tau)`` and ``d lam / d tau``."""
+    def control(self, tau: float, left: bool = False) -> tuple[float, float]:
+        """Return the control ``lam(tau)`` and ``d lam / d tau``.
+
+        At the reversal itself the rate is the one after it (so a trace that restarts there
+        heads the right way), or the one before it with ``left=True``.
+        """
         x = self.reverse_at
-        if x is None or tau <= x:
+        if x is None or tau < x or (left and tau == x):
             return tau, 1.0
         return 2.0 * x - tau, -1.0
 
@@ -75,9 +79,12 @@ class Drive:
         return math.inf if until is None else until
 
     # -- kinematics ------------------------------------------------------------------
-    def base_pose(self, tau: float) -> tuple[Vec, Vec]:
-        """Base pose ``(x_b, y_b, theta_b)`` in the world frame and its ``tau`` derivative."""
-        lam, rate = self.control(tau)
+    def base_pose(self, tau: float, left: bool = False) -> tuple[Vec, Vec]:
+        """Base pose ``(x_b, y_b, theta_b)`` in the world frame and its ``tau`` derivative.
+
+        ``left=True`` takes the derivative's left limit at a kink.
+        """
+        lam, rate = self.control(tau, left)
         pose, dpose = self._pose(lam)
         return pose, (dpose[0] * rate, dpose[1] * rate, dpose[2] * rate)
 
@@ -176,13 +183,19 @@ class PosePath(Drive):
         end = float(len(self.poses) - 1)
         return end if until is None else min(end, until)
 
-    def control(self, tau: float) -> tuple[float, float]:
+    def control(self, tau: float, left: bool = False) -> tuple[float, float]:
         """The control of a pose path is its path parameter."""
         return tau, 1.0
 
-    def _pose(self, lam: float) -> tuple[Vec, Vec]:
+    def base_pose(self, tau: float, left: bool = False) -> tuple[Vec, Vec]:
+        """Interpolated pose; ``left=True`` uses the segment ending at an interior pose."""
+        if left and tau == math.floor(tau) and 0 < tau <= len(self.poses) - 1:
+            return self._pose(tau, int(tau) - 1)
+        return self._pose(tau)
+
+    def _pose(self, lam: float, segment: int | None = None) -> tuple[Vec, Vec]:
         p = self.poses
-        i = int(min(max(math.floor(lam), 0), len(p) - 2))
+        i = int(min(max(math.floor(lam), 0), len(p) - 2)) if segment is None else segment
         a, b = p[i], p[i + 1]
         slope = (b[0] - a[0], b[1] - a[1], b[2] - a[2])
         f = lam - i

@@ -208,10 +208,13 @@ def sweep(
     release = None
     status, message = 0, "completed"
     while True:
-        events = _events(problem, phase, tau_end, float(x[-1]))
+        events = _events(problem, phase)
         orient = np.zeros(len(x))
         orient[-1] = 1.0
-        res = trace(lambda z, ph=phase: ph.residual(z, drive), x, orient, events, options)
+        stop = _stop(drive, tau_end, float(x[-1]))
+        res = trace(
+            lambda z, ph=phase: ph.residual(z, drive), x, orient, events, options, stop=stop
+        )
         nfev += res.nfev
         segments.append(_Segment(phase, res.points))
         if not res.success:
@@ -346,16 +349,18 @@ def _onset_state(problem: ContactProblem, tau: float) -> NDArray[np.float64]:
     return x
 
 
-def _events(problem: ContactProblem, phase: object, tau_end: float, tau0: float) -> list[Event]:
-    """The event functions that apply in ``phase`` from path parameter ``tau0`` on."""
+def _stop(drive: Drive, tau_end: float, tau0: float) -> tuple[str, float] | None:
+    """Where the next trace must land: the next kink of the drive, or the program's end."""
+    nxt = [b for b in drive.breakpoints if b > tau0 + 1e-9]
+    if nxt:
+        return "breakpoint", min(nxt)
+    return ("end", tau_end) if math.isfinite(tau_end) else None
+
+
+def _events(problem: ContactProblem, phase: object) -> list[Event]:
+    """The event functions that apply in ``phase``."""
     drive = problem.drive
     evs: list[Event] = []
-    if math.isfinite(tau_end):
-        evs.append(Event("end", lambda x, t: x[-1] - tau_end))
-    nxt = [b for b in drive.breakpoints if b > tau0 + 1e-12]
-    if nxt:
-        bp = min(nxt)
-        evs.append(Event("breakpoint", lambda x, t: x[-1] - bp))
     evs.append(Event("fold", lambda x, t: t[-1]))
     evs.append(Event("release", lambda x, t: x[0]))
     z_limit = math.asinh(problem.force_limit)
@@ -393,6 +398,20 @@ def _tip_slip_rate(
     xh = x + h * t
     a1 = phase.disk_angle(xh, drive) + drive.base_pose(float(xh[-1]))[0][2]
     return -(a1 - a0) / h
+
+
+def _solve_at(phase, x: NDArray[np.float64], tau: float, drive: Drive) -> NDArray[np.float64]:  # type: ignore[no-untyped-def]
+    """Newton at fixed path parameter ``tau`` from ``x`` (same phase layout)."""
+    x = np.array(x, dtype=float)
+    x[-1] = tau
+    n = phase.n
+    for _ in range(30):
+        r, jac = phase.residual(x, drive)
+        step = np.linalg.solve(jac[:, :n], -r)
+        x[:n] += step
+        if np.max(np.abs(r)) < 1e-13 and np.max(np.abs(step)) < 1e-13 * (1 + abs(x[0])):
+            break
+    return x
 
 
 def _after_kink(problem: ContactProblem, phase: object, x: NDArray[np.float64]):  # type: ignore[no-untyped-def]
@@ -458,12 +477,16 @@ def _assemble(  # type: ignore[no-untyped-def]
         keep = list(range(len(rows)))
     taus = np.array([r.path for r, _ in rows])
     power = np.array([_power(drive, r) for r, _ in rows])
+    ends = {run[-1][0] for run in runs[:-1]}  # a run's last point takes the left limit
     work = np.zeros(len(rows))
     for run in runs:
         if len(run) >= 2:
             idx = [i for i, _ in run]
             xs = np.array([x for _, x in run])
-            work[idx] = work[idx[0]] + _cumulative_work(power[idx], taus[idx], xs)
+            pw = power[idx].copy()
+            if idx[-1] in ends:
+                pw[-1] = _power(drive, rows[idx[-1]][0], left=True)
+            work[idx] = work[idx[0]] + _cumulative_work(pw, taus[idx], xs)
     out = [rows[i][0] for i in keep]
     w = work[keep]
     u = np.array([r.loads.strain_energy for r in out])
@@ -526,9 +549,9 @@ def _split_run(run, rows, breakpoints):  # type: ignore[no-untyped-def]
     return out
 
 
-def _power(drive: Drive, row: StatePoint) -> float:
+def _power(drive: Drive, row: StatePoint, left: bool = False) -> float:
     """``dW/dtau = -F . db/dtau - M dtheta_b/dtau``: what the drive does on the whisker."""
-    _, dpose = drive.base_pose(row.path)
+    _, dpose = drive.base_pose(row.path, left)
     ld = row.loads
     return -(ld.Fx * dpose[0] + ld.Fy * dpose[1]) - ld.M * dpose[2]
 
@@ -626,14 +649,6 @@ def _phase_at(segments, row: StatePoint, tau: float, drive: Drive):  # type: ign
         taus = [float(p.x[-1]) for p in seg.points]
         if taus[0] - 1e-15 <= row.path <= taus[-1] + 1e-15 and seg.phase.name == row.phase:
             j = int(np.argmin(np.abs(np.array(taus) - tau)))
-            x = np.array(seg.points[j].x, dtype=float)
-            x[-1] = tau
-            n = seg.phase.n
-            for _ in range(30):
-                r, jac = seg.phase.residual(x, drive)
-                step = np.linalg.solve(jac[:, :n], -r)
-                x[:n] += step
-                if np.max(np.abs(r)) < 1e-13 and np.max(np.abs(step)) < 1e-13 * (1 + abs(x[0])):
-                    break
+            x = _solve_at(seg.phase, seg.points[j].x, tau, drive)
             return seg.phase, x
     raise RuntimeError("no traced phase contains the requested point")  # pragma: no cover
