@@ -34,7 +34,7 @@ from numpy.typing import NDArray
 from tactile.mechanics.drive import Drive
 from tactile.mechanics.elastica import segment
 
-__all__ = ["Loads", "Slide", "Stick", "Tip", "friction_chi", "whisker_shape"]
+__all__ = ["Loads", "Slide", "Stick", "Tip", "friction_chi", "tangent_terms", "whisker_shape"]
 
 _FD_STEP = 1e-7
 
@@ -96,12 +96,8 @@ class _Tangent(NamedTuple):
 
 @lru_cache(maxsize=32)
 def _tangent_terms(P: float, s_c: float, chi_c: float, radius: float, delta) -> _Tangent:  # type: ignore[no-untyped-def]
-    """Centre mismatch of a tangent contact and its partials in ``(P, s_c)``.
+    """:func:`tangent_terms` for scalars, for either sign of ``P``.
 
-    The modelled centre is ``c = r(s_c) + R nu(theta_c)``; it is compared with the drive's
-    centre ``(1, R) + delta`` as ``D(P, s_c) - delta`` where
-    ``D = Delta/p + (s_c - 1, 0) + R (-sin Theta, cos Theta - 1)`` and
-    ``Delta = Rot(Theta) A_hat - (q, 0)`` is formed from cancellation-free pieces.
     Cached: the events and loads at an accepted point reuse the residual's evaluation.
     """
     if P < 0.0:
@@ -110,7 +106,31 @@ def _tangent_terms(P: float, s_c: float, chi_c: float, radius: float, delta) -> 
         # smooth through P = 0, where the contact releases.
         t = _tangent_terms(-P, s_c, _wrap(chi_c + math.pi), radius, delta)
         return t._replace(d_dP=(-t.d_dP[0], -t.d_dP[1]), dtheta_dP=-t.dtheta_dP)
-    p = math.sqrt(P)
+    return tangent_terms(P, s_c, chi_c, radius, delta)
+
+
+def tangent_terms(P, s_c, chi_c, radius, delta) -> _Tangent:  # type: ignore[no-untyped-def]
+    """Centre mismatch of a tangent contact and its partials in ``(P, s_c)``.
+
+    The modelled centre is ``c = r(s_c) + R nu(theta_c)``; it is compared with the drive's
+    centre ``(1, R) + delta`` as ``D(P, s_c) - delta`` where
+    ``D = Delta/p + (s_c - 1, 0) + R (-sin Theta, cos Theta - 1)`` and
+    ``Delta = Rot(Theta) A_hat - (q, 0)`` is formed from cancellation-free pieces.
+
+    Parameters
+    ----------
+    P, s_c, chi_c, radius : float or ndarray, shape (n,)
+        Load magnitude ``> 0`` (``EI/L^2``), contact arc length (``L``), ``chi_c`` (rad)
+        and obstacle radius (``L``).
+    delta : pair of float or ndarray
+        The drive's centre deviation in the base frame (``L``).
+
+    Returns
+    -------
+    _Tangent
+        Fields of the inputs' shape (scalars stay scalars).
+    """
+    p = np.sqrt(P)
     q = p * s_c
     seg = segment(q, chi_c)
     hs, hc = seg.half_sin, seg.half_cos
@@ -129,15 +149,15 @@ def _tangent_terms(P: float, s_c: float, chi_c: float, radius: float, delta) -> 
         (-d2 / (p * p) + s_c * mh * (jy / p - radius * sin_t)) / (2.0 * p),
     )
     return _Tangent(
-        (float(big_dx - delta[0]), float(big_dy - delta[1])),
-        (float(d_dp[0]), float(d_dp[1])),
-        (float(d_ds[0]), float(d_ds[1])),
-        float(2.0 * math.atan2(hs, hc)),
-        float(p * mh),
-        float(p * seg.energy_hat),
-        (float((d1 + q) / p), float(d2 / p)),
-        float(mh * s_c / (2.0 * p)),
-        float(mh * p),
+        (big_dx - delta[0], big_dy - delta[1]),
+        d_dp,
+        d_ds,
+        2.0 * np.arctan2(hs, hc),
+        p * mh,
+        p * seg.energy_hat,
+        ((d1 + q) / p, d2 / p),
+        mh * s_c / (2.0 * p),
+        mh * p,
     )
 
 

@@ -15,13 +15,22 @@ angles in radians. The obstacle lies on the whisker's left (``+y`` of the base f
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from tactile.errors import TactileInputError, check_finite, check_nonnegative
 
-__all__ = ["Drive", "Translation", "Rotation", "PosePath", "MODES"]
+__all__ = [
+    "Drive",
+    "Translation",
+    "Rotation",
+    "PosePath",
+    "MODES",
+    "OFFSETS",
+    "translation_offset",
+    "rotation_offset",
+]
 
 Vec = tuple[float, ...]
 
@@ -47,6 +56,9 @@ class Drive:
 
     radius: float
     reverse_at: float | None = None
+
+    #: Whether the drive stores its path reflected (obstacle on the whisker's right).
+    mirrored = False
 
     def __post_init__(self) -> None:
         check_nonnegative("radius", self.radius)
@@ -112,7 +124,7 @@ class Translation(Drive):
         return (0.0, lam, 0.0), (0.0, 1.0, 0.0)
 
     def _offset(self, lam: float) -> tuple[Vec, Vec]:
-        return (0.0, -lam), (0.0, -1.0)
+        return translation_offset(lam, self.radius)
 
 
 @dataclass(frozen=True)
@@ -126,11 +138,7 @@ class Rotation(Drive):
         return (0.0, 0.0, lam), (0.0, 0.0, 1.0)
 
     def _offset(self, lam: float) -> tuple[Vec, Vec]:
-        # Rot(-lam) (1, R) - (1, R), with cos - 1 = -2 sin^2(lam/2) to keep tiny angles exact.
-        s, c1 = math.sin(lam), -2.0 * math.sin(0.5 * lam) ** 2
-        r = self.radius
-        c = math.cos(lam)
-        return (c1 + r * s, -s + r * c1), (-s + r * c, -c - r * s)
+        return rotation_offset(lam, self.radius)
 
 
 @dataclass(frozen=True)
@@ -151,11 +159,17 @@ class PosePath(Drive):
     -----
     Lengths are in units of ``L``, so the first pose must be the first-contact pose: the
     undeformed whisker touches the obstacle at arc length 1, i.e. the centre sits at
-    ``(1, R)`` in the base frame. Finding that pose (onset) belongs to the scene layer.
+    ``(1, R)`` in the base frame (obstacle on the left) or ``(1, -R)`` (on the right).
+    Finding that pose (onset) belongs to the scene layer.
+
+    An obstacle on the right is solved as the mirror image (``y -> -y``, angles negated):
+    the path is stored reflected and :attr:`mirrored` is set, and the sweep reflects its
+    results back, so both sides share one solver.
     """
 
     poses: tuple[tuple[float, float, float], ...] = ()
     center: tuple[float, float] = (1.0, 0.0)
+    mirrored: bool = field(default=False, init=False)
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -166,6 +180,13 @@ class PosePath(Drive):
             raise TactileInputError("poses: must be finite")
         object.__setattr__(self, "poses", tuple(tuple(float(v) for v in row) for row in p))
         object.__setattr__(self, "center", (float(self.center[0]), float(self.center[1])))
+        (_, dy), (_, rate) = self._offset(0.0)
+        # The obstacle is on the right if its centre is (R > 0), or, for a point obstacle on
+        # the whisker itself, if it approaches from the right (centre moving to +y).
+        if (dy < -self.radius) if self.radius > 0 else (rate > 0):
+            object.__setattr__(self, "poses", tuple((x, -y, -t) for x, y, t in self.poses))
+            object.__setattr__(self, "center", (self.center[0], -self.center[1]))
+            object.__setattr__(self, "mirrored", True)
         gap = self._offset(0.0)[0]
         if not (abs(gap[0]) <= 1e-9 and abs(gap[1]) <= 1e-9):
             raise TactileInputError(
@@ -213,5 +234,23 @@ class PosePath(Drive):
         return (cbx - 1.0, cby - self.radius), (dcx, dcy)
 
 
+def translation_offset(lam, radius):  # type: ignore[no-untyped-def]
+    """Centre deviation and its rate for translation by ``lam`` (scalars or arrays)."""
+    return (0.0 * lam, -lam), (0.0 * lam, -1.0 + 0.0 * lam)
+
+
+def rotation_offset(lam, radius):  # type: ignore[no-untyped-def]
+    """Centre deviation ``Rot(-lam) (1, R) - (1, R)`` and its rate (scalars or arrays).
+
+    Uses ``cos - 1 = -2 sin^2(lam/2)`` so tiny angles keep their relative accuracy.
+    """
+    s, c = np.sin(lam), np.cos(lam)
+    c1 = -2.0 * np.sin(0.5 * lam) ** 2
+    return (c1 + radius * s, -s + radius * c1), (-s + radius * c, -c - radius * s)
+
+
 #: The straight drives by mode name, as the CLI spells them.
 MODES: dict[str, type[Drive]] = {"translation": Translation, "rotation": Rotation}
+
+#: Centre-offset functions of the straight drives, for batched solves.
+OFFSETS = {"translation": translation_offset, "rotation": rotation_offset}

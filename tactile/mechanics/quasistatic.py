@@ -320,7 +320,10 @@ def shape(problem: ContactProblem, point: StatePoint, n: int = 65) -> NDArray[np
     """
     pose, _ = problem.drive.base_pose(point.path)
     P, s_c, chi = point.unknowns
-    return whisker_shape(P, s_c, chi, pose, problem.length, n)
+    xy = whisker_shape(P, s_c, chi, pose, problem.length, n)
+    if problem.drive.mirrored:
+        xy[:, 1] *= -1.0
+    return xy
 
 
 def _first_step(tau_end: float, targets: NDArray[np.float64] | None) -> float:
@@ -487,7 +490,7 @@ def _assemble(  # type: ignore[no-untyped-def]
             if idx[-1] in ends:
                 pw[-1] = _power(drive, rows[idx[-1]][0], left=True)
             work[idx] = work[idx[0]] + _cumulative_work(pw, taus[idx], xs)
-    out = [rows[i][0] for i in keep]
+    out = [_mirror(rows[i][0]) if drive.mirrored else rows[i][0] for i in keep]
     w = work[keep]
     u = np.array([r.loads.strain_energy for r in out])
     macro = None
@@ -510,6 +513,18 @@ def _assemble(  # type: ignore[no-untyped-def]
         nfev,
         power[keep],
     )
+
+
+def _mirror(row: StatePoint) -> StatePoint:
+    """Reflect a state of the mirrored problem back (``y -> -y``, angles negated).
+
+    ``N``, ``T``, ``s_c``, energies and the slip coordinate are invariant.
+    """
+    ld = row.loads
+    loads = ld._replace(
+        Fy=-ld.Fy, M=-ld.M, contact_angle=-ld.contact_angle, chord=(ld.chord[0], -ld.chord[1])
+    )
+    return row._replace(loads=loads)
 
 
 def _row(phase, x: NDArray[np.float64], drive: Drive, event: str | None) -> StatePoint:  # type: ignore[no-untyped-def]
