@@ -1,0 +1,150 @@
+"""The ``tactile contact`` command line: JSON layout, ``--at``, ``--shape`` and bad input."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import pytest
+
+from tactile.cli import main
+
+BASE = ["contact", "--mode", "rotation", "--radius", "0.1", "--mu", "0.2", "--length", "3"]
+
+TOP_KEYS = {
+    "mode",
+    "radius",
+    "mu",
+    "length",
+    "units",
+    "detachment",
+    "release",
+    "history",
+    "macro_friction",
+    "solver",
+}
+HISTORY_KEYS = {
+    "control",
+    "path",
+    "phase",
+    "Fx",
+    "Fy",
+    "M",
+    "normal_force",
+    "friction_force",
+    "contact_arc_length",
+    "contact_angle",
+    "work",
+    "strain_energy",
+    "dissipated",
+}
+
+
+def _run(capsys, argv):
+    rc = main(argv)
+    out, err = capsys.readouterr()
+    return rc, out, err
+
+
+def _ok(capsys, argv):
+    rc, out, err = _run(capsys, argv)
+    assert rc == 0, err
+    assert err == ""
+    assert out.endswith("\n") and out.count("\n") == 1  # one JSON document on one line
+    return json.loads(out)
+
+
+def test_json_layout(capsys):
+    doc = _ok(capsys, [*BASE, "--at", "0.1,0.5"])
+    assert set(doc) == TOP_KEYS
+    assert doc["mode"] == "rotation"
+    assert (doc["radius"], doc["mu"], doc["length"]) == (0.1, 0.2, 3.0)
+    assert isinstance(doc["units"], str) and "EI" in doc["units"]
+    assert set(doc["detachment"]) == {"kind", "control", "contact_arc_length", "message"}
+    assert doc["detachment"]["kind"] == "slip-off"
+    assert doc["detachment"]["control"] > 0.5
+    assert isinstance(doc["detachment"]["message"], str)
+    assert set(doc["release"]) == {"control"}
+    assert set(doc["history"]) == HISTORY_KEYS
+    assert set(doc["solver"]) == {"success", "status", "message"}
+    assert doc["solver"]["success"] is True
+    assert doc["solver"]["status"] == 0
+    assert doc["macro_friction"] is None  # translation only
+    hist = doc["history"]
+    assert all(len(v) == 2 for v in hist.values())
+    assert set(hist["phase"]) <= {"slide", "stick", "tip"}
+    assert all(m < 0 for m in hist["M"]) and all(fy < 0 for fy in hist["Fy"])
+
+
+def test_full_history_without_at(capsys):
+    doc = _ok(capsys, BASE)
+    hist = doc["history"]
+    n = len(hist["control"])
+    assert n > 20
+    assert all(len(v) == n for v in hist.values())
+    assert hist["control"][0] == 0.0
+    assert hist["control"] == sorted(hist["control"])
+
+
+def test_translation_reports_macro_friction(capsys):
+    argv = ["contact", "--mode", "translation", "--radius", "0.1", "--mu", "0.2", "--length", "3"]
+    doc = _ok(capsys, [*argv, "--at", "0.5"])
+    assert doc["mode"] == "translation"
+    assert doc["detachment"]["kind"] == "pull-off"
+    assert isinstance(doc["macro_friction"], float) and doc["macro_friction"] > 0
+
+
+def test_at_returns_exactly_those_controls(capsys):
+    controls = [0.1, 0.5, 1.25]
+    doc = _ok(capsys, [*BASE, "--at", ",".join(map(str, controls))])
+    assert doc["history"]["control"] == pytest.approx(controls, rel=0, abs=1e-15)
+
+
+def test_at_drops_controls_past_detachment(capsys):
+    # rotation m = 0.1, mu = 0.2, L_w = 3 slips off near theta0 = 2.08 rad
+    doc = _ok(capsys, [*BASE, "--at", "0.1,0.5,2.5,3.0"])
+    assert doc["detachment"]["control"] < 2.5
+    hist = doc["history"]
+    assert hist["control"] == pytest.approx([0.1, 0.5], rel=0, abs=1e-15)
+    assert all(len(v) == 2 for v in hist.values())
+
+
+def test_shape_adds_whisker_points(capsys):
+    doc = _ok(capsys, [*BASE, "--at", "0.1,0.5", "--shape"])
+    hist = doc["history"]
+    assert set(hist) == HISTORY_KEYS | {"shape"}
+    assert len(hist["shape"]) == 2
+    for pts in hist["shape"]:
+        assert len(pts) > 10
+        assert all(len(xy) == 2 for xy in pts)
+        assert pts[0] == pytest.approx([0.0, 0.0], abs=1e-12)  # rotation: base stays put
+        # an inextensible whisker of length 3: the polyline follows its arc length
+        length = sum(math.dist(a, b) for a, b in zip(pts, pts[1:], strict=False))
+        assert length == pytest.approx(3.0, rel=1e-3)
+    assert "shape" not in _ok(capsys, [*BASE, "--at", "0.1"])["history"]
+
+
+def _with(flag: str, value: str) -> list[str]:
+    argv = list(BASE)
+    argv[argv.index(flag) + 1] = value
+    return argv
+
+
+BAD_INPUT = {
+    "negative radius": _with("--radius", "-1"),
+    "negative mu": _with("--mu", "-0.1"),
+    "nan radius": _with("--radius", "nan"),
+    "length 1": _with("--length", "1"),
+    "length 0.5": _with("--length", "0.5"),
+    "unknown flag": [*BASE, "--bogus"],
+    "missing mode": [a for i, a in enumerate(BASE) if i not in (1, 2)],
+}
+
+
+@pytest.mark.parametrize("argv", list(BAD_INPUT.values()), ids=list(BAD_INPUT))
+def test_bad_input_is_one_line_on_stderr(capsys, argv):
+    rc, out, err = _run(capsys, argv)
+    assert rc == 2
+    assert out == ""
+    assert err.endswith("\n") and err.count("\n") == 1, err
+    assert err.strip()
