@@ -94,11 +94,12 @@ class _Tangent(NamedTuple):
     dtheta_ds: float
 
 
-@lru_cache(maxsize=32)
+@lru_cache(maxsize=4096)
 def _tangent_terms(P: float, s_c: float, chi_c: float, radius: float, delta) -> _Tangent:  # type: ignore[no-untyped-def]
     """:func:`tangent_terms` for scalars, for either sign of ``P``.
 
-    Cached: the events and loads at an accepted point reuse the residual's evaluation.
+    Cached: the events at an accepted point, and the loads assembled after the trace,
+    reuse the residual's evaluation there.
     """
     if P < 0.0:
         # A pulling force is a pushing one along the opposite direction: F = -P t(gamma)
@@ -130,7 +131,8 @@ def tangent_terms(P, s_c, chi_c, radius, delta) -> _Tangent:  # type: ignore[no-
     _Tangent
         Fields of the inputs' shape (scalars stay scalars).
     """
-    p = np.sqrt(P)
+    scalar = isinstance(P, float)
+    p = math.sqrt(P) if scalar else np.sqrt(P)
     q = p * s_c
     seg = segment(q, chi_c)
     hs, hc = seg.half_sin, seg.half_cos
@@ -152,7 +154,7 @@ def tangent_terms(P, s_c, chi_c, radius, delta) -> _Tangent:  # type: ignore[no-
         (big_dx - delta[0], big_dy - delta[1]),
         d_dp,
         d_ds,
-        2.0 * np.arctan2(hs, hc),
+        2.0 * (math.atan2(hs, hc) if scalar else np.arctan2(hs, hc)),
         p * mh,
         p * seg.energy_hat,
         ((d1 + q) / p, d2 / p),
@@ -221,24 +223,25 @@ class Slide:
     def residual(
         self, x: NDArray[np.float64], drive: Drive
     ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """Residual, shape (2,), and Jacobian, shape (2, 3), at ``x = (z, s_c, tau)``."""
-        z, s_c, tau = x.tolist()
+        """Residual (2 floats) and Jacobian (2 rows of 3) at ``x = (z, s_c, tau)``."""
+        z, s_c, tau = x
         delta, ddelta = drive.offset(tau)
         t = _tangent_terms(math.sinh(z), s_c, self.chi, drive.radius, delta)
         dz = math.cosh(z)
-        jac = np.array(
-            [[t.d_dP[0] * dz, t.d_ds[0], -ddelta[0]], [t.d_dP[1] * dz, t.d_ds[1], -ddelta[1]]]
+        jac = (
+            (t.d_dP[0] * dz, t.d_ds[0], -ddelta[0]),
+            (t.d_dP[1] * dz, t.d_ds[1], -ddelta[1]),
         )
-        return np.array(t.residual), jac
+        return t.residual, jac
 
     def slip_gradient(self, x: NDArray[np.float64], drive: Drive) -> NDArray[np.float64]:
         """Gradient of the slip coordinate ``xi`` with respect to ``x``, shape (3,)."""
-        z, s_c, tau = x.tolist()
+        z, s_c, tau = x
         return _xi_gradient(z, s_c, self.chi, tau, drive)
 
     def loads(self, x: NDArray[np.float64], drive: Drive) -> Loads:
         """Physical state at ``x``."""
-        z, s_c, tau = x.tolist()
+        z, s_c, tau = x
         return _tangent_loads(math.sinh(z), s_c, self.chi, tau, drive)
 
 
@@ -274,8 +277,8 @@ class Stick:
     def residual(
         self, x: NDArray[np.float64], drive: Drive
     ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """Residual, shape (3,), and Jacobian, shape (3, 4), at ``x = (z, s_c, chi_c, tau)``."""
-        z, s_c, chi, tau = x.tolist()
+        """Residual (3 floats) and Jacobian (3 rows of 4) at ``x = (z, s_c, chi_c, tau)``."""
+        z, s_c, chi, tau = x
         P, dz = math.sinh(z), math.cosh(z)
         delta, ddelta = drive.offset(tau)
         pose, dpose = drive.base_pose(tau)
@@ -283,24 +286,22 @@ class Stick:
         t = _tangent_terms(P, s_c, chi, r, delta)
         h = _FD_STEP * (1.0 + abs(chi))
         th = _tangent_terms(P, s_c, chi + h, r, delta)
-        res = np.array([*t.residual, s_c - r * (pose[2] + t.theta) - self.xi])
-        jac = np.array(
-            [
-                [t.d_dP[0] * dz, t.d_ds[0], (th.residual[0] - t.residual[0]) / h, -ddelta[0]],
-                [t.d_dP[1] * dz, t.d_ds[1], (th.residual[1] - t.residual[1]) / h, -ddelta[1]],
-                [
-                    -r * t.dtheta_dP * dz,
-                    1.0 - r * t.dtheta_ds,
-                    -r * (th.theta - t.theta) / h,
-                    -r * dpose[2],
-                ],
-            ]
+        res = (*t.residual, s_c - r * (pose[2] + t.theta) - self.xi)
+        jac = (
+            (t.d_dP[0] * dz, t.d_ds[0], (th.residual[0] - t.residual[0]) / h, -ddelta[0]),
+            (t.d_dP[1] * dz, t.d_ds[1], (th.residual[1] - t.residual[1]) / h, -ddelta[1]),
+            (
+                -r * t.dtheta_dP * dz,
+                1.0 - r * t.dtheta_ds,
+                -r * (th.theta - t.theta) / h,
+                -r * dpose[2],
+            ),
         )
         return res, jac
 
     def loads(self, x: NDArray[np.float64], drive: Drive) -> Loads:
         """Physical state at ``x``."""
-        z, s_c, chi, tau = x.tolist()
+        z, s_c, chi, tau = x
         return _tangent_loads(math.sinh(z), s_c, chi, tau, drive)
 
 
@@ -340,15 +341,17 @@ class Tip:
     def residual(
         self, x: NDArray[np.float64], drive: Drive
     ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """Residual, shape (2,), and forward-difference Jacobian, shape (2, 3)."""
-        r0 = np.array(self._terms(*(float(v) for v in x), drive)[0])
-        jac = np.empty((2, 3))
+        """Residual (2 floats) and forward-difference Jacobian (2 rows of 3)."""
+        x = [float(v) for v in x]
+        r0 = self._terms(*x, drive)[0]
+        cols = []
         for j in range(3):
-            h = _FD_STEP * (1.0 + abs(float(x[j])))
-            xh = np.array(x, dtype=float)
+            h = _FD_STEP * (1.0 + abs(x[j]))
+            xh = list(x)
             xh[j] += h
-            jac[:, j] = (np.array(self._terms(*(float(v) for v in xh), drive)[0]) - r0) / h
-        return r0, jac
+            rh = self._terms(*xh, drive)[0]
+            cols.append(((rh[0] - r0[0]) / h, (rh[1] - r0[1]) / h))
+        return r0, tuple(zip(*cols, strict=True))
 
     def penetration(self, x: NDArray[np.float64], drive: Drive) -> float:
         """``t_tip . n_disk``: must stay ``<= 0`` or the whisker cuts into the disk."""

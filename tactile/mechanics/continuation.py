@@ -25,7 +25,9 @@ from scipy.optimize import brentq
 
 __all__ = ["Options", "Event", "Point", "TraceResult", "correct", "solve_small", "tangent", "trace"]
 
-Residual = Callable[[NDArray[np.float64]], tuple[NDArray[np.float64], NDArray[np.float64]]]
+#: ``fun(x) -> (r, jac)``: ``x`` a sequence of ``n+1`` floats; ``r`` ``n`` floats and ``jac``
+#: ``n`` rows of ``n+1`` floats (plain sequences: the hot loop avoids numpy overhead).
+Residual = Callable[[Sequence[float]], tuple[Sequence[float], Sequence[Sequence[float]]]]
 
 
 @dataclass(frozen=True)
@@ -112,22 +114,23 @@ class TraceResult(NamedTuple):
     nfev: int
 
 
-def solve_small(a: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.float64]:
+def solve_small(a: Sequence[Sequence[float]], b: Sequence[float]) -> list[float]:
     """Solve ``a x = b`` for the small bordered systems of continuation.
 
-    3x3 systems (two unknowns plus the path parameter, the common case) use Cramer's rule
-    written out, several times faster than :func:`numpy.linalg.solve` whose per-call
-    overhead dominates at this size; larger ones go to LAPACK.
+    Works on plain lists: 3x3 systems (two unknowns plus the path parameter, the common
+    case) use Cramer's rule written out, several times faster than
+    :func:`numpy.linalg.solve`, whose per-call overhead dominates at this size; larger ones
+    go to LAPACK.
 
     Raises
     ------
     numpy.linalg.LinAlgError
         If ``a`` is singular to working precision.
     """
-    if a.shape != (3, 3):
-        return np.linalg.solve(a, b)
-    (a00, a01, a02), (a10, a11, a12), (a20, a21, a22) = a.tolist()
-    b0, b1, b2 = b.tolist()
+    if len(b) != 3:
+        return [float(v) for v in np.linalg.solve(np.asarray(a, float), np.asarray(b, float))]
+    (a00, a01, a02), (a10, a11, a12), (a20, a21, a22) = a
+    b0, b1, b2 = b
     c0 = a11 * a22 - a12 * a21
     c1 = a12 * a20 - a10 * a22
     c2 = a10 * a21 - a11 * a20
@@ -140,33 +143,34 @@ def solve_small(a: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.fl
     x0 = b0 * c0 + a01 * (a12 * b2 - b1 * a22) + a02 * (b1 * a21 - a11 * b2)
     x1 = a00 * (b1 * a22 - a12 * b2) + b0 * c1 + a02 * (a10 * b2 - b1 * a20)
     x2 = a00 * (a11 * b2 - b1 * a21) + a01 * (b1 * a20 - a10 * b2) + b0 * c2
-    return np.array([x0 / det, x1 / det, x2 / det])
+    return [x0 / det, x1 / det, x2 / det]
 
 
-def tangent(jac: NDArray[np.float64], orient: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Unit null vector of ``jac`` (shape ``(n, n+1)``) with ``t . orient > 0``.
+def tangent(jac: Sequence[Sequence[float]], orient: Sequence[float]) -> NDArray[np.float64]:
+    """Unit null vector of ``jac`` (``n`` rows of ``n+1``) with ``t . orient > 0``.
 
     Solves the bordered system ``[jac; orient] t = [0; 1]``.
     """
-    n = jac.shape[0]
-    a = np.vstack([jac, orient])
-    rhs = np.zeros(n + 1)
-    rhs[n] = 1.0
-    t = solve_small(a, rhs)
-    return t / np.linalg.norm(t)
+    n = len(jac)
+    t = solve_small([*(list(row) for row in jac), list(orient)], [0.0] * n + [1.0])
+    norm = math.sqrt(sum(v * v for v in t))
+    return np.array([v / norm for v in t])
 
 
 def correct(
     fun: Residual, x_pred: NDArray[np.float64], t: NDArray[np.float64], tol: float, max_newton: int
-) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], bool, int]:
+) -> tuple[NDArray[np.float64], object, NDArray[np.float64], bool, int]:
     """Newton on ``[r(x); t . (x - x_pred)] = 0``.
+
+    The loop runs on plain floats: at this size numpy's per-call overhead would cost more
+    than the residual itself.
 
     Returns
     -------
     x : ndarray, shape (n+1,)
         Corrected point.
-    jac : ndarray, shape (n, n+1)
-        Jacobian at ``x``.
+    jac : sequence
+        Jacobian at ``x`` (``n`` rows of ``n+1``).
     t_new : ndarray, shape (n+1,)
         Unit tangent at ``x`` oriented like ``t`` (``t`` itself on failure).
     ok : bool
@@ -174,41 +178,36 @@ def correct(
     nfev : int
         Residual evaluations used.
     """
-    x = np.array(x_pred, dtype=float)
+    xp = [float(v) for v in x_pred]
+    tl = [float(v) for v in t]
+    x = list(xp)
     n = len(x) - 1
-    a = np.empty((n + 1, n + 1))
-    a[n] = t
-    g = np.empty(n + 1)
+    jac: object = ()
     for k in range(1, max_newton + 1):
         try:
-            r, jac = fun(x)
+            r, jac = fun(x)  # type: ignore[arg-type]
         except (ValueError, ZeroDivisionError, FloatingPointError, OverflowError):
-            return x, np.zeros((n, n + 1)), t, False, k
-        if not (np.all(np.isfinite(r)) and np.all(np.isfinite(jac))):
-            return x, jac, t, False, k
-        a[:n] = jac
-        if k > 1 and np.max(np.abs(r)) <= tol:
-            # The point returned is the one evaluated, so it meets the tolerance as stated;
-            # the tangent there comes from the same bordered matrix.
-            try:
-                t_new = solve_small(a, _unit(n))
-            except np.linalg.LinAlgError:
-                return x, jac, t, False, k
-            return x, jac, t_new / math.sqrt(t_new @ t_new), True, k
-        g[:n] = r
-        g[n] = t @ (x - x_pred)
+            return np.array(x), jac, t, False, k
+        rows = [*jac, tl]  # type: ignore[misc]
+        if not all(math.isfinite(v) for row in rows for v in row):
+            return np.array(x), jac, t, False, k
+        res = max(abs(v) for v in r)
+        if not math.isfinite(res):
+            return np.array(x), jac, t, False, k
         try:
-            dx = solve_small(a, -g)
+            if k > 1 and res <= tol:
+                # The point returned is the one evaluated, so it meets the tolerance as
+                # stated; the tangent there comes from the same bordered matrix.
+                tn = solve_small(rows, [0.0] * n + [1.0])
+                norm = math.sqrt(sum(v * v for v in tn))
+                return np.array(x), jac, np.array([v / norm for v in tn]), True, k
+            g = [-v for v in r]
+            g.append(-sum(ti * (xi - pi) for ti, xi, pi in zip(tl, x, xp, strict=True)))
+            dx = solve_small(rows, g)
         except np.linalg.LinAlgError:
-            return x, jac, t, False, k
-        x = x + dx
-    return x, jac, t, False, max_newton
-
-
-def _unit(n: int) -> NDArray[np.float64]:
-    e = np.zeros(n + 1)
-    e[n] = 1.0
-    return e
+            return np.array(x), jac, t, False, k
+        x = [xi + di for xi, di in zip(x, dx, strict=True)]
+    return np.array(x), jac, t, False, max_newton
 
 
 def trace(
@@ -225,8 +224,7 @@ def trace(
     Parameters
     ----------
     fun : callable
-        ``fun(x) -> (r, jac)`` with ``r`` of shape ``(n,)`` and ``jac`` of shape
-        ``(n, n+1)``.
+        ``fun(x) -> (r, jac)``, see :data:`Residual`.
     x0 : ndarray, shape (n+1,)
         A point on the branch (``|r(x0)| <= tol``).
     orient : ndarray, shape (n+1,)

@@ -109,11 +109,13 @@ def _quadrature(q, ks, kp, m):  # type: ignore[no-untyped-def]
 def _closed(q, ks, kp, m):  # type: ignore[no-untyped-def]
     """All segment functions from the closed forms (scalars or arrays of one shape)."""
     sn, cn, dn, ph = ellipj(q, m)
+    if isinstance(q, float):  # plain floats: arithmetic on them is faster than on numpy's
+        sn, cn, dn, ph = float(sn), float(cn), float(dn), float(ph)
     sd = sn / dn
     half_sin = ks * kp * _one_minus_cn(sn, cn) / dn
     half_cos = (kp * kp + m * cn) / dn
     moment_hat = 2.0 * ks * kp * sd
-    e_am = ellipeinc(ph, m)
+    e_am = ellipeinc(ph, m) if not isinstance(ph, float) else float(ellipeinc(ph, m))
     snc = m * sn * cn / dn
     x1 = 2.0 * (e_am - snc) - q
     cos_chi = kp * kp - m

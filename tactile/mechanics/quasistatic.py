@@ -343,7 +343,7 @@ def _onset_state(problem: ContactProblem, tau: float) -> NDArray[np.float64]:
     normal = 3.0 * depth
     x = np.array([math.asinh(normal / abs(math.sin(phase.chi))), 1.0 + float(delta[0]), tau])
     for _ in range(30):
-        r, jac = phase.residual(x, drive)
+        r, jac = (np.asarray(a) for a in phase.residual(x, drive))
         step = np.linalg.solve(jac[:, :2], -r)
         x[:2] += step
         x[0] = max(x[0], 1e-3 * normal)  # x[0] = asinh(P) ~ P here
@@ -409,7 +409,7 @@ def _solve_at(phase, x: NDArray[np.float64], tau: float, drive: Drive) -> NDArra
     x[-1] = tau
     n = phase.n
     for _ in range(30):
-        r, jac = phase.residual(x, drive)
+        r, jac = (np.asarray(a) for a in phase.residual(x, drive))
         step = np.linalg.solve(jac[:, :n], -r)
         x[:n] += step
         if np.max(np.abs(r)) < 1e-13 and np.max(np.abs(step)) < 1e-13 * (1 + abs(x[0])):
