@@ -40,7 +40,7 @@ with ``N = -side F . nu(alpha)`` and ``T = F . t(alpha)``.
 The equations are solved with ``scipy.optimize.root`` (``hybr``, falling back to ``lm``).
 Non-convergence never raises: every solver returns a frozen result with ``success``,
 ``message`` and the final max-norm ``residual``. Invalid input raises
-:class:`ReferenceInputError` (a :class:`ValueError`).
+:class:`tactile.errors.TactileInputError` (a :class:`ValueError`).
 
 Units
 -----
@@ -75,7 +75,7 @@ import numpy as np
 from scipy.integrate import quad, solve_ivp
 from scipy.optimize import minimize_scalar, root
 
-from tactile.errors import TactileInputError
+from tactile.errors import TactileInputError, check_finite, check_nonnegative, check_positive
 
 __all__ = [
     "DEFAULT_ATOL",
@@ -83,7 +83,6 @@ __all__ = [
     "MODES",
     "BranchStates",
     "FoldResult",
-    "ReferenceInputError",
     "ReferenceState",
     "WorkResult",
     "cantilever_tip_load",
@@ -119,105 +118,51 @@ _FORCE_CAP = 1e6  # guesses with |F| above this are rejected (integration would 
 # iterates with sqrt(|F|) * |s_c| above this (hundreds of pendulum wavelengths: far from any
 # physical state) are rejected before integrating, to keep a wandering solver cheap
 _COST_CAP = 500.0
+_XI_START = 0.05  # control up to which the xi-march is started by the control march
 
 Profile = Callable[[float], float]
 
 
-class ReferenceInputError(TactileInputError):
-    """Invalid input to the reference solver; the message names the argument and value."""
-
-
 # ----------------------------------------------------------------------------------------
-# input checks
+# input checks (the scalar ones are tactile.errors.check_*)
 # ----------------------------------------------------------------------------------------
-
-
-def _finite(name: str, value: float) -> float:
-    try:
-        x = float(value)
-    except (TypeError, ValueError):
-        raise ReferenceInputError(f"{name}: must be a real number, got {value!r}") from None
-    if not math.isfinite(x):
-        raise ReferenceInputError(f"{name}: must be finite, got {value!r}")
-    return x
-
-
-def _nonneg(name: str, value: float) -> float:
-    x = _finite(name, value)
-    if x < 0:
-        raise ReferenceInputError(f"{name}: must be >= 0, got {value!r}")
-    return x
-
-
-def _positive(name: str, value: float) -> float:
-    x = _finite(name, value)
-    if x <= 0:
-        raise ReferenceInputError(f"{name}: must be > 0, got {value!r}")
-    return x
 
 
 def _check_side(side: int) -> int:
     if side not in (1, -1):
-        raise ReferenceInputError(f"side: must be +1 or -1, got {side!r}")
+        raise TactileInputError(f"side: must be +1 or -1, got {side!r}")
     return int(side)
 
 
 def _check_callable(name: str, f: Profile | None) -> Profile | None:
     if f is not None and not callable(f):
-        raise ReferenceInputError(f"{name}: must be callable s -> float or None, got {f!r}")
+        raise TactileInputError(f"{name}: must be callable s -> float or None, got {f!r}")
     return f
 
 
 def _check_rtol(rtol: float) -> float:
-    r = _positive("rtol", rtol)
+    r = check_positive("rtol", rtol)
     if r >= 1e-3:
-        raise ReferenceInputError(f"rtol: must be < 1e-3 for a reference solve, got {rtol!r}")
+        raise TactileInputError(f"rtol: must be < 1e-3 for a reference solve, got {rtol!r}")
     return r
 
 
-def _check_pose(name: str, pose: Sequence[float]) -> tuple[float, float, float]:
+def _check_coords(name: str, values: Sequence[float], n: int) -> tuple[float, ...]:
+    """``n`` finite coordinates: a pose ``(x, y, theta)`` (n = 3) or a point ``(x, y)``."""
+    form = "(x, y, theta)" if n == 3 else "(x, y)"
     try:
-        vals = tuple(pose)
+        vals = tuple(values)
     except TypeError:
-        raise ReferenceInputError(f"{name}: must be (x, y, theta), got {pose!r}") from None
-    if len(vals) != 3:
-        raise ReferenceInputError(f"{name}: must be (x, y, theta), got {pose!r}")
-    return (
-        _finite(f"{name}[0]", vals[0]),
-        _finite(f"{name}[1]", vals[1]),
-        _finite(f"{name}[2]", vals[2]),
-    )
-
-
-def _check_point(name: str, point: Sequence[float]) -> tuple[float, float]:
-    try:
-        vals = tuple(point)
-    except TypeError:
-        raise ReferenceInputError(f"{name}: must be (x, y), got {point!r}") from None
-    if len(vals) != 2:
-        raise ReferenceInputError(f"{name}: must be (x, y), got {point!r}")
-    return (_finite(f"{name}[0]", vals[0]), _finite(f"{name}[1]", vals[1]))
+        raise TactileInputError(f"{name}: must be {form}, got {values!r}") from None
+    if len(vals) != n:
+        raise TactileInputError(f"{name}: must be {form}, got {values!r}")
+    return tuple(check_finite(f"{name}[{i}]", v) for i, v in enumerate(vals))
 
 
 def _check_mode(mode: str) -> str:
     if mode not in MODES:
-        raise ReferenceInputError(f"mode: must be one of {MODES}, got {mode!r}")
+        raise TactileInputError(f"mode: must be one of {MODES}, got {mode!r}")
     return mode
-
-
-def _check_mode_args(
-    mode: str, radius: float, mu: float, length: float, stiffness: Profile | None
-) -> tuple[str, float, float, float]:
-    mode = _check_mode(mode)
-    radius = _nonneg("radius", radius)
-    mu = _nonneg("mu", mu)
-    length = _finite("length", length)
-    if length < 1.0:
-        raise ReferenceInputError(
-            f"length: must be >= 1 (the first contact is at s = L = 1), got {length!r}"
-        )
-    _check_callable("stiffness", stiffness)
-    return mode, radius, mu, length
 
 
 # ----------------------------------------------------------------------------------------
@@ -430,7 +375,10 @@ def _rhs_uniform(tau: float, z: np.ndarray, sc: float, fx: float, fy: float) -> 
     return [sc * c, sc * s, sc * m, sc * (fx * s - fy * c), 0.5 * sc * m * m]
 
 
-def _make_rhs(stiffness: Profile | None, rest_curvature: Profile | None):
+def _make_rhs(stiffness: Profile | None, rest_curvature: Profile | None) -> Callable:
+    """Right-hand side in ``tau = s / s_c``; checks that the profiles are callable."""
+    _check_callable("stiffness", stiffness)
+    _check_callable("rest_curvature", rest_curvature)
     if stiffness is None and rest_curvature is None:
         return _rhs_uniform
     ei_f = stiffness if stiffness is not None else (lambda s: 1.0)
@@ -450,19 +398,24 @@ def _make_rhs(stiffness: Profile | None, rest_curvature: Profile | None):
 
 
 def _integrate(
-    rhs,
-    base: tuple[float, float, float],
+    rhs: Callable,
+    base: tuple[float, ...],
     m0: float,
     fx: float,
     fy: float,
     s_end: float,
     rtol: float,
     t_eval: np.ndarray | None = None,
-):
-    """Integrate from the base to ``s_end``; return the end state (5,) (nan on failure)."""
+) -> np.ndarray:
+    """Integrate from the base to ``s_end``.
+
+    Returns the states, shape (5, k), at ``t_eval`` (default: at the solver's steps); the
+    last column is the end state. All NaN if the integration failed.
+    """
     z0 = np.array([base[0], base[1], base[2], m0, 0.0])
+    n = 1 if t_eval is None else len(t_eval)
     if s_end == 0.0:
-        return z0 if t_eval is None else (z0, np.repeat(z0[:, None], len(t_eval), axis=1))
+        return np.repeat(z0[:, None], n, axis=1)
     sol = solve_ivp(
         rhs,
         (0.0, 1.0),
@@ -474,10 +427,8 @@ def _integrate(
         t_eval=t_eval,
     )
     if sol.status != 0 or not np.all(np.isfinite(sol.y[:, -1])):
-        bad = np.full(5, np.nan)
-        return bad if t_eval is None else (bad, np.full((5, len(t_eval)), np.nan))
-    end = sol.y[:, -1]
-    return end if t_eval is None else (end, sol.y)
+        return np.full((5, n), np.nan)
+    return sol.y
 
 
 def integrate_whisker(
@@ -520,21 +471,18 @@ def integrate_whisker(
         array of shape (6, n_points) with rows ``(s, x, y, theta, m, u)``. NaN if the
         integration failed.
     """
-    base = _check_pose("base_pose", base_pose)
-    m0 = _finite("base_moment", base_moment)
-    fx, fy = _check_point("force", force)
-    s_end = _nonneg("arc_length", arc_length)
+    base = _check_coords("base_pose", base_pose, 3)
+    m0 = check_finite("base_moment", base_moment)
+    fx, fy = _check_coords("force", force, 2)
+    s_end = check_nonnegative("arc_length", arc_length)
     rtol = _check_rtol(rtol)
-    rhs = _make_rhs(
-        _check_callable("stiffness", stiffness), _check_callable("rest_curvature", rest_curvature)
-    )
+    rhs = _make_rhs(stiffness, rest_curvature)
     if n_points is None:
-        return np.array(_integrate(rhs, base, m0, fx, fy, s_end, rtol))
+        return _integrate(rhs, base, m0, fx, fy, s_end, rtol)[:, -1].copy()
     if int(n_points) < 2:
-        raise ReferenceInputError(f"n_points: must be >= 2, got {n_points!r}")
+        raise TactileInputError(f"n_points: must be >= 2, got {n_points!r}")
     tau = np.linspace(0.0, 1.0, int(n_points))
-    _, ys = _integrate(rhs, base, m0, fx, fy, s_end, rtol, t_eval=tau)
-    return np.vstack([s_end * tau, ys])
+    return np.vstack([s_end * tau, _integrate(rhs, base, m0, fx, fy, s_end, rtol, t_eval=tau)])
 
 
 # ----------------------------------------------------------------------------------------
@@ -546,71 +494,59 @@ def _nu(th: float) -> tuple[float, float]:
     return (-math.sin(th), math.cos(th))
 
 
-def _t(th: float) -> tuple[float, float]:
-    return (math.cos(th), math.sin(th))
-
-
 @dataclass(frozen=True)
 class _Setup:
-    """Obstacle, whisker and friction data of a contact problem (internal)."""
+    """Obstacle, whisker, friction and contact kind of a contact problem (internal).
 
-    centre: tuple[float, float]
+    ``contact`` is ``"tangent"`` (last unknown ``s_c``) or ``"tip"`` (last unknown
+    ``alpha``, contact at ``s = length``); ``law="stick"`` is for tangent contact only.
+    """
+
+    centre: tuple[float, ...]
     radius: float
     side: int
     length: float
     mu_eff: float
-    law: str
-    xi_fixed: float
     rhs: Callable
     rtol: float
+    contact: str = "tangent"
+    law: str = "slide"
+    xi_fixed: float = float("nan")
 
 
-def _tangent_residual(st: _Setup, base, m0, fx, fy, sc) -> tuple[np.ndarray, np.ndarray]:
+def _contact_forces(st: _Setup, fx: float, fy: float, ang: float) -> tuple[float, float]:
+    """``(N, T)``: normal ``-side F . nu(ang)`` and tangential ``F . t(ang)`` force."""
+    nx, ny = _nu(ang)
+    return -st.side * (fx * nx + fy * ny), fx * math.cos(ang) + fy * math.sin(ang)
+
+
+def _residual(st: _Setup, base, m0, fx, fy, last) -> tuple[np.ndarray, np.ndarray]:
+    """Contact equations (4,) and end state (5,) for the unknowns ``(m0, Fx, Fy, last)``.
+
+    ``last`` is ``s_c`` (tangent contact) or ``alpha`` (tip contact, ``s_c = L_w``).
+    """
+    sc = st.length if st.contact == "tip" else last
     if (
-        not (math.isfinite(m0) and math.isfinite(fx) and math.isfinite(fy) and math.isfinite(sc))
+        not (math.isfinite(m0) and math.isfinite(fx) and math.isfinite(fy) and math.isfinite(last))
         or math.hypot(fx, fy) > _FORCE_CAP
         or abs(sc) > 2.0 * st.length + 1.0
         or math.sqrt(math.hypot(fx, fy)) * abs(sc) > _COST_CAP
     ):
         return np.full(4, _BAD_RESIDUAL), np.full(5, np.nan)
-    end = _integrate(st.rhs, base, m0, fx, fy, sc, st.rtol)
+    end = _integrate(st.rhs, base, m0, fx, fy, sc, st.rtol)[:, -1]
     if not np.all(np.isfinite(end)):
         return np.full(4, _BAD_RESIDUAL), end
-    x, y, th, m = end[0], end[1], end[2], end[3]
-    nx, ny = _nu(th)
-    r = np.empty(4)
-    r[0] = m
-    r[1] = x + st.side * st.radius * nx - st.centre[0]
-    r[2] = y + st.side * st.radius * ny - st.centre[1]
-    if st.law == "slide":
-        tx, ty = _t(th)
-        normal = -st.side * (fx * nx + fy * ny)
-        tang = fx * tx + fy * ty
-        r[3] = tang - st.mu_eff * normal
-    else:
-        r[3] = (sc - st.side * st.radius * th) - st.xi_fixed
-    return r, end
-
-
-def _tip_residual(st: _Setup, base, m0, fx, fy, alpha) -> tuple[np.ndarray, np.ndarray]:
-    if (
-        not (math.isfinite(m0) and math.isfinite(fx) and math.isfinite(fy) and math.isfinite(alpha))
-        or math.hypot(fx, fy) > _FORCE_CAP
-        or math.sqrt(math.hypot(fx, fy)) * st.length > _COST_CAP
-    ):
-        return np.full(4, _BAD_RESIDUAL), np.full(5, np.nan)
-    end = _integrate(st.rhs, base, m0, fx, fy, st.length, st.rtol)
-    if not np.all(np.isfinite(end)):
-        return np.full(4, _BAD_RESIDUAL), end
-    nx, ny = _nu(alpha)
-    tx, ty = _t(alpha)
+    ang = last if st.contact == "tip" else end[2]  # disk tangent angle at the contact
+    nx, ny = _nu(ang)
     r = np.empty(4)
     r[0] = end[3]
-    r[1] = end[0] - (st.centre[0] - st.side * st.radius * nx)
-    r[2] = end[1] - (st.centre[1] - st.side * st.radius * ny)
-    normal = -st.side * (fx * nx + fy * ny)
-    tang = fx * tx + fy * ty
-    r[3] = tang - st.mu_eff * normal
+    r[1] = end[0] + st.side * st.radius * nx - st.centre[0]
+    r[2] = end[1] + st.side * st.radius * ny - st.centre[1]
+    if st.law == "slide":
+        normal, tang = _contact_forces(st, fx, fy, ang)
+        r[3] = tang - st.mu_eff * normal
+    else:
+        r[3] = (sc - st.side * st.radius * ang) - st.xi_fixed
     return r, end
 
 
@@ -621,16 +557,18 @@ def _root(fun: Callable[[np.ndarray], np.ndarray], x0: np.ndarray, *, fallback: 
     continuation, where a failed step is simply halved) only a short hybr run is made.
     """
     x0 = np.asarray(x0, dtype=float)
-    counter = [0]
+    nfev = 0
 
     def f(x):
-        counter[0] += 1
-        return fun(x)
+        nonlocal nfev
+        nfev += 1
+        with np.errstate(all="ignore"):
+            return fun(x)
 
-    best_x = x0
-    with np.errstate(all="ignore"):
-        r0 = f(x0)
-    best_r = float(np.max(np.abs(r0))) if np.all(np.isfinite(r0)) else math.inf
+    def max_abs(r: np.ndarray) -> float:
+        return float(np.max(np.abs(r))) if np.all(np.isfinite(r)) else math.inf
+
+    best_x, best_r = x0, max_abs(f(x0))
     message = "initial guess"
     attempts = [("hybr", {"xtol": 1e-14, "maxfev": 400 if fallback else 40})]
     if fallback:
@@ -645,45 +583,42 @@ def _root(fun: Callable[[np.ndarray], np.ndarray], x0: np.ndarray, *, fallback: 
             message = f"{method}: {exc}"
             continue
         rx = np.asarray(sol.x, dtype=float)
-        with np.errstate(all="ignore"):
-            rr = f(rx)
-        res = float(np.max(np.abs(rr))) if np.all(np.isfinite(rr)) else math.inf
+        res = max_abs(f(rx))
         if res < best_r:
             best_x, best_r = rx, res
             message = f"{method}: {sol.message}"
-    return best_x, best_r, message, counter[0]
+    return best_x, best_r, message, nfev
 
 
 def _finish(
-    st: _Setup, base, z, residual, message, nfev, *, contact, control=None, mode=None, end=None
+    st: _Setup, base, z, residual, message, nfev, *, control=None, mode=None, end=None
 ) -> ReferenceState:
+    """Build the state from solved unknowns ``z``; ``end`` only for the unloaded state."""
     m0, fx, fy, last = (float(v) for v in z)
-    sc = last if contact == "tangent" else st.length
+    tip = st.contact == "tip"
+    sc = st.length if tip else last
     clearance = float("nan")
-    if end is None or not np.all(np.isfinite(end)):
-        if math.isfinite(sc) and 0 < sc <= 1e3 and math.hypot(fx, fy) <= _FORCE_CAP:
-            end, ys = _integrate(
-                st.rhs, base, m0, fx, fy, sc, st.rtol, t_eval=np.linspace(0.0, 1.0, _N_CLEARANCE)
-            )
-            gap = np.hypot(ys[0] - st.centre[0], ys[1] - st.centre[1]) - st.radius
-            if np.all(np.isfinite(gap)):
-                clearance = float(np.min(gap))
-        else:
-            end = np.full(5, np.nan)
-    else:
+    if end is not None:
         clearance = 0.0
+    elif math.isfinite(sc) and 0 < sc <= 1e3 and math.hypot(fx, fy) <= _FORCE_CAP:
+        ys = _integrate(
+            st.rhs, base, m0, fx, fy, sc, st.rtol, t_eval=np.linspace(0.0, 1.0, _N_CLEARANCE)
+        )
+        end = ys[:, -1]
+        gap = np.hypot(ys[0] - st.centre[0], ys[1] - st.centre[1]) - st.radius
+        if np.all(np.isfinite(gap)):
+            clearance = float(np.min(gap))
+    else:
+        end = np.full(5, np.nan)
     x, y, th_w, u = (float(end[0]), float(end[1]), float(end[2]), float(end[4]))
-    if contact == "tangent":
+    if not tip:
         ang = th_w
     elif math.isfinite(th_w):  # alpha is defined mod 2 pi: report the one nearest theta_tip
         ang = th_w + math.remainder(last - th_w, 2.0 * math.pi)
         z = (m0, fx, fy, ang)
     else:
         ang = last
-    nx, ny = _nu(ang)
-    tx, ty = _t(ang)
-    normal = -st.side * (fx * nx + fy * ny)
-    tang = fx * tx + fy * ty
+    normal, tang = _contact_forces(st, fx, fy, ang)
     arm = (x - base[0]) * fy - (y - base[1]) * fx
     ok = bool(np.isfinite(residual) and residual <= _SUCCESS_RESIDUAL)
     if not ok:
@@ -700,7 +635,7 @@ def _finish(
     elif clearance < -_PENETRATION_TOL:
         ok = False
         msg = f"whisker penetrates the disk (min clearance {clearance:.3e}); state not admissible"
-    elif contact == "tip" and st.side * math.sin(th_w - ang) < -_PENETRATION_TOL:
+    elif tip and st.side * math.sin(th_w - ang) < -_PENETRATION_TOL:
         ok = False
         msg = (
             f"whisker penetrates the disk next to the tip (theta_tip - alpha = "
@@ -727,7 +662,7 @@ def _finish(
         base_pose=tuple(float(b) for b in base),
         control=control,
         mode=mode,
-        contact=contact,
+        contact=st.contact,
         law=st.law,
         mu_eff=st.mu_eff if st.law == "slide" else float("nan"),
         unknowns=tuple(float(v) for v in z),
@@ -736,35 +671,46 @@ def _finish(
     )
 
 
-def _make_setup(
-    centre, radius, side, length, mu_eff, law, xi_fixed, stiffness, rest_curvature, rtol
-) -> _Setup:
-    return _Setup(
-        centre=centre,
-        radius=radius,
-        side=side,
-        length=length,
-        mu_eff=mu_eff,
-        law=law,
-        xi_fixed=xi_fixed,
-        rhs=_make_rhs(stiffness, rest_curvature),
-        rtol=rtol,
-    )
+def _solve(st: _Setup, base, g, control=None, mode=None, *, fallback=True) -> ReferenceState:
+    z, res, msg, nfev = _root(lambda z: _residual(st, base, *z)[0], g, fallback=fallback)
+    return _finish(st, base, z, res, msg, nfev, control=control, mode=mode)
 
 
-def _guess_vector(guess, name: str = "guess") -> np.ndarray:
-    if isinstance(guess, ReferenceState):
-        g = np.array(guess.unknowns, dtype=float)
-    else:
-        try:
-            g = np.array(guess, dtype=float).ravel()
-        except (TypeError, ValueError):
-            raise ReferenceInputError(
-                f"{name}: must be a ReferenceState or 4 floats, got {guess!r}"
-            ) from None
+def _guess_vector(guess, contact: str = "tangent") -> np.ndarray:
+    """Unknowns to start from; a state given to a tip solve lends its ``contact_angle``."""
+    if isinstance(guess, ReferenceState) and contact == "tip":
+        return np.array([guess.M, guess.Fx, guess.Fy, guess.contact_angle])
+    try:
+        g = np.array(guess.unknowns if isinstance(guess, ReferenceState) else guess, dtype=float)
+    except (TypeError, ValueError):
+        raise TactileInputError(
+            f"guess: must be a ReferenceState or 4 floats, got {guess!r}"
+        ) from None
+    g = g.ravel()
     if g.shape != (4,) or not np.all(np.isfinite(g)):
-        raise ReferenceInputError(f"{name}: must hold 4 finite floats, got {guess!r}")
+        raise TactileInputError(f"guess: must hold 4 finite floats, got {guess!r}")
     return g
+
+
+def _contact_setup(
+    centre, radius, length, side, mu_eff, law, xi_fixed, stiffness, rest_curvature, rtol
+) -> _Setup:
+    """Check the arguments of a single (tangent) contact solve and build its setup."""
+    c = _check_coords("centre", centre, 2)
+    radius = check_nonnegative("radius", radius)
+    length = check_positive("length", length)
+    side = _check_side(side)
+    mu_eff = check_finite("mu_eff", mu_eff)
+    if law not in ("slide", "stick"):
+        raise TactileInputError(f"law: must be 'slide' or 'stick', got {law!r}")
+    xi = float("nan")
+    if law == "stick":
+        if xi_fixed is None:
+            raise TactileInputError("xi_fixed: required for law='stick', got None")
+        xi = check_finite("xi_fixed", xi_fixed)
+    rtol = _check_rtol(rtol)
+    rhs = _make_rhs(stiffness, rest_curvature)
+    return _Setup(c, radius, side, length, mu_eff, rhs, rtol, law=law, xi_fixed=xi)
 
 
 def solve_tangent_contact(
@@ -814,44 +760,11 @@ def solve_tangent_contact(
     ReferenceState
         Never raises for non-convergence; see ``success``, ``message``, ``residual``.
     """
-    base = _check_pose("base_pose", base_pose)
-    c = _check_point("centre", centre)
-    radius = _nonneg("radius", radius)
-    length = _positive("length", length)
-    side = _check_side(side)
-    mu_eff = _finite("mu_eff", mu_eff)
-    if law not in ("slide", "stick"):
-        raise ReferenceInputError(f"law: must be 'slide' or 'stick', got {law!r}")
-    if law == "stick":
-        if xi_fixed is None:
-            raise ReferenceInputError("xi_fixed: required for law='stick', got None")
-        xi = _finite("xi_fixed", xi_fixed)
-    else:
-        xi = float("nan")
-    rtol = _check_rtol(rtol)
-    st = _make_setup(
-        c,
-        radius,
-        side,
-        length,
-        mu_eff,
-        law,
-        xi,
-        _check_callable("stiffness", stiffness),
-        _check_callable("rest_curvature", rest_curvature),
-        rtol,
+    base = _check_coords("base_pose", base_pose, 3)
+    st = _contact_setup(
+        centre, radius, length, side, mu_eff, law, xi_fixed, stiffness, rest_curvature, rtol
     )
-    return _solve_tangent(st, base, _guess_vector(guess))
-
-
-def _solve_tangent(
-    st: _Setup, base, g, control=None, mode=None, *, fallback: bool = True
-) -> ReferenceState:
-    def fun(z):
-        return _tangent_residual(st, base, z[0], z[1], z[2], z[3])[0]
-
-    z, res, msg, nfev = _root(fun, g, fallback=fallback)
-    return _finish(st, base, z, res, msg, nfev, contact="tangent", control=control, mode=mode)
+    return _solve(st, base, _guess_vector(guess))
 
 
 def solve_tip_contact(
@@ -869,29 +782,19 @@ def solve_tip_contact(
 ) -> ReferenceState:
     """Solve a tip contact: the whisker tip ``s = L_w`` rests on the disk (not tangent).
 
+    The slide law ``T = mu_eff N`` holds with ``N = -side F . nu(alpha)`` and
+    ``T = F . t(alpha)``, where ``alpha`` is the disk tangent angle at the contact.
+
     Parameters
     ----------
-    base_pose : sequence of 3 float
-        Clamp pose ``(x_b, y_b, theta_b)``, ``L``, ``L``, rad.
-    centre : sequence of 2 float
-        Disk centre ``c``, ``L``.
-    radius : float
-        Disk radius ``R >= 0``, ``L``.
+    base_pose, centre, radius, side, mu_eff, stiffness, rest_curvature, rtol
+        As for :func:`solve_tangent_contact`.
     length : float
         Whisker length ``L_w > 0`` (the contact arc length), ``L``.
     guess : ReferenceState or sequence of 4 float
-        Starting point ``(m0, Fx, Fy, alpha)``; ``alpha`` is the disk tangent angle (rad)
-        at the contact point ``c - side R nu(alpha)``. A tangent state at pull-off is a
-        good guess (its ``contact_angle`` is used as ``alpha``).
-    side : {+1, -1}, optional
-        Disk side.
-    mu_eff : float, optional
-        Signed friction coefficient, ``T = mu_eff N`` with ``N = -side F . nu(alpha)``,
-        ``T = F . t(alpha)``.
-    stiffness, rest_curvature : callable, optional
-        ``EI(s)`` and ``kappa0(s)``; defaults 1 and 0.
-    rtol : float, optional
-        DOP853 relative tolerance.
+        Starting point ``(m0, Fx, Fy, alpha)``; ``alpha`` (rad) locates the contact point
+        ``c - side R nu(alpha)``. A tangent state at pull-off is a good guess (its
+        ``contact_angle`` is used as ``alpha``).
 
     Returns
     -------
@@ -899,40 +802,11 @@ def solve_tip_contact(
         With ``contact="tip"``, ``contact_angle = alpha`` and ``whisker_angle`` the tip
         tangent angle.
     """
-    base = _check_pose("base_pose", base_pose)
-    c = _check_point("centre", centre)
-    radius = _nonneg("radius", radius)
-    length = _positive("length", length)
-    side = _check_side(side)
-    mu_eff = _finite("mu_eff", mu_eff)
-    rtol = _check_rtol(rtol)
-    st = _make_setup(
-        c,
-        radius,
-        side,
-        length,
-        mu_eff,
-        "slide",
-        float("nan"),
-        _check_callable("stiffness", stiffness),
-        _check_callable("rest_curvature", rest_curvature),
-        rtol,
+    base = _check_coords("base_pose", base_pose, 3)
+    st = _contact_setup(
+        centre, radius, length, side, mu_eff, "slide", None, stiffness, rest_curvature, rtol
     )
-    if isinstance(guess, ReferenceState):
-        g = np.array([guess.M, guess.Fx, guess.Fy, guess.contact_angle])
-    else:
-        g = _guess_vector(guess)
-    return _solve_tip(st, base, g)
-
-
-def _solve_tip(
-    st: _Setup, base, g, control=None, mode=None, *, fallback: bool = True
-) -> ReferenceState:
-    def fun(z):
-        return _tip_residual(st, base, z[0], z[1], z[2], z[3])[0]
-
-    z, res, msg, nfev = _root(fun, g, fallback=fallback)
-    return _finish(st, base, z, res, msg, nfev, contact="tip", control=control, mode=mode)
+    return _solve(replace(st, contact="tip"), base, _guess_vector(guess, "tip"))
 
 
 # ----------------------------------------------------------------------------------------
@@ -955,19 +829,25 @@ def mode_base_pose(mode: str, control: float) -> tuple[float, float, float]:
     tuple of float
         ``(x_b, y_b, theta_b)``: ``(0, d, 0)`` or ``(0, 0, theta0)``.
     """
-    mode = _check_mode(mode)
-    lam = _finite("control", control)
-    return _pose(mode, lam)
+    return _pose(_check_mode(mode), check_finite("control", control))
 
 
 def _pose(mode: str, lam: float) -> tuple[float, float, float]:
     return (0.0, lam, 0.0) if mode == "translation" else (0.0, 0.0, lam)
 
 
-def _mode_setup(radius, mu, length, stiffness, rtol, law="slide") -> _Setup:
-    return _make_setup(
-        (1.0, radius), radius, 1, length, mu, law, float("nan"), stiffness, None, rtol
-    )
+def _mode_setup(mode, radius, mu, length, stiffness, rtol, contact="tangent") -> _Setup:
+    """Check the mode-level arguments; the paper's setup ``c = (1, m)``, ``R = m``, side +1."""
+    _check_mode(mode)
+    radius = check_nonnegative("radius", radius)
+    mu = check_nonnegative("mu", mu)
+    length = check_finite("length", length)
+    if length < 1.0:
+        raise TactileInputError(
+            f"length: must be >= 1 (the first contact is at s = L = 1), got {length!r}"
+        )
+    rhs = _make_rhs(stiffness, None)
+    return _Setup((1.0, radius), radius, 1, length, mu, rhs, _check_rtol(rtol), contact)
 
 
 def _onset_guess(mode: str, radius: float, mu: float, lam: float) -> np.ndarray:
@@ -979,39 +859,28 @@ def _onset_guess(mode: str, radius: float, mu: float, lam: float) -> np.ndarray:
     return np.array([-p, mu * p + p * th_c, -p, sc])
 
 
-def _trivial_state(mode: str, radius: float, mu: float, length: float) -> ReferenceState:
-    st = _mode_setup(radius, mu, length, None, DEFAULT_RTOL)
-    base = _pose(mode, 0.0)
+def _trivial_state(st: _Setup, mode: str) -> ReferenceState:
+    """The unloaded state at first contact (control 0)."""
     z = np.array([0.0, 0.0, 0.0, 1.0])
     end = np.array([1.0, 0.0, 0.0, 0.0, 0.0])
-    return _finish(
-        st,
-        base,
-        z,
-        0.0,
-        "first contact (no load)",
-        0,
-        contact="tangent",
-        control=0.0,
-        mode=mode,
-        end=end,
-    )
+    msg = "first contact (no load)"
+    return _finish(st, _pose(mode, 0.0), z, 0.0, msg, 0, control=0.0, mode=mode, end=end)
 
 
-def _state_ok(
-    s: ReferenceState, prev: ReferenceState | None, length: float, allow_beyond: bool
-) -> bool:
+def _state_ok(s: ReferenceState, prev: ReferenceState | None) -> bool:
     """Converged, compressive, and continuous with the previous state."""
-    if s.residual > _SUCCESS_RESIDUAL or s.normal_force < -1e-12 or s.contact_arc_length <= 0:
-        return False
-    if not allow_beyond and s.contact_arc_length > length * (1 + 1e-12):
-        return False
-    if prev is not None:
-        if abs(s.contact_arc_length - prev.contact_arc_length) > 0.25:
-            return False
-        if abs(s.whisker_angle - prev.whisker_angle) > 0.35:
-            return False
-    return True
+    return (
+        s.residual <= _SUCCESS_RESIDUAL
+        and s.normal_force >= -1e-12
+        and s.contact_arc_length > 0
+        and (
+            prev is None
+            or (
+                abs(s.contact_arc_length - prev.contact_arc_length) <= 0.25
+                and abs(s.whisker_angle - prev.whisker_angle) <= 0.35
+            )
+        )
+    )
 
 
 def _extrapolate(hist: list[tuple[float, np.ndarray]], t: float) -> np.ndarray:
@@ -1023,87 +892,94 @@ def _extrapolate(hist: list[tuple[float, np.ndarray]], t: float) -> np.ndarray:
     return z2 + (z2 - z1) * ((t - t2) / (t2 - t1))
 
 
+def _interpolate(ts: Sequence[float], vs: Sequence[np.ndarray], t: float) -> np.ndarray:
+    """Linear interpolation of ``vs`` at ``t`` in the bracketing (else the end) interval of
+    the increasing ``ts`` (at least two)."""
+    i = int(np.clip(np.searchsorted(ts, t), 1, len(ts) - 1))
+    return vs[i - 1] + (vs[i] - vs[i - 1]) * ((t - ts[i - 1]) / (ts[i] - ts[i - 1]))
+
+
+def _step_growth(new: np.ndarray, pred: np.ndarray, last: np.ndarray) -> float:
+    """Step factor after an accepted step: 2 if the secant predicted it well, else 1.3."""
+    pred_err = np.max(np.abs(new - pred))
+    step_change = np.max(np.abs(new - last))
+    return 2.0 if pred_err < 0.02 * step_change + 1e-13 else 1.3
+
+
 class _LambdaMarch:
     """Adaptive continuation in the control with secant predictor (internal)."""
 
-    def __init__(self, mode, radius, mu, length, stiffness, rtol):
-        self.mode, self.radius, self.mu, self.length = mode, radius, mu, length
-        self.st = _mode_setup(radius, mu, length, stiffness, rtol)
+    H_MAX = 0.08
+    H_MIN = 1e-6
+
+    def __init__(self, st: _Setup, mode: str):
+        self.st, self.mode = st, mode
         self.hist: list[tuple[float, np.ndarray]] = []
         self.state: ReferenceState | None = None
         self.prev_state: ReferenceState | None = None
         self.lam = 0.0
 
     def solve_at(self, lam: float, g: np.ndarray, *, fallback: bool = False) -> ReferenceState:
-        return _solve_tangent(
-            self.st, _pose(self.mode, lam), g, control=lam, mode=self.mode, fallback=fallback
-        )
+        pose = _pose(self.mode, lam)
+        return _solve(self.st, pose, g, control=lam, mode=self.mode, fallback=fallback)
 
     def start(self, lam_target: float) -> bool:
         lam0 = min(lam_target, 1e-3)
         while lam0 > 1e-12:
-            s = self.solve_at(
-                lam0, _onset_guess(self.mode, self.radius, self.mu, lam0), fallback=True
-            )
-            if _state_ok(s, None, self.length, allow_beyond=True):
+            g = _onset_guess(self.mode, self.st.radius, self.st.mu_eff, lam0)
+            s = self.solve_at(lam0, g, fallback=True)
+            if _state_ok(s, None):
                 self.hist = [(0.0, np.array([0.0, 0.0, 0.0, 1.0])), (lam0, np.array(s.unknowns))]
                 self.state, self.lam = s, lam0
                 return True
             lam0 *= 0.1
         return False
 
-    def advance(
-        self, lam_target: float, *, h_max: float = 0.08, h_min: float = 1e-6
-    ) -> tuple[str, ReferenceState | None]:
-        """March to ``lam_target``; return (status, state) with status in
-        {"ok", "pull-off", "fold", "failure"}."""
+    def advance(self, lam_target: float) -> tuple[str, ReferenceState | None]:
+        """March to ``lam_target``; return ``(status, state)``.
+
+        ``status`` is ``"ok"``, ``"pull-off"`` (``s_c`` passed ``L_w``), ``"fold"`` (the
+        step fell below ``H_MIN``) or ``"failure"`` (no start; the state is None).
+        """
         if self.state is None and not self.start(lam_target):
             return "failure", None
-        h = min(h_max, max(self.lam, 1e-3))
+        h = min(self.H_MAX, max(self.lam, 1e-3))
         rejected = False  # no step growth right after a rejection (bisection near a fold)
         while self.lam < lam_target:
             h_step = min(h, lam_target - self.lam)
             lam_new = lam_target if h_step >= lam_target - self.lam else self.lam + h_step
             pred = _extrapolate(self.hist, lam_new)
             s = self.solve_at(lam_new, pred)
-            if _state_ok(s, self.state, self.length, allow_beyond=True):
-                step_change = np.max(np.abs(np.array(s.unknowns) - self.hist[-1][1]))
-                pred_err = np.max(np.abs(np.array(s.unknowns) - pred))
-                self.hist = [self.hist[-1], (lam_new, np.array(s.unknowns))]
+            if _state_ok(s, self.state):
+                z = np.array(s.unknowns)
+                grow = _step_growth(z, pred, self.hist[-1][1])
+                self.hist = [self.hist[-1], (lam_new, z)]
                 self.prev_state = self.state
                 self.state, self.lam = s, lam_new
-                if s.contact_arc_length > self.length:
+                if s.contact_arc_length > self.st.length:
                     return "pull-off", s
-                grow = 2.0 if pred_err < 0.02 * step_change + 1e-13 else 1.3
-                h = min(h_max, h_step * (1.0 if rejected else grow))
+                h = min(self.H_MAX, h_step * (1.0 if rejected else grow))
                 rejected = False
             else:
                 h = 0.5 * h_step
                 rejected = True
-                if h < h_min * max(1.0, self.lam):
+                if h < self.H_MIN * max(1.0, self.lam):
                     return "fold", self.state
         return "ok", self.state
+
+
+def _at_control(st: _Setup, mode: str, z, lam: float, res, msg, nfev) -> ReferenceState:
+    return _finish(st, _pose(mode, lam), z, res, msg, nfev, control=lam, mode=mode)
 
 
 def _solve_fixed_sc(st: _Setup, mode: str, sc: float, g: np.ndarray) -> ReferenceState:
     """Slide state with prescribed contact arc length; unknowns (m0, Fx, Fy, lambda)."""
 
     def fun(z):
-        return _tangent_residual(st, _pose(mode, z[3]), z[0], z[1], z[2], sc)[0]
+        return _residual(st, _pose(mode, z[3]), z[0], z[1], z[2], sc)[0]
 
     z, res, msg, nfev = _root(fun, g)
-    lam = float(z[3])
-    return _finish(
-        st,
-        _pose(mode, lam),
-        np.array([z[0], z[1], z[2], sc]),
-        res,
-        msg,
-        nfev,
-        contact="tangent",
-        control=lam,
-        mode=mode,
-    )
+    return _at_control(st, mode, (z[0], z[1], z[2], sc), float(z[3]), res, msg, nfev)
 
 
 def _solve_fixed_xi(
@@ -1116,42 +992,28 @@ def _solve_fixed_xi(
     """
 
     def fun(z):
-        r4, end = _tangent_residual(st, _pose(mode, z[4]), z[0], z[1], z[2], z[3])
+        r4, end = _residual(st, _pose(mode, z[4]), z[0], z[1], z[2], z[3])
         th = end[2]
         r5 = z[3] - st.side * st.radius * th - xi if math.isfinite(th) else _BAD_RESIDUAL
         return np.append(r4, r5)
 
     z, res, msg, nfev = _root(fun, g, fallback=fallback)
-    lam = float(z[4])
-    return _finish(
-        st,
-        _pose(mode, lam),
-        np.array(z[:4]),
-        res,
-        msg,
-        nfev,
-        contact="tangent",
-        control=lam,
-        mode=mode,
-    )
+    return _at_control(st, mode, z[:4], float(z[4]), res, msg, nfev)
 
 
 def _vec5(s: ReferenceState) -> np.ndarray:
     return np.array([s.M, s.Fx, s.Fy, s.contact_arc_length, s.control])
 
 
-def _interp_sc(a: ReferenceState, b: ReferenceState, sc: float) -> np.ndarray:
-    """Guess ``(m0, Fx, Fy, lambda)`` at ``s_c = sc`` by interpolating two states in s_c."""
+def _pulloff_between(st: _Setup, mode: str, a: ReferenceState, b: ReferenceState) -> ReferenceState:
+    """Solve ``s_c = L_w`` from states on either side of it (or just before it).
+
+    The guess ``(m0, Fx, Fy, lambda)`` interpolates the two states linearly in ``s_c``.
+    """
     va, vb = _vec5(a), _vec5(b)
     ds = vb[3] - va[3]
-    w = (sc - va[3]) / ds if ds != 0 else 1.0
-    v = va + (vb - va) * w
-    return np.array([v[0], v[1], v[2], v[4]])
-
-
-def _pulloff_between(st: _Setup, mode: str, a: ReferenceState, b: ReferenceState) -> ReferenceState:
-    """Solve ``s_c = L_w`` given states on either side of it (or just before it)."""
-    return _solve_fixed_sc(st, mode, st.length, _interp_sc(a, b, st.length))
+    v = va + (vb - va) * ((st.length - va[3]) / ds if ds != 0 else 1.0)
+    return _solve_fixed_sc(st, mode, st.length, np.array([v[0], v[1], v[2], v[4]]))
 
 
 class _XiMarch:
@@ -1162,21 +1024,23 @@ class _XiMarch:
     finite disk (the contact rolls toward the base), so ``xi`` is the regular parameter.
     """
 
-    def __init__(self, mode, radius, mu, length, stiffness, rtol):
-        self.mode, self.length = mode, length
-        self.st = _mode_setup(radius, mu, length, stiffness, rtol)
-        self.lm = _LambdaMarch(mode, radius, mu, length, stiffness, rtol)
+    H_MAX = 0.15
+    H_MIN = 1e-6
+
+    def __init__(self, st: _Setup, mode: str):
+        self.st, self.mode = st, mode
+        self.lm = _LambdaMarch(st, mode)
         self.points: list[tuple[float, ReferenceState]] = []  # sorted by xi
         self.pulloff: ReferenceState | None = None
         self.passed_max = False  # lambda(xi) decreased somewhere: beyond a fold
 
-    def begin(self, lam_start: float = 0.05) -> tuple[str, ReferenceState | None]:
-        """Follow the control from first contact to ``lam_start`` (or detachment)."""
+    def begin(self) -> tuple[str, ReferenceState | None]:
+        """Follow the control from first contact to ``_XI_START`` (or detachment)."""
         prev = None
-        status, s = self.lm.advance(min(lam_start, 1e-3))
+        status, s = self.lm.advance(min(_XI_START, 1e-3))
         if s is not None and status == "ok":
             prev = s
-            status, s = self.lm.advance(lam_start)
+            status, s = self.lm.advance(_XI_START)
         if s is None:
             return "failure", None
         if status == "pull-off":
@@ -1189,34 +1053,20 @@ class _XiMarch:
         return status, s
 
     def guess_at(self, xi: float) -> np.ndarray:
-        pts = self.points
-        if len(pts) == 1:
-            return _vec5(pts[0][1])
-        xs = np.array([p[0] for p in pts])
-        i = int(np.clip(np.searchsorted(xs, xi), 1, len(pts) - 1))
-        (x1, a), (x2, b) = pts[i - 1], pts[i]
-        va, vb = _vec5(a), _vec5(b)
-        return va + (vb - va) * ((xi - x1) / (x2 - x1))
+        vs = [_vec5(p[1]) for p in self.points]
+        return vs[0] if len(vs) == 1 else _interpolate([p[0] for p in self.points], vs, xi)
 
     def solve(
         self, xi: float, g: np.ndarray | None = None, *, fallback: bool = True
     ) -> ReferenceState:
-        return _solve_fixed_xi(
-            self.st, self.mode, xi, self.guess_at(xi) if g is None else g, fallback=fallback
-        )
+        g = self.guess_at(xi) if g is None else g
+        return _solve_fixed_xi(self.st, self.mode, xi, g, fallback=fallback)
 
     def add(self, s: ReferenceState) -> None:
         self.points.append((s.slip_coordinate, s))
         self.points.sort(key=lambda p: p[0])
 
-    def march(
-        self,
-        *,
-        stop_after_max: bool,
-        h_max: float = 0.15,
-        h_min: float = 1e-6,
-        xi_max: float | None = None,
-    ) -> str:
+    def march(self, *, stop_after_max: bool) -> str:
         """March xi upward until pull-off, a bracketed maximum of lambda, or failure.
 
         Returns ``"pull-off"`` (``self.pulloff`` set), ``"max"`` or ``"failure"``.
@@ -1228,34 +1078,26 @@ class _XiMarch:
         best = s.control
         # near onset lambda ~ sqrt(xi - 1): start with a step comparable to xi - 1
         h = min(0.02, max(1e-6, 2.0 * (xi - 1.0)))
-        xi_cap = xi_max if xi_max is not None else 10.0 * self.length + 10.0
-        while xi < xi_cap:
+        while xi < 10.0 * self.st.length + 10.0:
             xi_new = xi + h
             pred = _extrapolate(hist, xi_new)
             new = self.solve(xi_new, pred, fallback=False)
-            ok = (
-                new.residual <= _SUCCESS_RESIDUAL
-                and new.normal_force >= -1e-12
-                and new.contact_arc_length > 0
+            if not (
+                _state_ok(new, s)
                 and abs(new.control - s.control) <= 0.25 * max(1.0, abs(s.control))
-                and abs(new.contact_arc_length - s.contact_arc_length) <= 0.25
-                and abs(new.whisker_angle - s.whisker_angle) <= 0.35
-            )
-            if not ok:
+            ):
                 h *= 0.5
-                if h < h_min:
+                if h < self.H_MIN:
                     return "failure"
                 continue
-            pred_err = np.max(np.abs(_vec5(new) - pred))
-            step_change = np.max(np.abs(_vec5(new) - hist[-1][1]))
-            if new.contact_arc_length >= self.length:
+            grow = _step_growth(_vec5(new), pred, hist[-1][1])
+            if new.contact_arc_length >= self.st.length:
                 self.pulloff = _pulloff_between(self.st, self.mode, s, new)
                 return "pull-off"
             hist = [hist[-1], (xi_new, _vec5(new))]
             self.add(new)
             xi, s = xi_new, new
-            grow = 2.0 if pred_err < 0.02 * step_change + 1e-13 else 1.3
-            h = min(h_max, h * grow)
+            h = min(self.H_MAX, h * grow)
             if new.control > best:
                 best = new.control
             elif new.control < best:
@@ -1306,24 +1148,19 @@ def reference_state(
         lie beyond the tip (``s_c > L_w``: pull-off happened before ``control``), or if the
         branch folds before ``control`` (slip-off).
     """
-    mode, radius, mu, length = _check_mode_args(mode, radius, mu, length, stiffness)
-    lam = _nonneg("control", control)
-    rtol = _check_rtol(rtol)
+    st = _mode_setup(mode, radius, mu, length, stiffness, rtol)
+    lam = check_nonnegative("control", control)
     if lam == 0.0:
-        return _trivial_state(mode, radius, mu, length)
+        return _trivial_state(st, mode)
     if guess is not None:
-        g = _guess_vector(guess)
-        st = _mode_setup(radius, mu, length, stiffness, rtol)
-        s = _solve_tangent(st, _pose(mode, lam), g, control=lam, mode=mode)
+        s = _solve(st, _pose(mode, lam), _guess_vector(guess), control=lam, mode=mode)
         if s.residual <= _SUCCESS_RESIDUAL:
             return s
-    march = _LambdaMarch(mode, radius, mu, length, stiffness, rtol)
+    march = _LambdaMarch(st, mode)
     status, s = march.advance(lam)
     if s is None:
-        st = _mode_setup(radius, mu, length, stiffness, rtol)
-        return _solve_tangent(
-            st, _pose(mode, lam), _onset_guess(mode, radius, mu, lam), control=lam, mode=mode
-        )
+        g = _onset_guess(mode, st.radius, st.mu_eff, lam)
+        return _solve(st, _pose(mode, lam), g, control=lam, mode=mode)
     if status == "fold":
         return replace(
             s,
@@ -1335,7 +1172,7 @@ def reference_state(
         )
     if status == "pull-off" and s.control < lam:
         # keep following the (unphysical) tangent continuation to the requested control
-        status2, s2 = march.advance(lam)
+        _, s2 = march.advance(lam)
         if s2 is not None and s2.control == lam:
             return s2
     return s
@@ -1359,20 +1196,10 @@ def reference_branch(
 
     Parameters
     ----------
-    mode : {"translation", "rotation"}
-        Driving mode.
-    radius : float
-        Disk radius ``m = R / L >= 0``.
-    mu : float
-        Friction coefficient ``>= 0``.
-    length : float
-        Whisker length ``L_w / L >= 1``.
+    mode, radius, mu, length, rtol, stiffness
+        As for :func:`reference_state`.
     controls : sequence of float
         Nondecreasing controls ``>= 0`` (``L`` or rad).
-    rtol : float, optional
-        DOP853 relative tolerance.
-    stiffness : callable, optional
-        ``EI(s)`` relative to the reference ``EI``.
 
     Returns
     -------
@@ -1381,27 +1208,26 @@ def reference_branch(
         ``len(controls)`` if the contact detached), plus ``detachment``,
         ``detachment_control``, ``detachment_state`` and ``message``.
     """
-    mode, radius, mu, length = _check_mode_args(mode, radius, mu, length, stiffness)
-    rtol = _check_rtol(rtol)
+    st = _mode_setup(mode, radius, mu, length, stiffness, rtol)
     try:
         lams = np.asarray(controls, dtype=float).ravel()
     except (TypeError, ValueError):
-        raise ReferenceInputError(
+        raise TactileInputError(
             f"controls: must be a sequence of floats, got {controls!r}"
         ) from None
     if lams.size and (
         not np.all(np.isfinite(lams)) or np.any(lams < 0) or np.any(np.diff(lams) < 0)
     ):
-        raise ReferenceInputError(
+        raise TactileInputError(
             f"controls: must be finite, >= 0 and nondecreasing, got {controls!r}"
         )
     out = BranchStates()
     out.controls = tuple(float(v) for v in lams)
     out.message = "all controls reached"
-    march = _LambdaMarch(mode, radius, mu, length, stiffness, rtol)
+    march = _LambdaMarch(st, mode)
     for lam in lams:
         if lam == 0.0:
-            out.append(_trivial_state(mode, radius, mu, length))
+            out.append(_trivial_state(st, mode))
             continue
         status, s = march.advance(float(lam))
         if status == "ok" and s is not None:
@@ -1409,27 +1235,34 @@ def reference_branch(
             continue
         if status == "pull-off":
             prev = march.prev_state if march.prev_state is not None else s
-            po = _pulloff_between(march.st, mode, prev, s)
-            out.detachment = "pull-off"
-            out.detachment_control = po.control
-            out.detachment_state = po
-            out.message = (
-                f"pull-off: s_c reaches L_w = {length:.6g} at control "
-                f"{po.control:.12g} ({po.message})"
-            )
+            s = _pulloff_between(st, mode, prev, s)
+            at, kind = s.control, "pull-off"
+            msg = f"pull-off: s_c reaches L_w = {st.length:.6g} at control {at:.12g} ({s.message})"
         elif status == "fold":
-            out.detachment = "slip-off"
-            out.detachment_control = march.lam
-            out.detachment_state = s
-            out.message = (
-                f"slip-off: no continuous slide state beyond control "
-                f"{march.lam:.12g} (fold; see reference_fold)"
+            at, kind = march.lam, "slip-off"
+            msg = (
+                f"slip-off: no continuous slide state beyond control {at:.12g} "
+                "(fold; see reference_fold)"
             )
-        else:
-            out.detachment = "failure"
-            out.message = "could not start the branch from first contact"
+        else:  # no start: s is None
+            at, kind, msg = None, "failure", "could not start the branch from first contact"
+        out.detachment, out.detachment_control, out.detachment_state = kind, at, s
+        out.message = msg
         break
     return out
+
+
+def _no_fold(
+    message: str, state: ReferenceState | None, control: float = math.nan, sc: float = math.nan
+) -> FoldResult:
+    """A :class:`FoldResult` for a failed search (no fold or pull-off located)."""
+    return FoldResult(False, message, "failure", False, control, sc, None, None, state)
+
+
+def _pulloff_fold(message: str, po: ReferenceState) -> FoldResult:
+    """A :class:`FoldResult` for pull-off (no fold before ``s_c = L_w``)."""
+    sc = po.contact_arc_length
+    return FoldResult(po.success, message, "pull-off", False, po.control, sc, None, None, po)
 
 
 def reference_fold(
@@ -1455,18 +1288,8 @@ def reference_fold(
 
     Parameters
     ----------
-    mode : {"translation", "rotation"}
-        Driving mode.
-    radius : float
-        Disk radius ``m = R / L >= 0``.
-    mu : float
-        Friction coefficient ``>= 0``.
-    length : float
-        Whisker length ``L_w / L >= 1``.
-    rtol : float, optional
-        DOP853 relative tolerance.
-    stiffness : callable, optional
-        ``EI(s)`` relative to the reference ``EI``.
+    mode, radius, mu, length, rtol, stiffness
+        As for :func:`reference_state`.
     xatol : float, optional
         Absolute tolerance on ``xi`` for the bounded maximisation, ``L``.
 
@@ -1477,83 +1300,40 @@ def reference_fold(
         ``detachment="pull-off"`` (``fold_control is None``) if ``lambda`` is still
         increasing when ``s_c`` reaches ``L_w``.
     """
-    mode, radius, mu, length = _check_mode_args(mode, radius, mu, length, stiffness)
-    rtol = _check_rtol(rtol)
-    xatol = _positive("xatol", xatol)
-    nan = float("nan")
-    xm = _XiMarch(mode, radius, mu, length, stiffness, rtol)
+    st = _mode_setup(mode, radius, mu, length, stiffness, rtol)
+    xatol = check_positive("xatol", xatol)
+    xm = _XiMarch(st, mode)
     status, s0 = xm.begin()
-    if s0 is None or status == "failure":
-        return FoldResult(
-            False,
-            "could not start the branch from first contact",
-            "failure",
-            False,
-            nan,
-            nan,
-            None,
-            None,
-            s0,
-        )
+    if s0 is None:
+        return _no_fold("could not start the branch from first contact", None)
     if status == "fold":
-        return FoldResult(
-            False,
-            f"branch folds below control 0.05 (near {s0.control:.6g}); not resolved",
-            "failure",
-            False,
-            nan,
-            nan,
-            None,
-            None,
-            s0,
+        return _no_fold(
+            f"branch folds below control {_XI_START} (near {s0.control:.6g}); not resolved", s0
         )
     if status == "pull-off":
         po = xm.pulloff
-        return FoldResult(
-            po.success,
-            f"pull-off before control 0.05; {po.message}",
-            "pull-off",
-            False,
-            po.control,
-            length,
-            None,
-            None,
-            po,
-        )
+        return _pulloff_fold(f"pull-off before control {_XI_START}; {po.message}", po)
     mstat = xm.march(stop_after_max=True)
     if mstat == "pull-off":
         po = xm.pulloff
-        return FoldResult(
-            po.success,
+        return _pulloff_fold(
             f"pull-off: control still increasing when s_c reaches "
-            f"L_w = {length:.6g}, at control {po.control:.14g}; {po.message}",
-            "pull-off",
-            False,
-            po.control,
-            length,
-            None,
-            None,
+            f"L_w = {st.length:.6g}, at control {po.control:.14g}; {po.message}",
             po,
         )
     pts = xm.points
     lams = np.array([p[1].control for p in pts])
     i = int(np.argmax(lams))
     if mstat == "failure" or i == 0 or i == len(pts) - 1:
-        s_last = pts[-1][1]
-        return FoldResult(
-            False,
+        last = pts[-1][1]
+        return _no_fold(
             f"branch lost at xi = {pts[-1][0]:.6g} (s_c = "
-            f"{s_last.contact_arc_length:.6g}) before a maximum of the control "
+            f"{last.contact_arc_length:.6g}) before a maximum of the control "
             "was bracketed",
-            "failure",
-            False,
-            s_last.control,
-            s_last.contact_arc_length,
-            None,
-            None,
-            s_last,
+            last,
+            last.control,
+            last.contact_arc_length,
         )
-    lo, hi = pts[i - 1][0], pts[i + 1][0]
     cache: dict[float, ReferenceState] = {}
 
     def neg_lambda(xi: float) -> float:
@@ -1565,7 +1345,10 @@ def reference_fold(
         return -s.control
 
     opt = minimize_scalar(
-        neg_lambda, bounds=(lo, hi), method="bounded", options={"xatol": xatol, "maxiter": 200}
+        neg_lambda,
+        bounds=(pts[i - 1][0], pts[i + 1][0]),
+        method="bounded",
+        options={"xatol": xatol, "maxiter": 200},
     )
     xi_f = float(opt.x)
     s_f = cache[xi_f] if xi_f in cache else xm.solve(xi_f)
@@ -1573,11 +1356,11 @@ def reference_fold(
         s_f.residual <= _SUCCESS_RESIDUAL
         and opt.success
         and s_f.normal_force >= -1e-12
-        and s_f.contact_arc_length <= length
+        and s_f.contact_arc_length <= st.length
     )
     sc_f = s_f.contact_arc_length
     msg = (
-        f"slip-off: fold at xi = {xi_f:.10g}, s_c = {sc_f:.10g} < L_w = {length:.6g}, "
+        f"slip-off: fold at xi = {xi_f:.10g}, s_c = {sc_f:.10g} < L_w = {st.length:.6g}, "
         f"control {s_f.control:.14g}; minimize_scalar: {opt.message}; "
         f"state: {s_f.message}"
     )
@@ -1605,18 +1388,8 @@ def reference_pulloff(
 
     Parameters
     ----------
-    mode : {"translation", "rotation"}
-        Driving mode.
-    radius : float
-        Disk radius ``m = R / L >= 0``.
-    mu : float
-        Friction coefficient ``>= 0``.
-    length : float
-        Whisker length ``L_w / L >= 1``.
-    rtol : float, optional
-        DOP853 relative tolerance.
-    stiffness : callable, optional
-        ``EI(s)`` relative to the reference ``EI``.
+    mode, radius, mu, length, rtol, stiffness
+        As for :func:`reference_state`.
 
     Returns
     -------
@@ -1624,20 +1397,18 @@ def reference_pulloff(
         Its ``control`` is the pull-off control (``L`` or rad); ``contact_arc_length`` is
         ``L_w``. ``success`` is False if the branch could not be followed to ``s_c = L_w``.
     """
-    mode, radius, mu, length = _check_mode_args(mode, radius, mu, length, stiffness)
-    rtol = _check_rtol(rtol)
-    xm = _XiMarch(mode, radius, mu, length, stiffness, rtol)
+    st = _mode_setup(mode, radius, mu, length, stiffness, rtol)
+    xm = _XiMarch(st, mode)
     status, s0 = xm.begin()
-    if s0 is None or status == "failure":
+    if s0 is None:
         return replace(
-            _trivial_state(mode, radius, mu, length),
+            _trivial_state(st, mode),
             success=False,
             message="could not start the branch from first contact",
         )
     if status == "pull-off":
         return xm.pulloff
-    mstat = xm.march(stop_after_max=False)
-    if mstat == "pull-off":
+    if xm.march(stop_after_max=False) == "pull-off":
         po = xm.pulloff
         if xm.passed_max:
             po = replace(
@@ -1655,7 +1426,7 @@ def reference_pulloff(
         success=False,
         message=(
             f"branch lost at xi = {last.slip_coordinate:.6g} (s_c = "
-            f"{last.contact_arc_length:.6g}) before s_c reached L_w = {length:.6g}"
+            f"{last.contact_arc_length:.6g}) before s_c reached L_w = {st.length:.6g}"
             + (
                 " (past a slip-off fold, on the unstable part of the branch, where xi "
                 "itself can turn back)"
@@ -1686,20 +1457,10 @@ def reference_work(
 
     Parameters
     ----------
-    mode : {"translation", "rotation"}
-        Driving mode.
-    radius : float
-        Disk radius ``m = R / L >= 0``.
-    mu : float
-        Friction coefficient ``>= 0``.
-    length : float
-        Whisker length ``L_w / L >= 1``.
+    mode, radius, mu, length, rtol, stiffness
+        As for :func:`reference_state`.
     control : float
         Final control ``>= 0`` (``L`` or rad); must be reached before detachment.
-    rtol : float, optional
-        DOP853 relative tolerance.
-    stiffness : callable, optional
-        ``EI(s)`` relative to the reference ``EI``.
     epsabs, epsrel : float, optional
         Quadrature tolerances (``EI / L`` and relative).
 
@@ -1709,58 +1470,38 @@ def reference_work(
         ``work``, ``strain_energy`` at ``control`` and ``dissipation = W - U`` (all
         ``EI / L``). With ``mu = 0`` the contact is conservative and ``W = U``.
     """
-    mode, radius, mu, length = _check_mode_args(mode, radius, mu, length, stiffness)
-    lam = _nonneg("control", control)
-    rtol = _check_rtol(rtol)
+    st = _mode_setup(mode, radius, mu, length, stiffness, rtol)
+    lam = check_nonnegative("control", control)
     if lam == 0.0:
-        s0 = _trivial_state(mode, radius, mu, length)
-        return WorkResult(True, "zero control", 0.0, 0.0, 0.0, 0.0, s0, 0)
+        return WorkResult(True, "zero control", 0.0, 0.0, 0.0, 0.0, _trivial_state(st, mode), 0)
     grid = np.linspace(0.0, lam, 9)
     branch = reference_branch(mode, radius, mu, length, grid, rtol=rtol, stiffness=stiffness)
     if len(branch) < len(grid) or not all(s.success for s in branch):
-        last = branch[-1] if len(branch) else _trivial_state(mode, radius, mu, length)
-        return WorkResult(
-            False,
-            f"branch does not reach control {lam:.12g}: {branch.message}",
-            float("nan"),
-            float("nan"),
-            float("nan"),
-            float("nan"),
-            last,
-            0,
-        )
-    st = _mode_setup(radius, mu, length, stiffness, rtol)
+        last = branch[-1] if len(branch) else _trivial_state(st, mode)
+        nan = math.nan
+        msg = f"branch does not reach control {lam:.12g}: {branch.message}"
+        return WorkResult(False, msg, nan, nan, nan, nan, last, 0)
     known_l = [float(s.control) for s in branch]
     known_z = [np.array(s.unknowns) for s in branch]
     failures: list[float] = []
-    neval = [0]
+    neval = 0
 
     def integrand(x: float) -> float:
-        neval[0] += 1
+        nonlocal neval
+        neval += 1
         if x <= 0.0:
             return 0.0
-        j = int(np.clip(np.searchsorted(known_l, x), 1, len(known_l) - 1))
-        l1, l2 = known_l[j - 1], known_l[j]
-        g = known_z[j - 1] + (known_z[j] - known_z[j - 1]) * ((x - l1) / (l2 - l1))
-        s = _solve_tangent(st, _pose(mode, x), g, control=x, mode=mode)
+        g = _interpolate(known_l, known_z, x)
+        s = _solve(st, _pose(mode, x), g, control=x, mode=mode)
         if s.residual > _SUCCESS_RESIDUAL:
             failures.append(x)
         return -s.Fy if mode == "translation" else -s.M
 
     w, err = quad(integrand, 0.0, lam, epsabs=epsabs, epsrel=epsrel, limit=200)
-    final = branch[-1]
+    w, err, u = float(w), float(err), branch[-1].strain_energy
     ok = not failures and err <= max(epsabs, epsrel * abs(w)) * 10
     msg = "converged" if ok else f"quad error {err:.3e}; {len(failures)} integrand solves failed"
-    return WorkResult(
-        ok,
-        msg,
-        float(w),
-        float(err),
-        final.strain_energy,
-        float(w) - final.strain_energy,
-        final,
-        neval[0],
-    )
+    return WorkResult(ok, msg, w, err, u, w - u, branch[-1], neval)
 
 
 def reference_tip_state(
@@ -1776,64 +1517,39 @@ def reference_tip_state(
 ) -> ReferenceState:
     """Tip-contact slide state (after pull-off: the tip rests on the disk) at a control.
 
+    The slide law uses ``mu_eff = +mu``.
+
     Parameters
     ----------
-    mode : {"translation", "rotation"}
-        Driving mode.
-    radius : float
-        Disk radius ``m = R / L >= 0``.
-    mu : float
-        Friction coefficient ``>= 0`` (``mu_eff = +mu``).
-    length : float
-        Whisker length ``L_w / L >= 1``.
+    mode, radius, mu, length, rtol, stiffness
+        As for :func:`reference_state`.
     control : float
         Control (``L`` or rad), normally beyond the pull-off control.
     guess : ReferenceState or sequence of 4 float, optional
         Warm start ``(m0, Fx, Fy, alpha)``; a tangent state is converted using its
         ``contact_angle``. Default: the pull-off state, then continuation in the control.
-    rtol : float, optional
-        DOP853 relative tolerance.
-    stiffness : callable, optional
-        ``EI(s)`` relative to the reference ``EI``.
 
     Returns
     -------
     ReferenceState
         With ``contact="tip"``; ``contact_angle`` is the disk tangent angle ``alpha``.
     """
-    mode, radius, mu, length = _check_mode_args(mode, radius, mu, length, stiffness)
-    lam = _finite("control", control)
-    rtol = _check_rtol(rtol)
-    st = _mode_setup(radius, mu, length, stiffness, rtol)
+    st = _mode_setup(mode, radius, mu, length, stiffness, rtol, contact="tip")
+    lam = check_finite("control", control)
     if guess is not None:
-        if isinstance(guess, ReferenceState):
-            g = np.array([guess.M, guess.Fx, guess.Fy, guess.contact_angle])
-        else:
-            g = _guess_vector(guess)
-        return _solve_tip(st, _pose(mode, lam), g, control=lam, mode=mode)
+        return _solve(st, _pose(mode, lam), _guess_vector(guess, "tip"), control=lam, mode=mode)
     po = reference_pulloff(mode, radius, mu, length, rtol=rtol, stiffness=stiffness)
-    lam0 = float(po.control)
+    cur = float(po.control)
     z = np.array([po.M, po.Fx, po.Fy, po.contact_angle])
-    hist = [(lam0, z)]
-    cur = lam0
+    hist = [(cur, z)]
+    s = _at_control(st, mode, z, cur, po.residual, po.message, po.nfev)
     h = 0.02
-    s = _finish(
-        st,
-        _pose(mode, lam0),
-        z,
-        po.residual,
-        po.message,
-        po.nfev,
-        contact="tip",
-        control=lam0,
-        mode=mode,
-    )
-    direction = 1.0 if lam >= lam0 else -1.0
+    direction = 1.0 if lam >= cur else -1.0
     while direction * (lam - cur) > 0:
         step = min(h, abs(lam - cur))
         nxt = lam if step >= abs(lam - cur) else cur + direction * step
         pred = _extrapolate(hist, nxt)
-        new = _solve_tip(st, _pose(mode, nxt), pred, control=nxt, mode=mode, fallback=False)
+        new = _solve(st, _pose(mode, nxt), pred, control=nxt, mode=mode, fallback=False)
         if new.residual <= _SUCCESS_RESIDUAL and abs(new.contact_angle - s.contact_angle) < 0.3:
             hist = [hist[-1], (nxt, np.array(new.unknowns))]
             s, cur = new, nxt
@@ -1845,9 +1561,9 @@ def reference_tip_state(
                     s,
                     success=False,
                     message=(
-                        f"no tip-contact state continuous from pull-off (control {lam0:.12g}) "
-                        f"beyond control {cur:.12g}: the tip-contact branch folds there "
-                        f"(detachment); last solve: {new.message}"
+                        f"no tip-contact state continuous from pull-off (control "
+                        f"{po.control:.12g}) beyond control {cur:.12g}: the tip-contact branch "
+                        f"folds there (detachment); last solve: {new.message}"
                     ),
                 )
     return s
@@ -1858,7 +1574,7 @@ def cantilever_tip_load(alpha: float, *, rtol: float = DEFAULT_RTOL) -> tuple[fl
 
     A uniform cantilever of length 1 clamped at the origin along ``+x`` carries the dead
     load ``(0, alpha)`` at its tip, ``alpha = P L**2 / EI``. Solved with the same shooting
-    integrator (unknown base moment only, ``m(1) = 0``).
+    integrator (unknown base moment only, ``m(1) = 0``), loading in steps of at most 0.5.
 
     Parameters
     ----------
@@ -1874,26 +1590,23 @@ def cantilever_tip_load(alpha: float, *, rtol: float = DEFAULT_RTOL) -> tuple[fl
 
     Raises
     ------
-    ReferenceInputError
+    TactileInputError
         If ``alpha`` is negative or not finite.
     """
-    a = _nonneg("alpha", alpha)
+    a = check_nonnegative("alpha", alpha)
     rtol = _check_rtol(rtol)
     if a == 0.0:
         return (0.0, 1.0, 0.0)
     base = (0.0, 0.0, 0.0)
     n = max(1, int(math.ceil(a / 0.5)))
-    m0 = 0.0
-    end = None
+    m0 = a / n  # first guess; then the previous load step's base moment
     for k in range(1, n + 1):
         ak = a * k / n
 
         def fun(z, ak=ak):
-            e = _integrate(_rhs_uniform, base, z[0], 0.0, ak, 1.0, rtol)
+            e = _integrate(_rhs_uniform, base, z[0], 0.0, ak, 1.0, rtol)[:, -1]
             return np.array([e[3] if np.isfinite(e[3]) else _BAD_RESIDUAL])
 
-        guess = m0 if k > 1 else ak
-        z, _, _, _ = _root(fun, np.array([guess]))
-        m0 = float(z[0])
-    end = _integrate(_rhs_uniform, base, m0, 0.0, a, 1.0, rtol)
+        m0 = float(_root(fun, np.array([m0]))[0][0])
+    end = _integrate(_rhs_uniform, base, m0, 0.0, a, 1.0, rtol)[:, -1]
     return (math.degrees(float(end[2])), float(end[0]), float(end[1]))

@@ -12,9 +12,9 @@ import math
 import numpy as np
 import pytest
 
+from tactile.errors import TactileInputError
 from tactile.mechanics import reference as ref
 from tactile.mechanics.reference import (
-    ReferenceInputError,
     cantilever_tip_load,
     integrate_whisker,
     reference_branch,
@@ -179,31 +179,27 @@ def test_mirror_symmetry_of_the_disk_side():
     assert mirrored.contact_arc_length == pytest.approx(s.contact_arc_length, abs=1e-10)
 
 
+@pytest.mark.parametrize(
+    ("mode", "detachment", "control_range"),
+    [("rotation", "slip-off", (1.5, 2.6)), ("translation", "pull-off", (2.0, 3.5))],
+)
 @pytest.mark.parametrize("radius", [0.1, 0.5])
 @pytest.mark.parametrize("mu", [0.0, 0.2])
-def test_rotation_slips_off_before_the_tip(radius, mu):
-    f = reference_fold("rotation", radius, mu, 3.0)
+def test_rotation_slips_off_and_translation_pulls_off(mode, detachment, control_range, radius, mu):
+    f = reference_fold(mode, radius, mu, 3.0)
     assert f.success, f.message
-    assert f.detachment == "slip-off" and f.folds
-    assert f.fold_control == f.control
-    assert 1.0 < f.contact_arc_length < 3.0
-    assert 1.5 < f.control < 2.6
+    assert f.detachment == detachment
+    assert control_range[0] < f.control < control_range[1]
     s = f.state
     assert s.residual < 1e-10 and s.normal_force > 0
     assert s.M == pytest.approx(s.moment_arm_check, abs=1e-10)
-
-
-@pytest.mark.parametrize("radius", [0.1, 0.5])
-@pytest.mark.parametrize("mu", [0.0, 0.2])
-def test_translation_pulls_off(radius, mu):
-    f = reference_fold("translation", radius, mu, 3.0)
-    assert f.success, f.message
-    assert f.detachment == "pull-off" and not f.folds
-    assert f.fold_control is None
-    assert f.contact_arc_length == 3.0
-    assert f.state.contact_arc_length == 3.0
-    assert f.state.residual < 1e-10
-    assert 2.0 < f.control < 3.5
+    if f.folds:  # slip-off: a limit point before the tip
+        assert f.fold_control == f.control
+        assert 1.0 < f.contact_arc_length < 3.0
+    else:  # pull-off: the contact reaches the tip
+        assert f.fold_control is None
+        assert f.contact_arc_length == 3.0
+        assert s.contact_arc_length == 3.0
 
 
 def test_fold_is_where_the_control_march_stalls():
@@ -273,7 +269,7 @@ def test_non_convergence_is_reported_not_raised():
     ],
 )
 def test_invalid_input_raises_value_error_naming_the_argument(call, name, value):
-    with pytest.raises(ReferenceInputError) as info:
+    with pytest.raises(TactileInputError) as info:
         call()
     assert isinstance(info.value, ValueError)
     assert name in str(info.value) and value in str(info.value)
