@@ -17,6 +17,7 @@ from tactile.mechanics.drive import Rotation, Translation
 from tactile.mechanics.elastica import segment
 from tactile.mechanics.quasistatic import ContactProblem, sweep
 from tactile.mechanics.reference import reference_fold, reference_pulloff, reference_state
+from tests.oracles.golden import BISSHOPP_DRUCKER
 
 DRIVES = {"translation": Translation, "rotation": Rotation}
 
@@ -122,17 +123,6 @@ def test_translation_pulloff_location_matches_reference(m, mu):
         f"pull-off control: fast {res.detachment.control!r}, reference {ref.control!r}, "
         f"error {err:.3e}"
     )
-
-
-# Bisshopp & Drucker (1945), cantilever with a dead tip load perpendicular to its axis:
-# alpha = P L^2 / EI -> (tip slope in degrees, x_tip / L, y_tip / L)
-BISSHOPP_DRUCKER = [
-    (0.5, 14.0107, 0.98408, 0.16214),
-    (1.0, 26.4335, 0.94357, 0.30172),
-    (2.0, 44.7910, 0.83936, 0.49346),
-    (5.0, 69.6355, 0.61237, 0.71379),
-    (10.0, 81.9493, 0.44500, 0.81061),
-]
 
 
 def _perpendicular_tip_load(P: float) -> tuple[float, float, float, float]:
