@@ -20,7 +20,7 @@ from tactile.errors import TactileInputError
 from tactile.mechanics.contact import tangent_terms
 from tactile.mechanics.drive import OFFSETS
 
-__all__ = ["BatchResult", "solve_batch", "BATCH_STATUS"]
+__all__ = ["BatchResult", "solve_batch", "BATCH_STATUS", "FIELDS"]
 
 #: Per-state status codes of :class:`BatchResult`.
 BATCH_STATUS = {
@@ -120,7 +120,7 @@ def solve_batch(
     _check(r, mu_a, lw, c)
     chi = -(0.5 * np.pi + np.arctan(mu_a))
     k = c.shape[1]
-    out = {name: np.full((n, k), np.nan) for name in _FIELDS}
+    out = {name: np.full((n, k), np.nan) for name in FIELDS}
     residual = np.full((n, k), np.nan)
     status = np.zeros((n, k), dtype=np.int64)
 
@@ -154,7 +154,8 @@ def solve_batch(
     return BatchResult(c.copy(), **out, residual=residual, status=status)
 
 
-_FIELDS = (
+#: The per-state load fields of :class:`BatchResult`.
+FIELDS = (
     "Fx", "Fy", "M", "normal_force", "friction_force",
     "contact_arc_length", "contact_angle", "strain_energy",
 )  # fmt: skip

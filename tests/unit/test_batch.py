@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from tactile.errors import TactileInputError
-from tactile.mechanics.batch import solve_batch
+from tactile.mechanics.batch import FIELDS, solve_batch
 from tactile.mechanics.drive import MODES
 from tactile.mechanics.quasistatic import ContactProblem, sweep
 
@@ -23,16 +23,7 @@ def test_batch_matches_sequential_sweep(mode):
         for j, ld in enumerate(got, start=1):
             if b.status[i, j] != 0:
                 continue
-            for name in (
-                "Fx",
-                "Fy",
-                "M",
-                "normal_force",
-                "friction_force",
-                "contact_arc_length",
-                "contact_angle",
-                "strain_energy",
-            ):
+            for name in FIELDS:
                 assert getattr(b, name)[i, j] == pytest.approx(getattr(ld, name), abs=1e-9)
     assert b.success[:, :4].all()  # early controls are always reachable here
 
