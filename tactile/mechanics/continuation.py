@@ -253,8 +253,11 @@ def trace(
     x, t = points[0].x, t0
     e_tau = np.zeros(len(x0))
     e_tau[-1] = 1.0
+    bend = np.zeros(len(x0))  # d t / d s from the last step: the predictor's curvature term
     for _ in range(options.max_steps):
-        x_pred = x + h * t
+        # Second-order predictor: x + h t + h^2/2 dt/ds, so that one Newton step usually
+        # reaches the tolerance.
+        x_pred = x + h * t + (0.5 * h * h) * bend
         landing = stop is not None and x_pred[-1] >= stop[1] and t[-1] > 0
         if landing:
             # Land exactly on the stop: Newton at fixed tau from the predictor.
@@ -290,6 +293,7 @@ def trace(
         points.append(Point(x_new, t_new, None))
         # Steer the step by the turn of the tangent (curvature) and by Newton's effort.
         turn = math.acos(min(1.0, float(t_new @ t)))
+        bend = (t_new - t) / float(np.linalg.norm(x_new - x))
         x, t, g_prev = x_new, t_new, g_new
         factor = 1.5 if turn < 1e-12 else min(1.5, max(0.5, options.turn / turn))
         if k >= 6:
