@@ -136,6 +136,12 @@ def solve_batch(
             z0, s0 = _predict(hist, lam_new, r, chi, offset)
             z1, s1, res, ok = _newton(z0, s0, lam_new, r, chi, offset, tol, max_newton)
             ok |= lam_new <= 0  # still at onset: nothing to solve
+            retry = alive & ~ok & (hist != [])
+            if np.any(retry):
+                lam_old = lam + gap * ((i - 1) / nsub)
+                fixed = _refine(retry, lam_old, lam_new, z, s, r, chi, offset, tol, max_newton)
+                for arr, val in ((z1, fixed[0]), (s1, fixed[1]), (res, fixed[2]), (ok, fixed[3])):
+                    arr[retry] = val
             failed = alive & ~ok
             status[failed, j:] = np.where(s1[failed, None] > lw[failed, None], 2, 1)
             alive &= ok
@@ -190,6 +196,36 @@ def _predict(hist, lam, r, chi, offset):  # type: ignore[no-untyped-def]
     (dx, dy), _ = offset(lam, r)
     depth = np.maximum(-dy, 1e-300)
     return np.arcsinh(3.0 * depth / np.abs(np.sin(chi))), 1.0 + dx
+
+
+def _refine(rows, lam_a, lam_b, z, s, r, chi, offset, tol, max_newton):  # type: ignore[no-untyped-def]
+    """Retry failed rows from their last good state with 2, 4, ... 16 finer substeps.
+
+    A steep stretch of the branch (e.g. a large obstacle pinching the whisker near its
+    base) defeats one Newton step without being a fold; only what still fails after
+    refinement is flagged.
+    """
+    za, sa, ra, ca = z[rows], s[rows], r[rows], chi[rows]
+    la, lb = lam_a[rows], lam_b[rows]
+    best = (za, sa, np.full(za.shape, np.inf), np.zeros(za.shape, dtype=bool))
+    for depth in range(1, 5):
+        m = 2**depth
+        zc, sc, good = za.copy(), sa.copy(), np.ones(za.shape, dtype=bool)
+        zp, sp = za.copy(), sa.copy()
+        for i in range(1, m + 1):
+            lam = la + (lb - la) * (i / m)
+            guess_z, guess_s = (zc, sc) if i == 1 else (2 * zc - zp, 2 * sc - sp)
+            zn, sn, res, ok = _newton(guess_z, guess_s, lam, ra, ca, offset, tol, max_newton)
+            good &= ok
+            zp, sp = zc, sc
+            zc, sc = np.where(ok, zn, zc), np.where(ok, sn, sc)
+        take = good & ~best[3]
+        best = tuple(
+            np.where(take, new, old) for new, old in zip((zc, sc, res, good), best, strict=True)
+        )
+        if np.all(best[3]):
+            break
+    return best
 
 
 def _newton(z, s, lam, r, chi, offset, tol, max_newton):  # type: ignore[no-untyped-def]

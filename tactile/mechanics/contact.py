@@ -34,7 +34,16 @@ from numpy.typing import NDArray
 from tactile.mechanics.drive import Drive
 from tactile.mechanics.elastica import segment
 
-__all__ = ["Loads", "Slide", "Stick", "Tip", "friction_chi", "tangent_terms", "whisker_shape"]
+__all__ = [
+    "Loads",
+    "Slide",
+    "Stick",
+    "Tip",
+    "clear_cache",
+    "friction_chi",
+    "tangent_terms",
+    "whisker_shape",
+]
 
 _FD_STEP = 1e-7
 
@@ -108,6 +117,11 @@ def _tangent_terms(P: float, s_c: float, chi_c: float, radius: float, delta) -> 
         t = _tangent_terms(-P, s_c, _wrap(chi_c + math.pi), radius, delta)
         return t._replace(d_dP=(-t.d_dP[0], -t.d_dP[1]), dtheta_dP=-t.dtheta_dP)
     return tangent_terms(P, s_c, chi_c, radius, delta)
+
+
+def clear_cache() -> None:
+    """Forget memoised residual evaluations (for timing runs that must not reuse them)."""
+    _tangent_terms.cache_clear()
 
 
 def tangent_terms(P, s_c, chi_c, radius, delta) -> _Tangent:  # type: ignore[no-untyped-def]

@@ -64,3 +64,14 @@ def test_bad_input_names_the_field(kwargs, field):
     args.update(kwargs)
     with pytest.raises(TactileInputError, match=field):
         solve_batch(**args)
+
+
+def test_steep_branch_is_refined_not_flagged():
+    """A large obstacle pinches the whisker near its base: steep, but no fold."""
+    controls = np.linspace(0.02, 1.0, 50)
+    b = solve_batch("translation", 0.995, 0.3, 3.5, controls)
+    res = sweep(ContactProblem(MODES["translation"](0.995), 3.5, 0.3), at=controls)
+    assert res.detachment.control is None or res.detachment.control > 1.0
+    assert b.success.all()
+    got = np.array([p.loads.M for p in res.points])
+    assert np.allclose(b.M[0], got, rtol=0, atol=1e-9 * np.max(np.abs(got)))

@@ -1,0 +1,105 @@
+"""Smoke test of ``tactile bench contact --quick --json``: exit status and document shape.
+
+Timings are never asserted (the machine is shared and noisy); only the structure of the
+JSON document, whose keys are documented in :mod:`tactile.bench`.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import json
+
+import pytest
+
+from tactile.bench import GOALS, QUICK
+from tactile.cli import main
+
+ROW_KEYS = {
+    "fast_steps": {
+        "case", "mode", "radius", "mu", "length", "states", "sweep_ms", "us_per_state",
+        "pc_steps", "pc_us", "pc_newton",
+    },
+    "pareto": {
+        "method", "knob", "label", "us_per_state", "us_per_control", "x_fast", "x_reference",
+        "max_error", "failures", "states",
+    },
+    "batch": {
+        "mode", "n", "k", "seconds", "solves_per_s", "converged_fraction", "flagged_configs",
+        "sample", "compared", "max_error", "missed", "extra",
+    },
+    "fold": {
+        "case", "mode", "radius", "mu", "length", "fast_kind", "fast_control", "fast_ms",
+        "reference_kind", "reference_control", "reference_ms", "difference",
+    },
+}  # fmt: skip
+
+
+@pytest.fixture(scope="module")
+def doc() -> dict:  # type: ignore[type-arg]
+    """The quick benchmark's JSON document, via the CLI (run once for the module)."""
+    out = io.StringIO()
+    with contextlib.redirect_stdout(out):
+        status = main(["bench", "contact", "--quick", "--json"])
+    assert status == 0
+    text = out.getvalue()
+    assert text.count("\n") == 1, "--json prints exactly one JSON document"
+    return json.loads(text)
+
+
+def test_top_level_keys(doc: dict) -> None:  # type: ignore[type-arg]
+    assert set(doc) == {
+        "benchmark", "version", "quick", "date", "machine", "config",
+        "fast_steps", "pareto", "batch", "fold", "goals",
+    }  # fmt: skip
+    assert doc["benchmark"] == "contact"
+    assert doc["quick"] is True
+    assert doc["config"]["controls"] == QUICK.controls
+
+
+def test_sections_have_documented_rows(doc: dict) -> None:  # type: ignore[type-arg]
+    assert set(doc["fast_steps"]) == {"cases", "us_per_state", "pc_us"}
+    assert set(doc["pareto"]) == {"truth", "rows"}
+    rows = {
+        "fast_steps": doc["fast_steps"]["cases"],
+        "pareto": doc["pareto"]["rows"],
+        "batch": doc["batch"]["rows"],
+        "fold": doc["fold"]["rows"],
+    }
+    for section, keys in ROW_KEYS.items():
+        assert rows[section], section
+        for row in rows[section]:
+            assert set(row) == keys, section
+    assert len(rows["fast_steps"]) == len(QUICK.cases)
+    assert {r["mode"] for r in rows["batch"]} == {"rotation", "translation"}
+
+
+def test_pareto_has_every_method_and_knob(doc: dict) -> None:  # type: ignore[type-arg]
+    rows = doc["pareto"]["rows"]
+    knobs = {(r["method"], tuple(sorted(r["knob"].items()))) for r in rows}
+    expected = (
+        {("fast", (("step_max", v),)) for v in QUICK.step_max}
+        | {("reference", (("rtol", v),)) for v in QUICK.rtol}
+        | {("solve_bvp", (("nodes", n), ("tol", t))) for t, n in QUICK.bvp}
+        | {("fsolve+quad", (("tol", v),)) for v in QUICK.shooting}
+    )
+    assert knobs == expected
+    for r in rows:
+        assert r["states"] == len(QUICK.cases) * QUICK.controls
+        assert 0 <= r["failures"] <= r["states"]
+    truth = next(r for r in rows if r["method"] == "reference" and r["knob"]["rtol"] == 1e-12)
+    assert truth["max_error"] == 0.0 and truth["x_reference"] == 1.0
+
+
+def test_goals_are_listed_with_verdicts(doc: dict) -> None:  # type: ignore[type-arg]
+    goals = doc["goals"]
+    assert [g["key"] for g in goals] == [g[0] for g in GOALS]
+    for g in goals:
+        assert set(g) == {"key", "goal", "target", "measured", "met"}
+        assert isinstance(g["met"], bool)
+
+
+def test_unknown_target_is_an_error() -> None:
+    from tactile.bench import run_bench
+
+    assert run_bench("nothing") == 2
