@@ -24,7 +24,7 @@ Phases
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import lru_cache
 from typing import NamedTuple
 
@@ -226,13 +226,13 @@ class Slide:
     """
 
     mu_eff: float
+    #: Fixed ``chi_c`` of the phase (radians), from :func:`friction_chi`.
+    chi: float = field(init=False)
     name = "slide"
     n = 2
 
-    @property
-    def chi(self) -> float:
-        """Fixed ``chi_c`` of the phase (radians)."""
-        return friction_chi(self.mu_eff)
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "chi", friction_chi(self.mu_eff))
 
     def residual(
         self, x: NDArray[np.float64], drive: Drive

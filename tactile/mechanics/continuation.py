@@ -189,10 +189,9 @@ def correct(
         except (ValueError, ZeroDivisionError, FloatingPointError, OverflowError):
             return np.array(x), jac, t, False, k
         rows = [*jac, tl]  # type: ignore[misc]
-        if not all(math.isfinite(v) for row in rows for v in row):
-            return np.array(x), jac, t, False, k
-        res = max(abs(v) for v in r)
-        if not math.isfinite(res):
+        res = max(map(abs, r))
+        # One sum carries any NaN or infinity of the Jacobian (inf - inf is NaN too).
+        if not (math.isfinite(res) and math.isfinite(sum(map(sum, jac)))):  # type: ignore[arg-type]
             return np.array(x), jac, t, False, k
         try:
             if k > 1 and res <= tol:

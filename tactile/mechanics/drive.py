@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from functools import lru_cache
 
 import numpy as np
 
@@ -101,10 +102,11 @@ class Drive:
         return pose, (dpose[0] * rate, dpose[1] * rate, dpose[2] * rate)
 
     def offset(self, tau: float) -> tuple[Vec, Vec]:
-        """Centre deviation ``delta = c_base - (1, R)`` and ``d delta / d tau`` (2-tuples)."""
-        lam, rate = self.control(tau)
-        d, dd = self._offset(lam)
-        return d, (dd[0] * rate, dd[1] * rate)
+        """Centre deviation ``delta = c_base - (1, R)`` and ``d delta / d tau`` (2-tuples).
+
+        Memoised: the residual, the events and the loads at a point all ask for it.
+        """
+        return _offset(self, tau)
 
     def _pose(self, lam: float) -> tuple[Vec, Vec]:
         raise NotImplementedError
@@ -234,6 +236,13 @@ class PosePath(Drive):
         return (cbx - 1.0, cby - self.radius), (dcx, dcy)
 
 
+@lru_cache(maxsize=256)
+def _offset(drive: Drive, tau: float) -> tuple[Vec, Vec]:
+    lam, rate = drive.control(tau)
+    d, dd = drive._offset(lam)
+    return d, (dd[0] * rate, dd[1] * rate)
+
+
 def translation_offset(lam, radius):  # type: ignore[no-untyped-def]
     """Centre deviation and its rate for translation by ``lam`` (scalars or arrays)."""
     return (0.0 * lam, -lam), (0.0 * lam, -1.0 + 0.0 * lam)
@@ -244,8 +253,9 @@ def rotation_offset(lam, radius):  # type: ignore[no-untyped-def]
 
     Uses ``cos - 1 = -2 sin^2(lam/2)`` so tiny angles keep their relative accuracy.
     """
-    s, c = np.sin(lam), np.cos(lam)
-    c1 = -2.0 * np.sin(0.5 * lam) ** 2
+    trig = math if isinstance(lam, float) else np  # math is much faster on plain floats
+    s, c = trig.sin(lam), trig.cos(lam)
+    c1 = -2.0 * trig.sin(0.5 * lam) ** 2
     return (c1 + radius * s, -s + radius * c1), (-s + radius * c, -c - radius * s)
 
 
