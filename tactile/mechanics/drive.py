@@ -15,8 +15,8 @@ angles in radians. The obstacle lies on the whisker's left (``+y`` of the base f
 from __future__ import annotations
 
 import math
+from bisect import bisect_right
 from dataclasses import dataclass, field
-from functools import lru_cache
 
 import numpy as np
 
@@ -80,10 +80,14 @@ class Drive:
             return tau, 1.0
         return 2.0 * x - tau, -1.0
 
-    @property
-    def breakpoints(self) -> tuple[float, ...]:
-        """Path parameters at which the motion has a kink (the reversal)."""
-        return () if self.reverse_at is None else (self.reverse_at,)
+    def next_breakpoint(self, tau: float) -> float | None:
+        """The first kink of the motion after ``tau`` (the reversal), or ``None``."""
+        x = self.reverse_at
+        return x if x is not None and x > tau + 1e-9 else None
+
+    def is_breakpoint(self, tau: float) -> bool:
+        """Whether ``tau`` is a kink of the motion (to 1e-12)."""
+        return self.reverse_at is not None and abs(tau - self.reverse_at) < 1e-12
 
     def path_end(self, until: float | None) -> float:
         """Path parameter at which the program ends (``inf`` when it runs to detachment)."""
@@ -104,9 +108,19 @@ class Drive:
     def offset(self, tau: float) -> tuple[Vec, Vec]:
         """Centre deviation ``delta = c_base - (1, R)`` and ``d delta / d tau`` (2-tuples).
 
-        Memoised: the residual, the events and the loads at a point all ask for it.
+        Memoised per drive (the residual, the events and the loads at a point all ask for
+        it); the memo is keyed by ``tau`` only, never by the drive's fields, whose hash
+        would cost as much as a long pose path.
         """
-        return _offset(self, tau)
+        memo: dict[float, tuple[Vec, Vec]] = self.__dict__.setdefault("_memo", {})
+        hit = memo.get(tau)
+        if hit is None:
+            if len(memo) > 512:
+                memo.clear()
+            lam, rate = self.control(tau)
+            d, dd = self._offset(lam)
+            hit = memo[tau] = (d, (dd[0] * rate, dd[1] * rate))
+        return hit
 
     def _pose(self, lam: float) -> tuple[Vec, Vec]:
         raise NotImplementedError
@@ -152,8 +166,9 @@ class PosePath(Drive):
     radius : float
         Obstacle radius ``R`` (units of ``L``).
     poses : ndarray, shape (n, 3)
-        Base poses ``(x_b, y_b, theta_b)`` in the world frame (``L``, ``L``, rad); the path
-        parameter ``tau`` runs from 0 to ``n - 1`` through them.
+        Base poses ``(x_b, y_b, theta_b)`` in the world frame (``L``, ``L``, rad). The
+        control runs from 0 to ``n - 1`` through them (the pose index); ``until`` and
+        ``at`` of a sweep refer to it.
     center : ndarray, shape (2,)
         Obstacle centre in the world frame (units of ``L``).
 
@@ -172,6 +187,10 @@ class PosePath(Drive):
     poses: tuple[tuple[float, float, float], ...] = ()
     center: tuple[float, float] = (1.0, 0.0)
     mirrored: bool = field(default=False, init=False)
+    #: Path parameter at each pose: the cumulative motion ``sqrt(dx^2 + dy^2 + dtheta^2)``
+    #: (units of ``L`` and rad), so a continuation step is a step of physical motion
+    #: however finely the poses sample it. The control is the (fractional) pose index.
+    knots: tuple[float, ...] = field(default=(), init=False)
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -182,6 +201,8 @@ class PosePath(Drive):
             raise TactileInputError("poses: must be finite")
         object.__setattr__(self, "poses", tuple(tuple(float(v) for v in row) for row in p))
         object.__setattr__(self, "center", (float(self.center[0]), float(self.center[1])))
+        steps = np.maximum(np.linalg.norm(np.diff(p, axis=0), axis=1), 1e-12)
+        object.__setattr__(self, "knots", tuple(np.concatenate([[0.0], np.cumsum(steps)])))
         (_, dy), (_, rate) = self._offset(0.0)
         # The obstacle is on the right if its centre is (R > 0), or, for a point obstacle on
         # the whisker itself, if it approaches from the right (centre moving to +y).
@@ -196,25 +217,44 @@ class PosePath(Drive):
                 f"(centre at (1, R) in the base frame), off by {gap}"
             )
 
-    @property
-    def breakpoints(self) -> tuple[float, ...]:
-        """Every interior pose is a kink of the path."""
-        return tuple(float(i) for i in range(1, len(self.poses) - 1))
+    def _segment(self, tau: float, left: bool = False) -> int:
+        """Index of the pose segment holding ``tau`` (the one ending there if ``left``)."""
+        k = self.knots
+        i = min(max(bisect_right(k, tau) - 1, 0), len(k) - 2)
+        if left and i > 0 and tau == k[i]:
+            i -= 1
+        return i
+
+    def next_breakpoint(self, tau: float) -> float | None:
+        """The next interior pose after ``tau``: every one is a kink of the path."""
+        j = bisect_right(self.knots, tau + 1e-9)
+        return self.knots[j] if j < len(self.knots) - 1 else None
+
+    def is_breakpoint(self, tau: float) -> bool:
+        """Whether ``tau`` is an interior pose (to 1e-12)."""
+        j = bisect_right(self.knots, tau + 1e-12) - 1
+        return 0 < j < len(self.knots) - 1 and abs(tau - self.knots[j]) < 1e-12
 
     def path_end(self, until: float | None) -> float:
-        """The path ends at its last pose (or earlier at ``until``)."""
-        end = float(len(self.poses) - 1)
-        return end if until is None else min(end, until)
+        """The path ends at its last pose, or earlier where the pose index reaches ``until``."""
+        end = self.knots[-1]
+        if until is None or until >= len(self.poses) - 1:
+            return end
+        i = int(max(math.floor(until), 0))
+        return self.knots[i] + (until - i) * (self.knots[i + 1] - self.knots[i])
 
     def control(self, tau: float, left: bool = False) -> tuple[float, float]:
-        """The control of a pose path is its path parameter."""
-        return tau, 1.0
+        """The fractional pose index at ``tau`` and its rate ``d index / d tau``."""
+        i = self._segment(tau, left)
+        h = self.knots[i + 1] - self.knots[i]
+        return i + (tau - self.knots[i]) / h, 1.0 / h
 
     def base_pose(self, tau: float, left: bool = False) -> tuple[Vec, Vec]:
         """Interpolated pose; ``left=True`` uses the segment ending at an interior pose."""
-        if left and tau == math.floor(tau) and 0 < tau <= len(self.poses) - 1:
-            return self._pose(tau, int(tau) - 1)
-        return self._pose(tau)
+        i = self._segment(tau, left)
+        lam, rate = self.control(tau, left)
+        pose, slope = self._pose(lam, i)
+        return pose, (slope[0] * rate, slope[1] * rate, slope[2] * rate)
 
     def _pose(self, lam: float, segment: int | None = None) -> tuple[Vec, Vec]:
         p = self.poses
@@ -234,13 +274,6 @@ class PosePath(Drive):
         dcx = -(c * dpose[0] + s * dpose[1]) + dth * cby
         dcy = -(-s * dpose[0] + c * dpose[1]) - dth * cbx
         return (cbx - 1.0, cby - self.radius), (dcx, dcy)
-
-
-@lru_cache(maxsize=256)
-def _offset(drive: Drive, tau: float) -> tuple[Vec, Vec]:
-    lam, rate = drive.control(tau)
-    d, dd = drive._offset(lam)
-    return d, (dd[0] * rate, dd[1] * rate)
 
 
 def translation_offset(lam, radius):  # type: ignore[no-untyped-def]

@@ -354,9 +354,9 @@ def _onset_state(problem: ContactProblem, tau: float) -> NDArray[np.float64]:
 
 def _stop(drive: Drive, tau_end: float, tau0: float) -> tuple[str, float] | None:
     """Where the next trace must land: the next kink of the drive, or the program's end."""
-    nxt = [b for b in drive.breakpoints if b > tau0 + 1e-9]
-    if nxt:
-        return "breakpoint", min(nxt)
+    nxt = drive.next_breakpoint(tau0)
+    if nxt is not None:
+        return "breakpoint", nxt
     return ("end", tau_end) if math.isfinite(tau_end) else None
 
 
@@ -458,8 +458,9 @@ def _assemble(  # type: ignore[no-untyped-def]
 ) -> SweepResult:
     """Turn traced segments into the history, with energies and requested samples."""
     drive = problem.drive
-    rows: list[tuple[StatePoint, NDArray[np.float64]]] = [
-        (StatePoint(0.0, 0.0, "slide", _ZERO_LOADS, "onset"), np.zeros(3))
+    # Each row: (state, x in its phase's layout, phase).
+    rows: list[tuple[StatePoint, NDArray[np.float64], object]] = [
+        (StatePoint(0.0, 0.0, "slide", _ZERO_LOADS, "onset"), np.zeros(3), segments[0].phase)
     ]
     # A run is a list of (row index, x in the run's phase layout): the point shared by two
     # phases appears in both, each time in its own layout.
@@ -471,15 +472,15 @@ def _assemble(  # type: ignore[no-untyped-def]
             if k == 0 and n_seg > 0:
                 run.append((len(rows) - 1, x))
                 continue
-            rows.append((_row(seg.phase, x, drive, pt.event), x))
+            rows.append((_row(seg.phase, x, drive, pt.event), x, seg.phase))
             run.append((len(rows) - 1, x))
-        runs.extend(_split_run(run, rows, drive.breakpoints))
+        runs.extend(_split_run(run, rows, drive))
     if targets is not None:
-        rows, runs, keep = _insert_targets(problem, segments, rows, runs, targets)
+        rows, runs, keep = _insert_targets(problem, rows, runs, targets)
     else:
         keep = list(range(len(rows)))
-    taus = np.array([r.path for r, _ in rows])
-    power = np.array([_power(drive, r) for r, _ in rows])
+    taus = np.array([r[0].path for r in rows])
+    power = np.array([_power(drive, r[0]) for r in rows])
     ends = {run[-1][0] for run in runs[:-1]}  # a run's last point takes the left limit
     work = np.zeros(len(rows))
     for run in runs:
@@ -495,7 +496,7 @@ def _assemble(  # type: ignore[no-untyped-def]
     u = np.array([r.loads.strain_energy for r in out])
     macro = None
     if isinstance(drive, Translation) and drive.reverse_at is None and len(runs):
-        fx = np.array([abs(r.loads.Fx) for r, _ in rows])
+        fx = np.array([abs(r[0].loads.Fx) for r in rows])
         denom = float(np.trapezoid(fx, taus))
         macro = float(work[-1] / denom) if denom > 0 else None
     success = status in (0, 1)
@@ -552,12 +553,12 @@ def _onset_x(first: NDArray[np.float64]) -> NDArray[np.float64]:
     return np.array([0.0, 1.0, 0.0]) if len(first) == 3 else np.zeros(len(first))
 
 
-def _split_run(run, rows, breakpoints):  # type: ignore[no-untyped-def]
+def _split_run(run, rows, drive: Drive):  # type: ignore[no-untyped-def]
     """Split a run where the drive has a kink; the kink point belongs to both halves."""
     out, cur = [], [run[0]]
     for item in run[1:]:
         cur.append(item)
-        if any(abs(rows[item[0]][0].path - b) < 1e-12 for b in breakpoints):
+        if drive.is_breakpoint(rows[item[0]][0].path):
             out.append(cur)
             cur = [item]
     out.append(cur)
@@ -583,7 +584,8 @@ def _cumulative_work(
     ``tau`` near a fold (``dP/dtau`` blows up there). So both are interpolated by cubics
     in the chord-length parameter ``rho`` over four-point stencils and
     ``int power(rho) tau'(rho) drho`` is integrated exactly by 3-point Gauss-Legendre on
-    each interval: fourth-order accurate, folds included.
+    each interval: fourth-order accurate, folds included. A run of two points (one step
+    between two kinks of a finely sampled pose path) falls back to the trapezoid.
 
     Parameters
     ----------
@@ -598,6 +600,8 @@ def _cumulative_work(
         The integral from the first point to each point.
     """
     n = len(tau)
+    if n == 2:  # a single interval (one pose of a finely sampled path): trapezoid
+        return np.array([0.0, 0.5 * (power[0] + power[1]) * (tau[1] - tau[0])])
     rho = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(xs, axis=0), axis=1))])
     deg = min(3, n - 1)
     lo = np.clip(np.arange(n - 1) - 1, 0, n - 1 - deg)
@@ -617,13 +621,16 @@ def _cumulative_work(
     return np.concatenate([[0.0], np.cumsum(pieces)])
 
 
-def _insert_targets(problem, segments, rows, runs, targets):  # type: ignore[no-untyped-def]
+def _insert_targets(problem, rows, runs, targets):  # type: ignore[no-untyped-def]
     """Add exact states at the requested controls, matched in order along the path.
 
-    Returns the new rows and runs, and the indices of the requested states.
+    A target that falls on a traced point (a pose of a pose path, say) reuses it; one
+    between two points is solved at fixed path parameter in the phase of that interval,
+    warm from its right end. Returns the new rows and runs, and the indices of the
+    requested states.
     """
     drive = problem.drive
-    found: list[tuple[int, float]] = []  # (index of the interval's right node, tau)
+    keep_old: list[tuple[int, float | None]] = []  # (right node, tau to solve or None)
     j = 1
     for a in targets:
         while j < len(rows):
@@ -635,19 +642,31 @@ def _insert_targets(problem, segments, rows, runs, targets):  # type: ignore[no-
             break
         t0, t1 = rows[j - 1][0].path, rows[j][0].path
         tau = t0 + (a - c0) / (c1 - c0) * (t1 - t0)
-        found.append((j, tau))
-    extra: dict[int, list[tuple[StatePoint, NDArray[np.float64]]]] = {}
-    for j, tau in found:  # noqa: B007
-        phase, x = _phase_at(segments, rows[j][0], tau, drive)
-        row = _row(phase, x, drive, None)
-        extra.setdefault(j, []).append((row, x))
-    new_rows, old_to_new, keep = [], {}, []
+        if abs(tau - t1) < 1e-12 or abs(tau - t0) < 1e-12:
+            keep_old.append((j if abs(tau - t1) < 1e-12 else j - 1, None))
+        else:
+            keep_old.append((j, tau))
+    extra: dict[int, list[tuple[StatePoint, NDArray[np.float64], object]]] = {}
+    for j, tau in keep_old:
+        if tau is not None:
+            _, x_right, phase = rows[j]
+            x = _solve_at(phase, x_right, tau, drive)
+            extra.setdefault(j, []).append((_row(phase, x, drive, None), x, phase))
+    new_rows, old_to_new = [], {}
+    inserted: dict[int, list[int]] = {}
     for i, r in enumerate(rows):
         for e in extra.get(i, []):
-            keep.append(len(new_rows))
+            inserted.setdefault(i, []).append(len(new_rows))
             new_rows.append(e)
         old_to_new[i] = len(new_rows)
         new_rows.append(r)
+    keep, taken = [], dict.fromkeys(inserted, 0)
+    for j, tau in keep_old:
+        if tau is None:
+            keep.append(old_to_new[j])
+        else:
+            keep.append(inserted[j][taken[j]])
+            taken[j] += 1
     new_runs = []
     for run in runs:
         items = [(old_to_new[run[0][0]], run[0][1])]
@@ -656,14 +675,3 @@ def _insert_targets(problem, segments, rows, runs, targets):  # type: ignore[no-
             items.append((old_to_new[i], x))
         new_runs.append(items)
     return new_rows, new_runs, keep
-
-
-def _phase_at(segments, row: StatePoint, tau: float, drive: Drive):  # type: ignore[no-untyped-def]
-    """Solve the phase active at ``row`` at path parameter ``tau``, warm from ``row``."""
-    for seg in segments:
-        taus = [float(p.x[-1]) for p in seg.points]
-        if taus[0] - 1e-15 <= row.path <= taus[-1] + 1e-15 and seg.phase.name == row.phase:
-            j = int(np.argmin(np.abs(np.array(taus) - tau)))
-            x = _solve_at(seg.phase, seg.points[j].x, tau, drive)
-            return seg.phase, x
-    raise RuntimeError("no traced phase contains the requested point")  # pragma: no cover
