@@ -130,20 +130,27 @@ def solve_small(a: Sequence[Sequence[float]], b: Sequence[float]) -> list[float]
     if len(b) != 3:
         return [float(v) for v in np.linalg.solve(np.asarray(a, float), np.asarray(b, float))]
     (a00, a01, a02), (a10, a11, a12), (a20, a21, a22) = a
+    # Equilibrate the columns, so that the singularity test does not depend on the units of
+    # the unknowns (a load column can be 1e7 times the others on a long whisker).
+    d0 = max(abs(a00), abs(a10), abs(a20))
+    d1 = max(abs(a01), abs(a11), abs(a21))
+    d2 = max(abs(a02), abs(a12), abs(a22))
+    if not (d0 > 0.0 and d1 > 0.0 and d2 > 0.0):
+        raise np.linalg.LinAlgError("singular matrix")
+    a00, a10, a20 = a00 / d0, a10 / d0, a20 / d0
+    a01, a11, a21 = a01 / d1, a11 / d1, a21 / d1
+    a02, a12, a22 = a02 / d2, a12 / d2, a22 / d2
     b0, b1, b2 = b
     c0 = a11 * a22 - a12 * a21
     c1 = a12 * a20 - a10 * a22
     c2 = a10 * a21 - a11 * a20
     det = a00 * c0 + a01 * c1 + a02 * c2
-    size = max(
-        abs(a00), abs(a01), abs(a02), abs(a10), abs(a11), abs(a12), abs(a20), abs(a21), abs(a22)
-    )
-    if not (abs(det) > 1e-14 * size**3) or not math.isfinite(det):
+    if not (abs(det) > 1e-14) or not math.isfinite(det):
         raise np.linalg.LinAlgError("singular matrix")
     x0 = b0 * c0 + a01 * (a12 * b2 - b1 * a22) + a02 * (b1 * a21 - a11 * b2)
     x1 = a00 * (b1 * a22 - a12 * b2) + b0 * c1 + a02 * (a10 * b2 - b1 * a20)
     x2 = a00 * (a11 * b2 - b1 * a21) + a01 * (b1 * a20 - a10 * b2) + b0 * c2
-    return [x0 / det, x1 / det, x2 / det]
+    return [x0 / (det * d0), x1 / (det * d1), x2 / (det * d2)]
 
 
 def tangent(jac: Sequence[Sequence[float]], orient: Sequence[float]) -> NDArray[np.float64]:

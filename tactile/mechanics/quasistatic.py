@@ -490,6 +490,14 @@ def _assemble(  # type: ignore[no-untyped-def]
             pw = power[idx].copy()
             if idx[-1] in ends:
                 pw[-1] = _power(drive, rows[idx[-1]][0], left=True)
+            if len(run) == 2:  # one step between kinks: Simpson with a solved midpoint
+                phase = rows[idx[1]][2]
+                mid = 0.5 * (taus[idx[0]] + taus[idx[1]])
+                xm = _solve_at(phase, xs[1], mid, drive)
+                pm = _power(drive, _row(phase, xm, drive, None))
+                h = taus[idx[1]] - taus[idx[0]]
+                work[idx[1]] = work[idx[0]] + h / 6.0 * (pw[0] + 4.0 * pm + pw[1])
+                continue
             work[idx] = work[idx[0]] + _cumulative_work(pw, taus[idx], xs)
     out = [_mirror(rows[i][0]) if drive.mirrored else rows[i][0] for i in keep]
     w = work[keep]
@@ -584,8 +592,9 @@ def _cumulative_work(
     ``tau`` near a fold (``dP/dtau`` blows up there). So both are interpolated by cubics
     in the chord-length parameter ``rho`` over four-point stencils and
     ``int power(rho) tau'(rho) drho`` is integrated exactly by 3-point Gauss-Legendre on
-    each interval: fourth-order accurate, folds included. A run of two points (one step
-    between two kinks of a finely sampled pose path) falls back to the trapezoid.
+    each interval: fourth-order accurate, folds included. (A run of only two points, one
+    step between two kinks of a finely sampled pose path, is integrated by the caller
+    with Simpson's rule on a solved midpoint.)
 
     Parameters
     ----------
@@ -600,8 +609,6 @@ def _cumulative_work(
         The integral from the first point to each point.
     """
     n = len(tau)
-    if n == 2:  # a single interval (one pose of a finely sampled path): trapezoid
-        return np.array([0.0, 0.5 * (power[0] + power[1]) * (tau[1] - tau[0])])
     rho = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(xs, axis=0), axis=1))])
     deg = min(3, n - 1)
     lo = np.clip(np.arange(n - 1) - 1, 0, n - 1 - deg)

@@ -1,0 +1,44 @@
+"""Regressions found by the reproduction and stress work, kept as named cases."""
+
+import warnings
+
+import numpy as np
+import pytest
+
+from tactile.mechanics.continuation import solve_small
+from tactile.mechanics.drive import PosePath, Rotation, Translation
+from tactile.mechanics.quasistatic import ContactProblem, sweep
+
+
+def test_singularity_test_ignores_column_units():
+    """A load column 1e7 times the others is not singular (long-whisker Jacobians)."""
+    rng = np.random.default_rng(3)
+    a = rng.normal(size=(3, 3))
+    a[:, 0] *= 1e7
+    b = rng.normal(size=3)
+    x = np.array(solve_small(a.tolist(), b.tolist()))
+    assert np.allclose(x, np.linalg.solve(a, b), rtol=1e-12, atol=0)
+
+
+@pytest.mark.slow
+def test_very_long_whisker_in_translation_reaches_pull_off():
+    res = sweep(ContactProblem(Translation(0.1), 1000.0, 0.0))
+    assert res.success, res.message
+    assert res.detachment.kind == "pull-off"
+    # Self-similar regime: d_critical / L_w tends to ~0.711 without friction.
+    assert 0.69 < res.detachment.control / 1000.0 < 0.73
+
+
+def test_no_nan_work_when_the_tip_phase_is_impossible_at_once():
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        res = sweep(ContactProblem(Rotation(0.5), 1.2255868623046875, 0.0))
+    assert np.all(np.isfinite(res.work))
+
+
+@pytest.mark.parametrize("n", [30, 300])
+def test_finely_sampled_pose_path_keeps_w_equal_u(n):
+    th = np.linspace(0.0, 1.5, n)
+    drive = PosePath(0.1, poses=tuple((0.0, 0.0, t) for t in th), center=(1.0, 0.1))
+    res = sweep(ContactProblem(drive, 3.0, 0.0))
+    assert np.max(np.abs(res.dissipated)) < 1e-6
