@@ -24,10 +24,11 @@ from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
+from scipy.optimize import brentq
 
 from tactile.errors import TactileInputError, check_nonnegative
 from tactile.mechanics.contact import Loads, Slide, Stick, Tip, friction_chi, whisker_shape
-from tactile.mechanics.continuation import Event, Options, Point, trace
+from tactile.mechanics.continuation import Event, Options, Point, correct, trace
 from tactile.mechanics.drive import Drive, Translation
 
 __all__ = ["ContactProblem", "StatePoint", "Detachment", "SweepResult", "sweep", "shape", "STATUS"]
@@ -199,7 +200,11 @@ def sweep(
     tau_end = drive.path_end(until)
     targets = None if at is None else np.asarray(at, dtype=float)
     first = _first_step(tau_end, targets)
-    x1 = _onset_state(problem, first)
+    x1, ok = _onset_state(problem, first)
+    if not ok:
+        empty = np.zeros(0)
+        msg = f"no sliding state found at the first step (path parameter {first:g})"
+        return SweepResult(False, 2, msg, (), empty, empty, empty, Detachment("none"), None, None)
     segments: list[_Segment] = []
     nfev = 0
     phase: object = Slide(problem.mu)
@@ -334,8 +339,11 @@ def _first_step(tau_end: float, targets: NDArray[np.float64] | None) -> float:
     return min(first, 0.5 * tau_end)
 
 
-def _onset_state(problem: ContactProblem, tau: float) -> NDArray[np.float64]:
-    """Solve the sliding state at a small path parameter from the linear-beam guess."""
+def _onset_state(problem: ContactProblem, tau: float) -> tuple[NDArray[np.float64], bool]:
+    """Solve the sliding state at a small path parameter from the linear-beam guess.
+
+    Returns the state and whether it meets the residual tolerance.
+    """
     drive = problem.drive
     phase = Slide(problem.mu)
     delta, _ = drive.offset(tau)
@@ -349,7 +357,8 @@ def _onset_state(problem: ContactProblem, tau: float) -> NDArray[np.float64]:
         x[0] = max(x[0], 1e-3 * normal)  # x[0] = asinh(P) ~ P here
         if np.max(np.abs(r)) < 1e-14 and np.max(np.abs(step)) < 1e-14 * (1 + x[0]):
             break
-    return x
+    r, _ = phase.residual(x, drive)
+    return x, bool(np.isfinite(x).all() and max(map(abs, r)) <= DEFAULT_OPTIONS.tol)
 
 
 def _stop(drive: Drive, tau_end: float, tau0: float) -> tuple[str, float] | None:
@@ -403,18 +412,53 @@ def _tip_slip_rate(
     return -(a1 - a0) / h
 
 
-def _solve_at(phase, x: NDArray[np.float64], tau: float, drive: Drive) -> NDArray[np.float64]:  # type: ignore[no-untyped-def]
-    """Newton at fixed path parameter ``tau`` from ``x`` (same phase layout)."""
-    x = np.array(x, dtype=float)
-    x[-1] = tau
-    n = phase.n
-    for _ in range(30):
-        r, jac = (np.asarray(a) for a in phase.residual(x, drive))
-        step = np.linalg.solve(jac[:, :n], -r)
-        x[:n] += step
-        if np.max(np.abs(r)) < 1e-13 and np.max(np.abs(step)) < 1e-13 * (1 + abs(x[0])):
-            break
-    return x
+def _between(phase, xa, xb, tau: float, drive: Drive):  # type: ignore[no-untyped-def]
+    """The branch point at path parameter ``tau`` between traced points ``xa`` and ``xb``.
+
+    Pseudo-arclength correction on the hyperplanes orthogonal to their chord, with Brent
+    on the chord's parameter: robust next to a fold, where Newton at fixed ``tau`` is not.
+
+    Returns
+    -------
+    x : ndarray
+        The point (same layout as ``xa`` and ``xb``).
+    ok : bool
+        Whether it meets the residual tolerance and lands on ``tau`` (to 1e-10).
+    """
+    opts = DEFAULT_OPTIONS
+    xa, xb = np.asarray(xa, dtype=float), np.asarray(xb, dtype=float)
+    chord = xb - xa
+    length = float(np.linalg.norm(chord))
+    if length == 0.0:
+        return xb, True
+    unit = chord / length
+
+    def on_branch(s: float):  # type: ignore[no-untyped-def]
+        x, _, _, ok, _ = correct(
+            lambda z: phase.residual(z, drive), xa + s * unit, unit, opts.tol, opts.max_newton
+        )
+        return x, ok
+
+    def miss(s: float) -> float:
+        return float(on_branch(s)[0][-1]) - tau
+
+    lo, hi = miss(0.0), miss(length)
+    if lo == 0.0 or hi == 0.0 or lo * hi > 0:
+        s_root = 0.0 if abs(lo) <= abs(hi) else length
+    else:
+        s_root = brentq(miss, 0.0, length, xtol=1e-15 * (1.0 + length))
+    x, ok = on_branch(s_root)
+    # Polish at exactly ``tau`` (Newton from a point this close converges even by a fold).
+    e_tau = np.zeros(len(x))
+    e_tau[-1] = 1.0
+    x_tau = np.array(x, dtype=float)
+    x_tau[-1] = tau
+    x_fixed, _, _, fixed, _ = correct(
+        lambda z: phase.residual(z, drive), x_tau, e_tau, opts.tol, opts.max_newton
+    )
+    if fixed:
+        return x_fixed, True
+    return x, bool(ok and abs(float(x[-1]) - tau) <= 1e-10)
 
 
 def _after_kink(problem: ContactProblem, phase: object, x: NDArray[np.float64]):  # type: ignore[no-untyped-def]
@@ -460,13 +504,13 @@ def _assemble(  # type: ignore[no-untyped-def]
     drive = problem.drive
     # Each row: (state, x in its phase's layout, phase).
     rows: list[tuple[StatePoint, NDArray[np.float64], object]] = [
-        (StatePoint(0.0, 0.0, "slide", _ZERO_LOADS, "onset"), np.zeros(3), segments[0].phase)
+        (StatePoint(0.0, 0.0, "slide", _ZERO_LOADS, "onset"), _ONSET_X, segments[0].phase)
     ]
     # A run is a list of (row index, x in the run's phase layout): the point shared by two
     # phases appears in both, each time in its own layout.
     runs: list[list[tuple[int, NDArray[np.float64]]]] = []
     for n_seg, seg in enumerate(segments):
-        run = [(0, _onset_x(seg.points[0].x))] if n_seg == 0 else []
+        run = [(0, _ONSET_X)] if n_seg == 0 else []
         for k, pt in enumerate(seg.points):
             x = np.asarray(pt.x, dtype=float)
             if k == 0 and n_seg > 0:
@@ -476,7 +520,9 @@ def _assemble(  # type: ignore[no-untyped-def]
             run.append((len(rows) - 1, x))
         runs.extend(_split_run(run, rows, drive))
     if targets is not None:
-        rows, runs, keep = _insert_targets(problem, rows, runs, targets)
+        rows, runs, keep, missed = _insert_targets(problem, rows, runs, targets)
+        if missed and status == 0:
+            status, message = 2, f"could not solve the requested control(s) {missed}"
     else:
         keep = list(range(len(rows)))
     taus = np.array([r[0].path for r in rows])
@@ -492,10 +538,9 @@ def _assemble(  # type: ignore[no-untyped-def]
                 pw[-1] = _power(drive, rows[idx[-1]][0], left=True)
             if len(run) == 2:  # one step between kinks: Simpson with a solved midpoint
                 phase = rows[idx[1]][2]
-                mid = 0.5 * (taus[idx[0]] + taus[idx[1]])
-                xm = _solve_at(phase, xs[1], mid, drive)
-                pm = _power(drive, _row(phase, xm, drive, None))
                 h = taus[idx[1]] - taus[idx[0]]
+                xm, ok = _between(phase, xs[0], xs[1], taus[idx[0]] + 0.5 * h, drive)
+                pm = _power(drive, _row(phase, xm, drive, None)) if ok else 0.5 * (pw[0] + pw[1])
                 work[idx[1]] = work[idx[0]] + h / 6.0 * (pw[0] + 4.0 * pm + pw[1])
                 continue
             work[idx] = work[idx[0]] + _cumulative_work(pw, taus[idx], xs)
@@ -556,9 +601,8 @@ def _unknowns(phase, x: NDArray[np.float64]) -> tuple[float, float, float]:  # t
 _ZERO_LOADS = Loads(0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 1.0, (1.0, 0.0))
 
 
-def _onset_x(first: NDArray[np.float64]) -> NDArray[np.float64]:
-    """The unloaded state at first contact in the layout of the first slide phase."""
-    return np.array([0.0, 1.0, 0.0]) if len(first) == 3 else np.zeros(len(first))
+#: The unloaded state at first contact, in the first (slide) phase's layout (z, s_c, tau).
+_ONSET_X = np.array([0.0, 1.0, 0.0])
 
 
 def _split_run(run, rows, drive: Drive):  # type: ignore[no-untyped-def]
@@ -634,7 +678,7 @@ def _insert_targets(problem, rows, runs, targets):  # type: ignore[no-untyped-de
     A target that falls on a traced point (a pose of a pose path, say) reuses it; one
     between two points is solved at fixed path parameter in the phase of that interval,
     warm from its right end. Returns the new rows and runs, and the indices of the
-    requested states.
+    requested states, and the controls that could not be solved to tolerance.
     """
     drive = problem.drive
     keep_old: list[tuple[int, float | None]] = []  # (right node, tau to solve or None)
@@ -653,11 +697,16 @@ def _insert_targets(problem, rows, runs, targets):  # type: ignore[no-untyped-de
             keep_old.append((j if abs(tau - t1) < 1e-12 else j - 1, None))
         else:
             keep_old.append((j, tau))
+    # The left end of each interval in the layout of the interval's phase (from the runs).
+    left = {k: xa for run in runs for (_, xa), (k, _) in zip(run, run[1:], strict=False)}
     extra: dict[int, list[tuple[StatePoint, NDArray[np.float64], object]]] = {}
+    missed: list[float] = []
     for j, tau in keep_old:
         if tau is not None:
             _, x_right, phase = rows[j]
-            x = _solve_at(phase, x_right, tau, drive)
+            x, ok = _between(phase, left[j], x_right, tau, drive)
+            if not ok:
+                missed.append(drive.control(tau)[0])
             extra.setdefault(j, []).append((_row(phase, x, drive, None), x, phase))
     new_rows, old_to_new = [], {}
     inserted: dict[int, list[int]] = {}
@@ -681,4 +730,4 @@ def _insert_targets(problem, rows, runs, targets):  # type: ignore[no-untyped-de
             items.extend((k, new_rows[k][1]) for k in range(old_to_new[i - 1] + 1, old_to_new[i]))
             items.append((old_to_new[i], x))
         new_runs.append(items)
-    return new_rows, new_runs, keep
+    return new_rows, new_runs, keep, missed

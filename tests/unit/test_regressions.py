@@ -42,3 +42,10 @@ def test_finely_sampled_pose_path_keeps_w_equal_u(n):
     drive = PosePath(0.1, poses=tuple((0.0, 0.0, t) for t in th), center=(1.0, 0.1))
     res = sweep(ContactProblem(drive, 3.0, 0.0))
     assert np.max(np.abs(res.dissipated)) < 1e-6
+
+
+def test_macro_friction_is_not_spoiled_by_a_two_point_tip_phase():
+    """The tip phase of m = 0.14 folds one step after pull-off: its work stays finite."""
+    res = sweep(ContactProblem(Translation(0.14), 3.0, 0.0))
+    assert 0.3 < res.macro_friction < 0.4
+    assert abs(res.work[-1] - res.strain_energy[-1]) < 1e-6
