@@ -1,4 +1,4 @@
-"""Command-line interface: ``tactile contact`` and ``tactile bench``.
+"""Command-line interface: ``tactile contact``, ``tactile bench`` and ``tactile reproduce``.
 
 The CLI is thin: it parses arguments, calls the library and prints JSON or a table. Bad
 input prints one line on stderr and exits with status 2. Heavy modules are imported only
@@ -33,12 +33,15 @@ class _Parser(argparse.ArgumentParser):
         raise TactileInputError(message)
 
 
-def _float(name: str):  # type: ignore[no-untyped-def]
+def _number(name: str, kind: type = float):  # type: ignore[no-untyped-def]
+    """An argparse type that parses ``kind`` and rejects non-finite values, naming ``name``."""
+
     def parse(text: str) -> float:
         try:
-            x = float(text)
+            x = kind(text)
         except ValueError:
-            raise argparse.ArgumentTypeError(f"{name}: not a number: {text!r}") from None
+            word = "a number" if kind is float else "an integer"
+            raise argparse.ArgumentTypeError(f"{name}: not {word}: {text!r}") from None
         if not math.isfinite(x):
             raise argparse.ArgumentTypeError(f"{name}: must be finite, got {text!r}")
         return x
@@ -47,7 +50,7 @@ def _float(name: str):  # type: ignore[no-untyped-def]
 
 
 def _float_list(text: str) -> list[float]:
-    parse = _float("--at")
+    parse = _number("--at")
     values = [parse(part) for part in text.split(",") if part.strip()]
     if not values:
         raise argparse.ArgumentTypeError(f"--at: no values in {text!r}")
@@ -71,14 +74,14 @@ def _parser() -> _Parser:
         "All quantities are nondimensional (EI = 1, L = 1).",
     )
     c.add_argument("--mode", required=True, choices=["translation", "rotation"])
-    c.add_argument("--radius", required=True, type=_float("--radius"), help="m = R/L >= 0")
-    c.add_argument("--mu", required=True, type=_float("--mu"), help="friction coefficient")
-    c.add_argument("--length", required=True, type=_float("--length"), help="L_w/L > 1")
+    c.add_argument("--radius", required=True, type=_number("--radius"), help="m = R/L >= 0")
+    c.add_argument("--mu", required=True, type=_number("--mu"), help="friction coefficient")
+    c.add_argument("--length", required=True, type=_number("--length"), help="L_w/L > 1")
     c.add_argument("--at", type=_float_list, help="report exactly these controls, in order")
-    c.add_argument("--until", type=_float("--until"), help="stop at this control")
+    c.add_argument("--until", type=_number("--until"), help="stop at this control")
     c.add_argument(
         "--reverse-at",
-        type=_float("--reverse-at"),
+        type=_number("--reverse-at"),
         help="drive up to this control, then back toward 0",
     )
     c.add_argument("--shape", action="store_true", help="include the whisker shape per state")
@@ -87,6 +90,17 @@ def _parser() -> _Parser:
     b.add_argument("target", choices=["contact"])
     b.add_argument("--json", action="store_true", help="print JSON instead of a table")
     b.add_argument("--quick", action="store_true", help="tiny configuration (smoke test)")
+
+    r = sub.add_parser(
+        "reproduce",
+        help="regenerate the seed paper's figures (PNG + CSV) and REPRODUCTION.md",
+        description="Compute every computable figure of the seed paper in parallel and write "
+        "each as PNG plus the CSV behind it, and REPRODUCTION.md (claims and corrections).",
+    )
+    r.add_argument("--out", default="reproduction", help="output directory (default: %(default)s)")
+    r.add_argument(
+        "--jobs", type=_number("--jobs", int), help="worker processes (default: CPU count)"
+    )
     return parser
 
 
@@ -147,6 +161,15 @@ def main(argv: Sequence[str] | None = None) -> int:
             sys.stdout.write(json.dumps(doc) + "\n")
             if not doc["solver"]["success"]:
                 print(f"tactile: solver: {doc['solver']['message']}", file=sys.stderr)
+                return 1
+            return 0
+        if args.command == "reproduce":
+            from tactile.reproduce.runner import format_summary, run
+
+            report = run(args.out, jobs=args.jobs)
+            print(format_summary(report))
+            if not report.success:
+                print(f"tactile: reproduce: {report.message}", file=sys.stderr)
                 return 1
             return 0
         from tactile.bench import run_bench
