@@ -27,14 +27,14 @@ True
 
 from __future__ import annotations
 
-import contextlib
 import os
 import pathlib
-import tempfile
-from collections.abc import Iterator, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from typing import Any
 
-__all__ = ["Canvas", "atomic_path", "line_plot", "panel_plot"]
+from tactile.fileio import atomic_path
+
+__all__ = ["Canvas", "line_plot", "panel_plot"]
 
 _SERIES_KEYS = {"x", "y", "label", "fmt", "color"}
 _PANEL_KEYS = {
@@ -50,35 +50,6 @@ _PANEL_KEYS = {
     "legend",
 }
 _DPI = 110
-
-
-@contextlib.contextmanager
-def atomic_path(path: str | os.PathLike[str]) -> Iterator[pathlib.Path]:
-    """Yield a temporary path next to ``path``; move it onto ``path`` on success.
-
-    On an exception the temporary file is removed and ``path`` is left untouched (an
-    older complete version, or nothing).
-
-    Parameters
-    ----------
-    path : str or path-like
-        Final destination.
-
-    Yields
-    ------
-    pathlib.Path
-        Where to write the content.
-    """
-    final = pathlib.Path(path)
-    fd, tmp = tempfile.mkstemp(prefix=f".{final.name}.", suffix=".tmp", dir=final.parent)
-    os.close(fd)
-    try:
-        yield pathlib.Path(tmp)
-        os.replace(tmp, final)
-    except BaseException:
-        with contextlib.suppress(FileNotFoundError):
-            os.unlink(tmp)
-        raise
 
 
 def _pyplot() -> Any:

@@ -14,8 +14,6 @@ with ``figNN``, else to ``figNN_name.csv``.
 
 from __future__ import annotations
 
-import csv
-import io
 import os
 import pathlib
 import sys
@@ -25,9 +23,8 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
 from typing import Any, TextIO
 
-import numpy as np
-
 from tactile.errors import TactileInputError
+from tactile.fileio import write_csv, write_text
 from tactile.reproduce import Claim, Figure
 
 __all__ = ["RunReport", "run", "render_markdown", "write_csv", "write_text", "check_jobs"]
@@ -103,78 +100,6 @@ def _check_out(out: str | os.PathLike[str]) -> pathlib.Path:
 
 
 # -- atomic writers ----------------------------------------------------------------------
-
-
-def write_text(path: str | os.PathLike[str], text: str) -> pathlib.Path:
-    """Write ``text`` to ``path`` atomically (temporary file, then :func:`os.replace`).
-
-    Parameters
-    ----------
-    path : str or path-like
-        Destination.
-    text : str
-        Content (UTF-8).
-
-    Returns
-    -------
-    pathlib.Path
-        The destination.
-    """
-    from tactile.figures import atomic_path
-
-    final = pathlib.Path(path)
-    with atomic_path(final) as tmp:
-        tmp.write_text(text, encoding="utf-8")
-    return final
-
-
-def _cell(value: Any) -> Any:
-    if isinstance(value, float | np.floating):
-        return repr(float(value))
-    if isinstance(value, bool | np.bool_):
-        return str(bool(value)).lower()
-    return value
-
-
-def write_csv(
-    path: str | os.PathLike[str], table: dict[str, Sequence[Any]] | np.ndarray
-) -> pathlib.Path:
-    """Write a table of equal-length columns as CSV, atomically.
-
-    Parameters
-    ----------
-    path : str or path-like
-        Destination.
-    table : dict of sequences, or structured ndarray
-        Columns by name. Floats are written with full precision (``repr``).
-
-    Returns
-    -------
-    pathlib.Path
-        The destination.
-
-    Raises
-    ------
-    ValueError
-        If the columns differ in length.
-    """
-    if isinstance(table, np.ndarray):
-        if table.dtype.names is None:
-            raise ValueError(f"{path}: an ndarray table must be structured (named columns)")
-        table = {name: table[name] for name in table.dtype.names}
-    columns = {
-        k: list(np.asarray(v).tolist() if isinstance(v, np.ndarray) else v)
-        for k, v in table.items()
-    }
-    lengths = {k: len(v) for k, v in columns.items()}
-    if len(set(lengths.values())) > 1:
-        raise ValueError(f"{path}: columns differ in length: {lengths}")
-    buf = io.StringIO()
-    writer = csv.writer(buf, lineterminator="\n")
-    writer.writerow(columns)
-    for row in zip(*columns.values(), strict=True):
-        writer.writerow([_cell(v) for v in row])
-    return write_text(path, buf.getvalue())
 
 
 def _csv_name(figure: str, table: str) -> str:

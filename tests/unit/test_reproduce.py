@@ -11,7 +11,7 @@ import sys
 import numpy as np
 import pytest
 
-from tactile import cli
+from tactile import cli, fileio
 from tactile.errors import TactileInputError
 from tactile.mechanics.reference import reference_state
 from tactile.reproduce import Claim, Figure, load_figures, loads, runner
@@ -150,12 +150,12 @@ def test_markdown_has_the_corrections_and_every_claim(energy_results):
 def test_failed_csv_leaves_no_file(tmp_path):
     target = tmp_path / "t.csv"
     with pytest.raises(ValueError, match="differ in length"):
-        runner.write_csv(target, {"a": [1.0, 2.0], "b": [1.0]})
+        fileio.write_csv(target, {"a": [1.0, 2.0], "b": [1.0]})
     assert list(tmp_path.iterdir()) == []
-    runner.write_csv(target, {"a": [1.0, 2.0]})
+    fileio.write_csv(target, {"a": [1.0, 2.0]})
     before = target.read_text()
     with pytest.raises(ValueError):
-        runner.write_csv(target, {"a": [1.0], "b": []})
+        fileio.write_csv(target, {"a": [1.0], "b": []})
     assert target.read_text() == before and sorted(tmp_path.iterdir()) == [target]
 
 
