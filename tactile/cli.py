@@ -1,4 +1,4 @@
-"""Command-line interface: ``tactile contact``, ``tactile bench`` and ``tactile reproduce``.
+"""Command-line interface: ``tactile contact``, ``sweep``, ``bench`` and ``reproduce``.
 
 The CLI is thin: it parses arguments, calls the library and prints JSON or a table. Bad
 input prints one line on stderr and exits with status 2. Heavy modules are imported only
@@ -86,6 +86,18 @@ def _parser() -> _Parser:
     )
     c.add_argument("--shape", action="store_true", help="include the whisker shape per state")
 
+    w = sub.add_parser(
+        "sweep",
+        help="sweep a scene: per-frame base signals of every whisker as CSV",
+        description="Simulate the scene's whiskers frame by frame and write the signals CSV "
+        "(t, whisker, base_x, base_y, base_angle, fx, fy, m, contact, obstacle, contact_x, "
+        "contact_y; SI units, forces on the base in the base frame).",
+    )
+    w.add_argument("scene", help="scene file (TOML, see docs/scenes.md)")
+    w.add_argument("--out", required=True, help="signals CSV to write")
+    w.add_argument("--frames", type=_number("--frames", int), help="only the first N frames")
+    w.add_argument("--no-noise", action="store_true", help="write the clean signals")
+
     b = sub.add_parser("bench", help="benchmarks: methods side by side (tables)")
     b.add_argument("target", choices=["contact"])
     b.add_argument("--json", action="store_true", help="print JSON instead of a table")
@@ -152,6 +164,26 @@ def contact_json(args: argparse.Namespace) -> dict[str, Any]:
     }
 
 
+def _sweep(args: argparse.Namespace) -> int:
+    """``tactile sweep``: load, simulate, measure, write; a summary line on stdout."""
+    from tactile.scene import load_scene
+    from tactile.simulate import measured, sweep_scene, write_signals
+
+    if args.frames is not None and args.frames < 1:
+        raise TactileInputError(f"--frames: must be >= 1, got {args.frames!r}")
+    scene = load_scene(args.scene)
+    signals = sweep_scene(scene, frames=args.frames)
+    if not args.no_noise:
+        signals = measured(signals, scene.sensor)
+    write_signals(args.out, signals)
+    kinds: dict[str, int] = {}
+    for e in signals.events:
+        kinds[e.kind] = kinds.get(e.kind, 0) + 1
+    summary = {"out": args.out, "rows": int(len(signals.t)), "events": kinds}
+    sys.stdout.write(json.dumps(summary) + "\n")
+    return 0
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``tactile`` console script; returns the exit status."""
     try:
@@ -163,6 +195,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                 print(f"tactile: solver: {doc['solver']['message']}", file=sys.stderr)
                 return 1
             return 0
+        if args.command == "sweep":
+            return _sweep(args)
         if args.command == "reproduce":
             from tactile.reproduce.runner import format_summary, run
 

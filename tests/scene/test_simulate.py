@@ -1,0 +1,107 @@
+"""Scene sweeps against the contact core, and the sweep's bookkeeping."""
+
+import math
+
+import numpy as np
+import pytest
+
+from tactile.mechanics.drive import Rotation, Translation
+from tactile.mechanics.quasistatic import ContactProblem, sweep
+from tactile.scene import load_scene
+from tactile.simulate import COLUMNS, sweep_scene
+
+FRAMES = 600
+
+
+@pytest.mark.parametrize(
+    ("name", "drive"), [("paper_rotation", Rotation), ("paper_translation", Translation)]
+)
+def test_paper_scene_matches_the_contact_core_scaled_to_si(name, drive):
+    scene = load_scene(f"scenes/{name}.toml")
+    sig = sweep_scene(scene, frames=FRAMES)
+    whisker, post = scene.whiskers[0], scene.obstacles[0]
+    L = post.centre[0]  # first contact at (L, 0): the paper's setup
+    m, lw, mu = post.radius / L, whisker.length / L, scene.contact_mu(0, 0)
+    t = sig.t
+    if drive is Rotation:
+        rate = scene.base.motions[0].rate
+        controls = rate * t[1:]
+    else:
+        velocity = scene.base.motions[0].velocity
+        controls = math.hypot(*velocity) * t[1:] / L
+    core = sweep(ContactProblem(drive(m), lw, mu), at=controls)
+    assert core.success and len(core.points) == FRAMES - 1
+    force, moment = whisker.EI / L**2, whisker.EI / L
+    th = sig.base_angle[1:]
+    fx_w = np.array([p.loads.Fx for p in core.points]) * force
+    fy_w = np.array([p.loads.Fy for p in core.points]) * force
+    fx_b = np.cos(th) * fx_w + np.sin(th) * fy_w
+    fy_b = -np.sin(th) * fx_w + np.cos(th) * fy_w
+    mm = np.array([p.loads.M for p in core.points]) * moment
+    scale = np.max(np.abs(mm))
+    assert np.max(np.abs(sig.m[1:] - mm)) <= 1e-8 * scale
+    assert np.max(np.abs(sig.fx[1:] - fx_b)) <= 1e-8 * np.max(np.abs(fx_b))
+    assert np.max(np.abs(sig.fy[1:] - fy_b)) <= 1e-8 * np.max(np.abs(fy_b))
+    assert sig.contact[1:].all() and (sig.obstacle[1:] == 0).all()
+
+
+def test_whisked_post_has_episodes_and_free_frames():
+    scene = load_scene("scenes/single_post_whisk.toml")
+    sig = sweep_scene(scene, frames=1500)
+    free = sig.contact == 0
+    assert free.any() and (~free).any()
+    assert np.all(sig.fx[free] == 0) and np.all(np.isnan(sig.contact_x[free]))
+    kinds = [e.kind for e in sig.events]
+    assert kinds.count("onset") >= 1 and "release" in kinds
+    # The contact point lies on the post's surface (the tangent contact).
+    post = scene.obstacles[0]
+    d = np.hypot(sig.contact_x[~free] - post.centre[0], sig.contact_y[~free] - post.centre[1])
+    assert np.allclose(d, post.radius, rtol=0, atol=1e-9 * scene.whiskers[0].length)
+
+
+def test_retraction_after_protraction_sticks_then_slips_back():
+    """Whisking reverses the motion: friction history shows as hysteresis in m(angle)."""
+    scene = load_scene("scenes/single_post_whisk.toml")
+    sig = sweep_scene(scene, frames=1000)
+    on = sig.contact == 1
+    ang, mom = sig.base_angle[on], sig.m[on]
+    k = int(np.argmax(ang))
+    up, down = slice(0, k), slice(k, None)
+    a = 0.5 * (ang[up].min() + ang[up].max())
+    m_up = np.interp(a, ang[up], mom[up])
+    m_down = np.interp(a, ang[down][::-1], mom[down][::-1])
+    assert abs(m_up - m_down) > 1e-3 * np.max(np.abs(mom))
+
+
+def test_columns_are_the_contract():
+    sig = sweep_scene(load_scene("scenes/single_post_whisk.toml"), frames=50)
+    cols = sig.columns()
+    assert tuple(cols) == COLUMNS
+    assert len({len(v) for v in cols.values()}) == 1
+
+
+def test_cli_sweep_writes_the_csv_and_rejects_bad_scenes(tmp_path, capsys):
+    from tactile.cli import main
+
+    out = tmp_path / "signals.csv"
+    assert main(["sweep", "scenes/single_post_whisk.toml", "--out", str(out),
+                 "--frames", "200", "--no-noise"]) == 0  # fmt: skip
+    header = out.read_text().splitlines()[0].split(",")
+    assert tuple(header) == COLUMNS
+    bad = tmp_path / "bad.toml"
+    bad.write_text('[[whiskers]]\nname = "a"\nlength = -1.0\n')
+    target = tmp_path / "never.csv"
+    capsys.readouterr()
+    assert main(["sweep", str(bad), "--out", str(target)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("tactile: error: ")
+    assert not target.exists()
+
+
+def test_noise_is_reproducible_from_the_seed():
+    from tactile.simulate import measured
+
+    scene = load_scene("scenes/single_post_whisk.toml")
+    clean = sweep_scene(scene, frames=100)
+    a, b = measured(clean, scene.sensor), measured(clean, scene.sensor)
+    assert np.array_equal(a.fx, b.fx) and not np.array_equal(a.fx, clean.fx)
