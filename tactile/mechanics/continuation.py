@@ -290,7 +290,7 @@ def trace(
             return TraceResult(points, stop[0], True, stop[0], nfev)  # type: ignore[index]
         crossed = [i for i in range(len(events)) if _fires(g_prev[i], g_new[i])]
         if crossed:
-            located = sorted((_locate(fun, events[i], x, t, h, options), i) for i in crossed)
+            located = sorted((_locate(fun, events[i], x, x_new, options), i) for i in crossed)
             for (_s, x_ev, t_ev, n_ev), i in located:
                 nfev += n_ev
                 points.append(Point(x_ev, t_ev, events[i].name))
@@ -316,29 +316,55 @@ def _fires(a: float, b: float) -> bool:
     return b < 0.0 and a >= -_START_SLACK
 
 
+def on_chord(
+    fun: Residual,
+    xa: NDArray[np.float64],
+    unit: NDArray[np.float64],
+    s: float,
+    tol: float,
+    max_newton: int,
+) -> tuple[NDArray[np.float64], NDArray[np.float64], bool, int]:
+    """The branch point on the hyperplane orthogonal to ``unit`` through ``xa + s unit``.
+
+    Between two accepted points this parameterises the branch smoothly (folds included),
+    and reproduces both ends exactly. Returns the point, its tangent, whether it meets
+    ``tol``, and the residual evaluations used.
+    """
+    x, _, t, ok, k = correct(fun, xa + s * unit, unit, tol, max_newton)
+    return x, t, ok, k
+
+
 def _locate(
     fun: Residual,
     event: Event,
     x: NDArray[np.float64],
-    t: NDArray[np.float64],
-    h: float,
+    x_new: NDArray[np.float64],
     options: Options,
 ) -> tuple[float, NDArray[np.float64], NDArray[np.float64], int]:
-    """Arclength ``s`` in ``(0, h]`` from ``x`` along ``t`` where ``event`` fires, and the point."""
+    """Where ``event`` fires between accepted points ``x`` and ``x_new``, and the point.
+
+    Brent's method on the chord parameter; the chord's ends are the two points, so the
+    signs that triggered the event are reproduced.
+    """
     count = [0]
+    chord = x_new - x
+    length = float(np.linalg.norm(chord))
+    unit = chord / length
 
     def on_branch(s: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        xs, _, ts, _, k = correct(fun, x + s * t, t, options.tol, options.max_newton)
+        xs, ts, _, k = on_chord(fun, x, unit, s, options.tol, options.max_newton)
         count[0] += k
         return xs, ts
 
     def g(s: float) -> float:
         return event.fun(*on_branch(s))
 
-    g0 = g(0.0)
+    g0, g1 = g(0.0), g(length)
     if g0 <= 0.0:
         s_root = 0.0
+    elif g1 >= 0.0:  # the crossing was within round-off of the far end
+        s_root = length
     else:
-        s_root = brentq(g, 0.0, h, xtol=options.event_xtol, rtol=4 * np.finfo(float).eps)
+        s_root = brentq(g, 0.0, length, xtol=options.event_xtol, rtol=4 * np.finfo(float).eps)
     xs, ts = on_branch(s_root)
     return s_root, xs, ts, count[0]

@@ -28,7 +28,7 @@ from scipy.optimize import brentq
 
 from tactile.errors import TactileInputError, check_nonnegative
 from tactile.mechanics.contact import Loads, Slide, Stick, Tip, friction_chi, whisker_shape
-from tactile.mechanics.continuation import Event, Options, Point, correct, trace
+from tactile.mechanics.continuation import Event, Options, Point, correct, on_chord, trace
 from tactile.mechanics.drive import Drive, Translation
 
 __all__ = ["ContactProblem", "StatePoint", "Detachment", "SweepResult", "sweep", "shape", "STATUS"]
@@ -434,15 +434,18 @@ def _between(phase, xa, xb, tau: float, drive: Drive):  # type: ignore[no-untype
     unit = chord / length
 
     def on_branch(s: float):  # type: ignore[no-untyped-def]
-        x, _, _, ok, _ = correct(
-            lambda z: phase.residual(z, drive), xa + s * unit, unit, opts.tol, opts.max_newton
+        x, _, ok, _ = on_chord(
+            lambda z: phase.residual(z, drive), xa, unit, s, opts.tol, opts.max_newton
         )
         return x, ok
 
+    lo, hi = float(xa[-1]) - tau, float(xb[-1]) - tau  # the ends are on the branch already
+
     def miss(s: float) -> float:
+        if s <= 0.0 or s >= length:
+            return lo if s <= 0.0 else hi
         return float(on_branch(s)[0][-1]) - tau
 
-    lo, hi = miss(0.0), miss(length)
     if lo == 0.0 or hi == 0.0 or lo * hi > 0:
         s_root = 0.0 if abs(lo) <= abs(hi) else length
     else:
