@@ -251,8 +251,12 @@ def trace(
     """
     options = options or Options()
     nfev = 1
-    r0, jac0 = fun(x0)
-    t0 = tangent(jac0, orient)
+    try:
+        _, jac0 = fun(x0)
+        t0 = tangent(jac0, orient)
+    except (ValueError, ArithmeticError, np.linalg.LinAlgError) as exc:
+        start = Point(np.asarray(x0, dtype=float), np.asarray(orient, dtype=float), None)
+        return TraceResult([start], None, False, f"no tangent at the start point: {exc}", nfev)
     points = [Point(np.asarray(x0, dtype=float), t0, None)]
     g_prev = np.array([ev.fun(x0, t0) for ev in events])
     h = options.step

@@ -40,6 +40,10 @@ STATUS = {
     2: "the continuation failed to meet its tolerance",
 }
 
+#: Obstacles smaller than this (units of ``L``) are points: after pull-off the tip has no
+#: surface to slide on (the tip phase's contact normal would be undefined).
+_POINT_RADIUS = 1e-9
+
 #: Continuation settings used when none are given.
 DEFAULT_OPTIONS = Options()
 
@@ -258,7 +262,7 @@ def sweep(
             outcome = Detachment(
                 "pull-off", lam, loads.contact_arc_length, "the contact reached the whisker's tip"
             )
-            if drive.radius == 0.0:
+            if drive.radius <= _POINT_RADIUS:  # a point has no surface for the tip to follow
                 release = lam
                 break
             phase, x = Tip(problem.mu, problem.length), _tip_start(phase, last.x)

@@ -49,3 +49,10 @@ def test_macro_friction_is_not_spoiled_by_a_two_point_tip_phase():
     res = sweep(ContactProblem(Translation(0.14), 3.0, 0.0))
     assert 0.3 < res.macro_friction < 0.4
     assert abs(res.work[-1] - res.strain_energy[-1]) < 1e-6
+
+
+def test_a_vanishing_radius_is_a_point_after_pull_off():
+    """Found by hypothesis: m = 1e-38 made the tip phase's contact normal undefined."""
+    res = sweep(ContactProblem(Translation(1.1754943508222875e-38), 3.0, 0.0), at=[0.3])
+    assert res.success, res.message
+    assert res.detachment.kind == "pull-off"
