@@ -1,0 +1,117 @@
+"""Hypothesis strategies over the contact parameter box, for property tests.
+
+The box is the stress suite's (:mod:`tactile.stress`): ``m = R/L`` in ``[0, 5]``, ``mu`` in
+``[0, 2]``, ``L_w/L`` log-uniform on ``(1, 1e4]``, controls log-uniform from ``1e-10``,
+and for SI runs ``EI`` in ``[1e-12, 1e3]`` N m^2 and ``L`` in ``[1e-4, 10]`` m, both
+log-uniform. Everything else is nondimensional (``EI = 1``, ``L = 1``).
+"""
+
+from __future__ import annotations
+
+import math
+
+from hypothesis import strategies as st
+
+from tactile.mechanics.drive import MODES
+from tactile.mechanics.quasistatic import ContactProblem
+from tactile.stress import (
+    CONTROL_MIN,
+    EI_RANGE,
+    L_SI_RANGE,
+    LENGTH_RANGE,
+    M_RANGE,
+    MU_RANGE,
+    Case,
+)
+
+__all__ = [
+    "log_uniform",
+    "modes",
+    "radii",
+    "frictions",
+    "lengths",
+    "controls",
+    "fractions",
+    "stiffnesses",
+    "contact_distances",
+    "problems",
+    "cases",
+]
+
+
+def log_uniform(lo: float, hi: float) -> st.SearchStrategy[float]:
+    """Floats in ``[lo, hi]`` spread evenly in ``log10`` (shrinking toward ``lo``)."""
+    a, b = math.log10(lo), math.log10(hi)
+    return st.floats(a, b).map(lambda u: min(max(10.0**u, lo), hi))
+
+
+def modes() -> st.SearchStrategy[str]:
+    """``"translation"`` or ``"rotation"``."""
+    return st.sampled_from(sorted(MODES))
+
+
+def radii() -> st.SearchStrategy[float]:
+    """Obstacle radius ``m = R/L`` in ``[0, 5]``, the point obstacle ``0`` included."""
+    return st.one_of(st.just(0.0), st.floats(*M_RANGE))
+
+
+def frictions() -> st.SearchStrategy[float]:
+    """Friction coefficient in ``[0, 2]``, frictionless ``0`` included."""
+    return st.one_of(st.just(0.0), st.floats(*MU_RANGE))
+
+
+def lengths() -> st.SearchStrategy[float]:
+    """Whisker length ``L_w/L``, log-uniform on ``(1, 1e4]``."""
+    lo, hi = LENGTH_RANGE
+    return log_uniform(lo, hi).map(lambda x: max(x, math.nextafter(lo, hi)))
+
+
+def controls(hi: float = 1.0) -> st.SearchStrategy[float]:
+    """Controls (``L`` or rad), log-uniform from ``1e-10`` to ``hi``."""
+    return log_uniform(CONTROL_MIN, hi)
+
+
+def fractions() -> st.SearchStrategy[float]:
+    """Fractions of the end control strictly inside ``(0, 1)``."""
+    return st.floats(0.0, 1.0, exclude_min=True, exclude_max=True)
+
+
+def stiffnesses() -> st.SearchStrategy[float]:
+    """Bending stiffness ``EI``, N m^2, log-uniform on ``[1e-12, 1e3]``."""
+    return log_uniform(*EI_RANGE)
+
+
+def contact_distances() -> st.SearchStrategy[float]:
+    """Base-to-contact distance ``L``, m, log-uniform on ``[1e-4, 10]``."""
+    return log_uniform(*L_SI_RANGE)
+
+
+@st.composite
+def problems(draw: st.DrawFn) -> ContactProblem:
+    """A :class:`~tactile.mechanics.quasistatic.ContactProblem` with a straight drive."""
+    drive = MODES[draw(modes())](draw(radii()))
+    return ContactProblem(drive, draw(lengths()), draw(frictions()))
+
+
+@st.composite
+def cases(draw: st.DrawFn, si: bool | None = None) -> Case:
+    """A :class:`tactile.stress.Case` anywhere in the box.
+
+    Parameters
+    ----------
+    si : bool, optional
+        Force (``True``) or forbid (``False``) an SI scale; by default either.
+    """
+    with_si = draw(st.booleans()) if si is None else si
+    scale = (draw(stiffnesses()), draw(contact_distances())) if with_si else None
+    return Case(
+        draw(modes()),
+        draw(radii()),
+        draw(frictions()),
+        draw(lengths()),
+        controls=tuple(draw(st.lists(controls(1e-3), max_size=2))),
+        fractions=tuple(draw(st.lists(fractions(), min_size=1, max_size=3))),
+        n_log=draw(st.integers(0, 6)),
+        reverse_fraction=draw(st.none() | st.floats(0.05, 0.95)),
+        si=scale,
+    )
