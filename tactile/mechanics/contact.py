@@ -103,6 +103,12 @@ class _Tangent(NamedTuple):
     dtheta_ds: float
 
 
+_NAN = float("nan")
+_UNDEFINED = _Tangent(
+    (_NAN, _NAN), (_NAN, _NAN), (_NAN, _NAN), _NAN, _NAN, _NAN, (_NAN, _NAN), _NAN, _NAN
+)
+
+
 @lru_cache(maxsize=4096)
 def _tangent_terms(P: float, s_c: float, chi_c: float, radius: float, delta) -> _Tangent:  # type: ignore[no-untyped-def]
     """:func:`tangent_terms` for scalars, for either sign of ``P``.
@@ -110,6 +116,8 @@ def _tangent_terms(P: float, s_c: float, chi_c: float, radius: float, delta) -> 
     Cached: the events at an accepted point, and the loads assembled after the trace,
     reuse the residual's evaluation there.
     """
+    if P == 0.0:  # the unloaded state: the closed form is 0/0 there (undefined tangent)
+        return _UNDEFINED
     if P < 0.0:
         # A pulling force is a pushing one along the opposite direction: F = -P t(gamma)
         # = |P| t(gamma) = -|P| t(gamma + pi). Evaluating it this way keeps the residual

@@ -273,7 +273,10 @@ def trace(
             # Land exactly on the stop: Newton at fixed tau from the predictor.
             x_pred[-1] = stop[1]  # type: ignore[index]
             x_new, jac, _, ok, k = correct(fun, x_pred, e_tau, options.tol, options.max_newton)
-            t_new = tangent(jac, t) if ok else t
+            # The stop is a kink: the Jacobian there already sees the motion beyond it, so
+            # its tangent belongs to the next trace. Arriving, the branch still heads along
+            # ``t`` (a fold must not be read into the kink).
+            t_new = t
         else:
             x_new, jac, t_new, ok, k = correct(fun, x_pred, t, options.tol, options.max_newton)
         nfev += k

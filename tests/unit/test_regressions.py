@@ -56,3 +56,17 @@ def test_a_vanishing_radius_is_a_point_after_pull_off():
     res = sweep(ContactProblem(Translation(1.1754943508222875e-38), 3.0, 0.0), at=[0.3])
     assert res.success, res.message
     assert res.detachment.kind == "pull-off"
+
+
+@pytest.mark.parametrize(
+    ("drive", "length", "mu", "reverse_at"),
+    [(Translation(2.487), 45.56, 1.572, 0.14808799283276614),
+     (Rotation(0.0), 80.29, 0.1475, 1.715247574441568),
+     (Rotation(3.765), 3.232, 1.177, 3.7939963171662314)],
+)  # fmt: skip
+def test_no_false_fold_at_the_reversal(drive, length, mu, reverse_at):
+    """Found by the stress suite: the landing tangent at a kink looked like a fold."""
+    reversing = type(drive)(drive.radius, reverse_at=reverse_at)
+    res = sweep(ContactProblem(reversing, length, mu))
+    assert res.success, res.message
+    assert res.detachment.kind != "slip-off"
