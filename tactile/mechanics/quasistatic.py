@@ -236,7 +236,11 @@ def sweep(
         if ev == "end":
             break
         if ev == "breakpoint":
-            phase, x = _after_kink(problem, phase, last.x)
+            new_phase, x = _after_kink(problem, phase, last.x)
+            if isinstance(new_phase, Stick) and not isinstance(phase, Stick):
+                # The motion reversed at the kink: the contact sticks from here on.
+                res.points[-1] = last._replace(event="stick")
+            phase = new_phase
             continue
         if ev == "fold":
             if isinstance(phase, Tip):

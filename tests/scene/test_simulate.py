@@ -1,6 +1,7 @@
 """Scene sweeps against the contact core, and the sweep's bookkeeping."""
 
 import math
+import pathlib
 
 import numpy as np
 import pytest
@@ -10,6 +11,8 @@ from tactile.mechanics.quasistatic import ContactProblem, sweep
 from tactile.scene import load_scene
 from tactile.simulate import COLUMNS, sweep_scene
 
+SCENES = pathlib.Path(__file__).resolve().parents[2] / "scenes"
+
 FRAMES = 600
 
 
@@ -17,7 +20,7 @@ FRAMES = 600
     ("name", "drive"), [("paper_rotation", Rotation), ("paper_translation", Translation)]
 )
 def test_paper_scene_matches_the_contact_core_scaled_to_si(name, drive):
-    scene = load_scene(f"scenes/{name}.toml")
+    scene = load_scene(SCENES / f"{name}.toml")
     sig = sweep_scene(scene, frames=FRAMES)
     whisker, post = scene.whiskers[0], scene.obstacles[0]
     L = post.centre[0]  # first contact at (L, 0): the paper's setup
@@ -46,7 +49,7 @@ def test_paper_scene_matches_the_contact_core_scaled_to_si(name, drive):
 
 
 def test_whisked_post_has_episodes_and_free_frames():
-    scene = load_scene("scenes/single_post_whisk.toml")
+    scene = load_scene(SCENES / "single_post_whisk.toml")
     sig = sweep_scene(scene, frames=1500)
     free = sig.contact == 0
     assert free.any() and (~free).any()
@@ -61,7 +64,7 @@ def test_whisked_post_has_episodes_and_free_frames():
 
 def test_retraction_after_protraction_sticks_then_slips_back():
     """Whisking reverses the motion: friction history shows as hysteresis in m(angle)."""
-    scene = load_scene("scenes/single_post_whisk.toml")
+    scene = load_scene(SCENES / "single_post_whisk.toml")
     sig = sweep_scene(scene, frames=1000)
     on = sig.contact == 1
     ang, mom = sig.base_angle[on], sig.m[on]
@@ -74,7 +77,7 @@ def test_retraction_after_protraction_sticks_then_slips_back():
 
 
 def test_columns_are_the_contract():
-    sig = sweep_scene(load_scene("scenes/single_post_whisk.toml"), frames=50)
+    sig = sweep_scene(load_scene(SCENES / "single_post_whisk.toml"), frames=50)
     cols = sig.columns()
     assert tuple(cols) == COLUMNS
     assert len({len(v) for v in cols.values()}) == 1
@@ -84,7 +87,7 @@ def test_cli_sweep_writes_the_csv_and_rejects_bad_scenes(tmp_path, capsys):
     from tactile.cli import main
 
     out = tmp_path / "signals.csv"
-    assert main(["sweep", "scenes/single_post_whisk.toml", "--out", str(out),
+    assert main(["sweep", str(SCENES / "single_post_whisk.toml"), "--out", str(out),
                  "--frames", "200", "--no-noise"]) == 0  # fmt: skip
     header = out.read_text().splitlines()[0].split(",")
     assert tuple(header) == COLUMNS
@@ -101,7 +104,7 @@ def test_cli_sweep_writes_the_csv_and_rejects_bad_scenes(tmp_path, capsys):
 def test_noise_is_reproducible_from_the_seed():
     from tactile.simulate import measured
 
-    scene = load_scene("scenes/single_post_whisk.toml")
+    scene = load_scene(SCENES / "single_post_whisk.toml")
     clean = sweep_scene(scene, frames=100)
     a, b = measured(clean, scene.sensor), measured(clean, scene.sensor)
     assert np.array_equal(a.fx, b.fx) and not np.array_equal(a.fx, clean.fx)
