@@ -851,13 +851,15 @@ def _check_same_detachment(run: _Run, full: SweepResult, res: SweepResult) -> No
 
 
 def _check_linear(run: _Run, res: SweepResult) -> None:
-    """Tiny control: the linear cantilever loaded at ``s = 1``, ``M = -3 control``.
+    """Tiny control on the way in: the linear cantilever loaded at ``s = 1``,
+    ``M = -3 control``.
 
     Exact in the limit for a point obstacle; for ``m > 0`` and friction the corrections are
     ``O((1 + m)(1 + mu) control)``, below ``1e-7`` at the largest control checked.
     """
     for p in res.points:
-        if 0.0 < p.control <= LINEAR_MAX_CONTROL:
+        # Only on the way in: after a reversal friction can hold the whisker loaded.
+        if 0.0 < p.control <= LINEAR_MAX_CONTROL and p.path == p.control:
             ref = -3.0 * p.control
             if abs(p.loads.M - ref) > LINEAR_TOL * abs(ref):
                 run.note(

@@ -267,7 +267,16 @@ class Slide:
         return _tangent_loads(math.sinh(z), s_c, self.chi, tau, drive)
 
 
+def _unloaded(s_c: float, tau: float, drive: Drive) -> Loads:
+    """The straight, unloaded whisker touching at ``s_c`` (where the contact releases)."""
+    th = drive.base_pose(tau)[0][2]
+    chord = (s_c * math.cos(th), s_c * math.sin(th))
+    return Loads(0.0, 0.0, 0.0, 0.0, 0.0, s_c, th, 0.0, s_c - drive.radius * th, chord)
+
+
 def _tangent_loads(P: float, s_c: float, chi: float, tau: float, drive: Drive) -> Loads:
+    if P == 0.0:
+        return _unloaded(s_c, tau, drive)
     delta, _ = drive.offset(tau)
     t = _tangent_terms(P, s_c, chi, drive.radius, delta)
     return _world_loads(drive, tau, P, chi, t.theta, t.moment, t.energy, t.chord, s_c, t.theta)
@@ -388,6 +397,8 @@ class Tip:
     def loads(self, x: NDArray[np.float64], drive: Drive) -> Loads:
         """Physical state at ``x``; ``contact_angle`` is the whisker's tip angle."""
         z, chi, tau = x.tolist()
+        if z == 0.0:
+            return _unloaded(self.length, tau, drive)
         _, t, _ = self._terms(z, chi, tau, drive)
         alpha = self.disk_angle(x, drive)
         return _world_loads(

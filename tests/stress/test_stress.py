@@ -11,8 +11,8 @@ Nondimensional: ``EI = 1``, ``L = 1``; disk centre ``(1, m)``, radius ``m``, on 
 whisker's left; controls are ``d`` (translation, ``L``) or ``theta0`` (rotation, rad).
 
 The large run (2000 configurations) is opt-in: ``pytest tests/stress --stress-full``.
-Named regression tests at the end reproduce library failures found by the suite in
-their smallest form; they fail until the library is fixed.
+Named regression tests at the end reproduce, in their smallest form, library failures
+the suite found: those still open fail, the fixed ones guard against their return.
 """
 
 from __future__ import annotations
@@ -314,3 +314,16 @@ def test_long_whisker_sweeps_to_pull_off():
     res = sweep(ContactProblem(Translation(0.0), 1e3, 0.0))
     assert res.success, res.message
     assert res.detachment.kind == "pull-off"
+
+
+def test_release_exactly_at_zero_load_is_finite():
+    """A retraction whose release is located exactly at ``P = 0`` returned, in a
+    successful result, a state with every load NaN (the closed form is 0/0 there) and NaN
+    ``work``; the unloaded whisker is straight, with zero loads."""
+    drive = Rotation(4.812115465621905, reverse_at=2.0654135007756116)
+    res = sweep(ContactProblem(drive, 99.97497279690825, 0.0))
+    assert res.success, res.message
+    last = res.points[-1]
+    assert last.event == "release"
+    assert np.all(np.isfinite([*last.loads[:9], *last.loads.chord])), last
+    assert np.all(np.isfinite(res.work)) and np.all(np.isfinite(res.dissipated))
