@@ -19,7 +19,7 @@ reverse), ``breakpoint``, ``end``.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
@@ -166,7 +166,6 @@ class SweepResult:
     release_control: float | None
     macro_friction: float | None
     nfev: int = 0
-    power: NDArray[np.float64] = field(default_factory=lambda: np.zeros(0), repr=False)
 
 
 class _Segment(NamedTuple):
@@ -576,7 +575,6 @@ def _assemble(  # type: ignore[no-untyped-def]
         release,
         macro,
         nfev,
-        power[keep],
     )
 
 
