@@ -297,7 +297,10 @@ def trace(
             return TraceResult(points, stop[0], True, stop[0], nfev)  # type: ignore[index]
         crossed = [i for i in range(len(events)) if _fires(g_prev[i], g_new[i])]
         if crossed:
-            located = sorted((_locate(fun, events[i], x, x_new, options), i) for i in crossed)
+            located = sorted(
+                ((_locate(fun, events[i], x, x_new, options), i) for i in crossed),
+                key=lambda item: item[0][0],  # by arclength only: ties must not compare arrays
+            )
             for (_s, x_ev, t_ev, n_ev), i in located:
                 nfev += n_ev
                 points.append(Point(x_ev, t_ev, events[i].name))

@@ -661,8 +661,14 @@ def _cumulative_work(
     ndarray, shape (n,)
         The integral from the first point to each point.
     """
-    n = len(tau)
     rho = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(xs, axis=0), axis=1))])
+    distinct = np.concatenate([[True], np.diff(rho) > 0.0])
+    if not distinct.all():  # repeated points (a control requested twice): integrate once
+        inner = _cumulative_work(power[distinct], tau[distinct], xs[distinct])
+        return inner[np.cumsum(distinct) - 1]
+    n = len(tau)
+    if n < 2:
+        return np.zeros(n)
     deg = min(3, n - 1)
     lo = np.clip(np.arange(n - 1) - 1, 0, n - 1 - deg)
     sten = lo[:, None] + np.arange(deg + 1)  # (n-1, deg+1) node indices per interval

@@ -327,3 +327,19 @@ def test_release_exactly_at_zero_load_is_finite():
     assert last.event == "release"
     assert np.all(np.isfinite([*last.loads[:9], *last.loads.chord])), last
     assert np.all(np.isfinite(res.work)) and np.all(np.isfinite(res.dissipated))
+
+
+def test_two_events_located_at_the_same_point():
+    """Two events crossing in one step and located at the same chord position made
+    ``trace`` sort ``((s, x, t, n), i)`` tuples by their arrays: ValueError "truth value
+    of an array ... is ambiguous" (the sort needs a key on ``s``)."""
+    drive = Translation(3.8064225226632353, reverse_at=0.07444112605282542)
+    res = sweep(ContactProblem(drive, 35.09663268111527, 0.3126317798851568))
+    assert res.success, res.message
+
+
+def test_tip_phase_starts_on_a_long_whisker():
+    """Translation of a long whisker with friction: pull-off is found at d = 97.18, then
+    the tip phase cannot take its first step ("continuation step fell below 1e-11")."""
+    res = sweep(ContactProblem(Translation(0.3), 120.0, 1.6))
+    assert res.success, res.message
