@@ -217,3 +217,37 @@ def test_curved_whisker_touches_where_its_rest_shape_meets_the_post():
     a, b = sweep_scene(curved), sweep_scene(straight)
     first_a, first_b = np.flatnonzero(a.contact)[0], np.flatnonzero(b.contact)[0]
     assert first_a < first_b  # curling toward the post (counter-clockwise) meets it sooner
+
+
+@pytest.mark.parametrize("side", [1.0, -1.0])
+def test_a_curved_whisker_is_pressed_on_its_concave_or_its_convex_side(side):
+    """A whisker curled counter-clockwise (``rest_curvature > 0``) has its concave side on
+    the left. Turned counter-clockwise into a post above its rest shape it is pressed on
+    the concave side; turned clockwise into a post below it, on the convex side. Both are
+    in equilibrium (the base loads are the contact forces' resultant and moment) and the
+    post pushes the whisker away from itself, so the base moment has the sign of the
+    side: clockwise (negative) for a post on the left."""
+    from tactile.scene.schema import Scene
+
+    rest_y = 20.0 * 0.02**2 / 2  # the rest shape's height at x = 20 mm
+    scene = Scene.from_dict({
+        "name": "curved whisker, one side",
+        "base": {"motion": [{"kind": "rotation", "rate": 2.0 * side}]},
+        "whiskers": [{"name": "C2", "mu": 0.2, "length": 0.03, "EI": 1e-6,
+                      "rest_curvature": 20.0}],
+        "obstacles": [{"centre": [0.02, rest_y + 0.003 * side], "radius": 0.001}],
+        "sensor": {"rate": 200.0, "frames": 24},
+    })  # fmt: skip
+    a = sweep_scene(scene, detail=True)
+    on = np.flatnonzero(a.contact)
+    assert len(on) >= 4, "the post is touched"
+    assert not a.contact[0], "the sweep starts free"
+    ct = a.contacts
+    for r in on:
+        sel = ct.row == r
+        assert np.sum(ct.fy[sel]) * side < 0
+        lever = np.sum(
+            (ct.x[sel] - a.base_x[r]) * ct.fy[sel] - (ct.y[sel] - a.base_y[r]) * ct.fx[sel]
+        )
+        assert a.m[r] == pytest.approx(lever, rel=1e-9)
+        assert a.m[r] * side < 0
