@@ -218,18 +218,14 @@ class _Whisker:
 
     def run(self, progress=None) -> None:  # type: ignore[no-untyped-def]
         i, n = 0, len(self.times)
-        moving = self.world.moving
         while i < n:
             if progress is not None:
                 progress.update(self.w * n + i, f"whisker {self.w}")
-            if moving:
-                self.world.advance_to(float(self.times[i]))
-            near = self.world.near(self.poses[i, :2], self.length)
+            near = self._near(i)
             if not near.size:  # nothing in reach: a free frame, no solver
                 self.ignored.clear()
                 i += 1
                 continue
-            self.world.advance_to(float(self.times[i]))
             touching = self._touching(i, near)
             if not touching:
                 i += 1
@@ -250,6 +246,13 @@ class _Whisker:
                 # A first touch at the tip, several obstacles at once, or an obstacle the
                 # whisker already meets (a snap after a detachment, or at the start).
                 i = self._multi(i, None)
+
+    def _near(self, row: int) -> NDArray[np.intp]:
+        """Obstacles in reach of the whisker at frame ``row`` (the broad phase: one pymunk
+        query at the frame's base point; the world moves only if anything in it does)."""
+        if self.world.moving:
+            self.world.advance_to(float(self.times[row]))
+        return self.world.near(self.poses[row, :2], self.length)
 
     def _touching(self, i: int, near) -> list[tuple[int, float]]:  # type: ignore[no-untyped-def]
         """Obstacles of ``near`` the undeformed whisker meets at frame ``i``, deepest first."""
@@ -306,7 +309,7 @@ class _Whisker:
         radius = self.scene.obstacles[j].radius / scale_l
         drive = PosePath(radius, poses=poses, center=(0.0, 0.0))
         problem = ContactProblem(drive, self.length / scale_l, self.scene.contact_mu(self.w, j))
-        res = sweep(problem, at=np.arange(1, len(poses)))
+        res = sweep(problem, at=np.arange(1, len(poses)), energies=False)
         self._event(t0, j, "onset", f"contact at arc length {s0:.6g} m")
         points = res.points
         for k, p in enumerate(points):
@@ -328,8 +331,7 @@ class _Whisker:
 
     def _others(self, row: int, j: int) -> list[int]:
         """Obstacles other than ``j`` within reach of the whisker at frame ``row``."""
-        self.world.advance_to(float(self.times[row]))
-        return [int(k) for k in self.world.candidates(self.w) if k != j and k not in self.ignored]
+        return [int(k) for k in self._near(row) if k != j and k not in self.ignored]
 
     def _hit(self, others: list[int], shape: NDArray[np.float64]) -> bool:
         """Whether the deformed ``shape`` penetrates any of the obstacles ``others``."""
@@ -394,8 +396,7 @@ class _Whisker:
         """Disks in reach at frame ``row`` (plus ``keep``), nondimensional by ``L_w``."""
         from tactile.mechanics.multicontact import Disk
 
-        self.world.advance_to(float(self.times[row]))
-        ids = {int(k) for k in self.world.candidates(self.w)} - self.ignored | set(keep)
+        ids = {int(k) for k in self._near(row)} - self.ignored | set(keep)
         out = {}
         for k in sorted(ids):
             st = self.world.obstacle_state(k)
@@ -438,8 +439,7 @@ class _Whisker:
         return row
 
     def _touching_now(self, row: int) -> bool:
-        self.world.advance_to(float(self.times[row]))
-        return bool(self._touching(row, self.world.near(self.poses[row, :2], self.length)))
+        return bool(self._touching(row, self._near(row)))
 
     def _multi_events(self, row: int, old, res, snapped: bool) -> None:  # type: ignore[no-untyped-def]
         t = self.times[row]

@@ -85,6 +85,18 @@ class Drive:
         x = self.reverse_at
         return x if x is not None and x > tau + 1e-9 else None
 
+    def next_corner(self, tau: float) -> float | None:
+        """The first kink after ``tau`` that a continuation must stop at even where only
+        the states are wanted (not the work): one where the motion may reverse.
+
+        The states of a contact phase depend on the pose alone, not on the path that led
+        there, and the phase's events are located exactly wherever they fall; so a trace
+        may step across a kink where the path turns by little (a finely sampled smooth
+        motion) and land on requested controls afterwards. The work may not: the drive's
+        power jumps at every kink. For the straight drives every kink is the reversal.
+        """
+        return self.next_breakpoint(tau)
+
     def is_breakpoint(self, tau: float) -> bool:
         """Whether ``tau`` is a kink of the motion (to 1e-12)."""
         return self.reverse_at is not None and abs(tau - self.reverse_at) < 1e-12
@@ -93,6 +105,16 @@ class Drive:
         """The first path parameter at which the control reaches ``control`` (its rise
         starts at ``tau = control`` for the straight drives)."""
         return control
+
+    def path_in(self, control: float, lo: float, hi: float) -> float:
+        """The path parameter in ``[lo, hi]`` at which the control is ``control``.
+
+        The control must be monotonic on ``[lo, hi]`` and reach ``control`` there, as it
+        does between two points of one trace (a trace ends at every reversal). For the
+        straight drives it is linear there too.
+        """
+        c0, c1 = self.control(lo)[0], self.control(hi, left=True)[0]
+        return lo + (control - c0) / (c1 - c0) * (hi - lo)
 
     def path_end(self, until: float | None) -> float:
         """Path parameter at which the program ends (``inf`` when it runs to detachment)."""
@@ -196,6 +218,10 @@ class PosePath(Drive):
     #: (units of ``L`` and rad), so a continuation step is a step of physical motion
     #: however finely the poses sample it. The control is the (fractional) pose index.
     knots: tuple[float, ...] = field(default=(), init=False)
+    #: Path parameters of the interior poses where the path turns by more than
+    #: :data:`SHARP_TURN` (a reversal, a waypoint's corner): the kinks a continuation
+    #: stops at even where only the states are wanted (:meth:`Drive.next_corner`).
+    corners: tuple[float, ...] = field(default=(), init=False)
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -204,10 +230,11 @@ class PosePath(Drive):
             raise TactileInputError(f"poses: must have shape (n >= 2, 3), got {p.shape}")
         if not np.all(np.isfinite(p)):
             raise TactileInputError("poses: must be finite")
-        object.__setattr__(self, "poses", tuple(tuple(float(v) for v in row) for row in p))
+        object.__setattr__(self, "poses", tuple(map(tuple, p.tolist())))
         object.__setattr__(self, "center", (float(self.center[0]), float(self.center[1])))
-        steps = np.maximum(np.linalg.norm(np.diff(p, axis=0), axis=1), 1e-12)
-        object.__setattr__(self, "knots", tuple(np.concatenate([[0.0], np.cumsum(steps)])))
+        knots = _knots(p)
+        object.__setattr__(self, "knots", tuple(knots.tolist()))
+        object.__setattr__(self, "corners", tuple(knots[1:-1][_sharp(p)].tolist()))
         (_, dy), (_, rate) = self._offset(0.0)
         # The obstacle is on the right if its centre is (R > 0), or, for a point obstacle on
         # the whisker itself, if it approaches from the right (centre moving to +y).
@@ -235,6 +262,11 @@ class PosePath(Drive):
         j = bisect_right(self.knots, tau + 1e-9)
         return self.knots[j] if j < len(self.knots) - 1 else None
 
+    def next_corner(self, tau: float) -> float | None:
+        """The next sharp corner of the path after ``tau`` (see :attr:`corners`)."""
+        j = bisect_right(self.corners, tau + 1e-9)
+        return self.corners[j] if j < len(self.corners) else None
+
     def is_breakpoint(self, tau: float) -> bool:
         """Whether ``tau`` is an interior pose (to 1e-12)."""
         j = bisect_right(self.knots, tau + 1e-12) - 1
@@ -251,6 +283,11 @@ class PosePath(Drive):
     def path_at(self, control: float) -> float:
         """The path parameter at the fractional pose index ``control``."""
         return self.path_end(control)
+
+    def path_in(self, control: float, lo: float, hi: float) -> float:
+        """The path parameter at the fractional pose index ``control`` (the control of a
+        pose path only grows, so ``lo`` and ``hi`` are not needed)."""
+        return self.path_at(control)
 
     def control(self, tau: float, left: bool = False) -> tuple[float, float]:
         """The fractional pose index at ``tau`` and its rate ``d index / d tau``."""
@@ -283,6 +320,28 @@ class PosePath(Drive):
         dcx = -(c * dpose[0] + s * dpose[1]) + dth * cby
         dcy = -(-s * dpose[0] + c * dpose[1]) - dth * cbx
         return (cbx - 1.0, cby - self.radius), (dcx, dcy)
+
+
+#: Turn of a pose path (radians, in the metric of :attr:`PosePath.knots`) above which an
+#: interior pose is a corner (:attr:`PosePath.corners`).
+SHARP_TURN = 0.1
+
+
+def _knots(p: np.ndarray) -> np.ndarray:
+    """Cumulative motion at each of the poses ``p``, shape (n, 3) -> (n,)."""
+    steps = np.maximum(np.linalg.norm(np.diff(p, axis=0), axis=1), 1e-12)
+    return np.concatenate([[0.0], np.cumsum(steps)])
+
+
+def _sharp(p: np.ndarray) -> np.ndarray:
+    """Whether the path through poses ``p`` turns by more than :data:`SHARP_TURN` at each
+    interior pose, shape (n, 3) -> (n - 2,) bool (a pose repeated counts as a corner)."""
+    d = np.diff(p, axis=0)
+    norm = np.linalg.norm(d, axis=1)
+    ok = norm > 1e-12
+    u = np.where(ok[:, None], d / np.where(ok, norm, 1.0)[:, None], 0.0)
+    cos = np.einsum("ij,ij->i", u[:-1], u[1:])
+    return ~(ok[:-1] & ok[1:]) | (cos < math.cos(SHARP_TURN))
 
 
 def translation_offset(lam, radius):  # type: ignore[no-untyped-def]

@@ -152,14 +152,16 @@ class SweepResult:
     points : tuple of StatePoint
         The traced history, onset first.
     work, strain_energy, dissipated : ndarray, shape (n,)
-        ``W``, ``U`` and ``U_f = W - U`` at each point (units of ``EI/L``).
+        ``W``, ``U`` and ``U_f = W - U`` at each point (units of ``EI/L``); ``work`` and
+        ``dissipated`` are ``None`` from a sweep with ``energies=False``.
     detachment : Detachment
         How the tangent contact ended.
     release_control : float or None
         Control at which contact is finally lost (end of the tip phase, slip-off with a
         clear path, or normal force reaching zero); ``None`` while still in contact.
     macro_friction : float or None
-        Translation only: ``mu_macro = W / int |Fx| dd`` (paper Eq. 12).
+        Translation only: ``mu_macro = W / int |Fx| dd`` (paper Eq. 12); ``None`` without
+        energies.
     nfev : int
         Residual evaluations.
     """
@@ -168,9 +170,9 @@ class SweepResult:
     status: int
     message: str
     points: tuple[StatePoint, ...]
-    work: NDArray[np.float64]
+    work: NDArray[np.float64] | None
     strain_energy: NDArray[np.float64]
-    dissipated: NDArray[np.float64]
+    dissipated: NDArray[np.float64] | None
     detachment: Detachment
     release_control: float | None
     macro_friction: float | None
@@ -188,6 +190,7 @@ def sweep(
     until: float | None = None,
     at: NDArray[np.float64] | None = None,
     options: Options = DEFAULT_OPTIONS,
+    energies: bool = True,
 ) -> SweepResult:
     """Follow the contact from first touch until detachment, ``until`` or blocking.
 
@@ -203,6 +206,13 @@ def sweep(
         history holds every continuation point.
     options : Options
         Continuation settings.
+    energies : bool
+        Integrate the work (``work``, ``dissipation`` and ``macro_friction`` of the
+        result). ``False`` leaves them ``None`` and skips what only they need: the drive's
+        power jumps at every kink, so the work needs a state at every pose of a pose path
+        (and at each one's midpoint), while the states need only the sharp corners,
+        where the motion may reverse (:meth:`Drive.next_corner`), and the poses
+        requested with ``at``. A scene sweep, which reports loads, uses ``False``.
 
     Returns
     -------
@@ -228,7 +238,7 @@ def sweep(
         events = _events(problem, phase)
         orient = np.zeros(len(x))
         orient[-1] = 1.0
-        stop = _stop(drive, tau_end, float(x[-1]))
+        stop = _stop(drive, tau_end, float(x[-1]), energies)
         res = trace(
             lambda z, ph=phase: ph.residual(z, drive),
             x,
@@ -346,7 +356,7 @@ def sweep(
             break
         status, message = 2, f"unexpected event {ev!r}"
         break
-    return _assemble(problem, segments, targets, outcome, release, status, message, nfev)
+    return _assemble(problem, segments, targets, outcome, release, status, message, nfev, energies)
 
 
 def shape(problem: ContactProblem, point: StatePoint, n: int = 65) -> NDArray[np.float64]:
@@ -393,9 +403,10 @@ def _onset_state(problem: ContactProblem, tau: float) -> tuple[NDArray[np.float6
     return x, bool(np.isfinite(x).all() and max(map(abs, r)) <= DEFAULT_OPTIONS.tol)
 
 
-def _stop(drive: Drive, tau_end: float, tau0: float) -> tuple[str, float] | None:
-    """Where the next trace must land: the next kink of the drive, or the program's end."""
-    nxt = drive.next_breakpoint(tau0)
+def _stop(drive: Drive, tau_end: float, tau0: float, kinks: bool) -> tuple[str, float] | None:
+    """Where the next trace must land: the next kink of the drive (with ``kinks=False``
+    only the next corner, see :meth:`Drive.next_corner`), or the program's end."""
+    nxt = drive.next_breakpoint(tau0) if kinks else drive.next_corner(tau0)
     if nxt is not None:
         return "breakpoint", nxt
     return ("end", tau_end) if math.isfinite(tau_end) else None
@@ -604,7 +615,7 @@ def _clears(problem: ContactProblem, tau: float) -> bool:
 
 
 def _assemble(  # type: ignore[no-untyped-def]
-    problem, segments, targets, outcome, release, status, message, nfev
+    problem, segments, targets, outcome, release, status, message, nfev, energies
 ) -> SweepResult:
     """Turn traced segments into the history, with energies and requested samples."""
     drive = problem.drive
@@ -631,6 +642,35 @@ def _assemble(  # type: ignore[no-untyped-def]
             status, message = 2, f"could not solve the requested control(s) {missed}"
     else:
         keep = list(range(len(rows)))
+    out = [_mirror(rows[i][0]) if drive.mirrored else rows[i][0] for i in keep]
+    u = np.array([r.loads.strain_energy for r in out])
+    w = macro = None
+    if energies:
+        work = _work(drive, rows, runs)
+        w = work[keep]
+        if isinstance(drive, Translation) and drive.reverse_at is None and len(runs):
+            taus = np.array([r[0].path for r in rows])
+            fx = np.array([abs(r[0].loads.Fx) for r in rows])
+            denom = float(np.trapezoid(fx, taus))
+            macro = float(work[-1] / denom) if denom > 0 else None
+    success = status in (0, 1)
+    return SweepResult(
+        success,
+        status,
+        message,
+        tuple(out),
+        w,
+        u,
+        None if w is None else w - u,
+        outcome,
+        release,
+        macro,
+        nfev,
+    )
+
+
+def _work(drive: Drive, rows, runs) -> NDArray[np.float64]:  # type: ignore[no-untyped-def]
+    """The work done by the drive up to each row, integrated run by run."""
     taus = np.array([r[0].path for r in rows])
     power = np.array([_power(drive, r[0]) for r in rows])
     ends = {run[-1][0] for run in runs[:-1]}  # a run's last point takes the left limit
@@ -650,28 +690,7 @@ def _assemble(  # type: ignore[no-untyped-def]
                 work[idx[1]] = work[idx[0]] + h / 6.0 * (pw[0] + 4.0 * pm + pw[1])
                 continue
             work[idx] = work[idx[0]] + _cumulative_work(pw, taus[idx], xs)
-    out = [_mirror(rows[i][0]) if drive.mirrored else rows[i][0] for i in keep]
-    w = work[keep]
-    u = np.array([r.loads.strain_energy for r in out])
-    macro = None
-    if isinstance(drive, Translation) and drive.reverse_at is None and len(runs):
-        fx = np.array([abs(r[0].loads.Fx) for r in rows])
-        denom = float(np.trapezoid(fx, taus))
-        macro = float(work[-1] / denom) if denom > 0 else None
-    success = status in (0, 1)
-    return SweepResult(
-        success,
-        status,
-        message,
-        tuple(out),
-        w,
-        u,
-        w - u,
-        outcome,
-        release,
-        macro,
-        nfev,
-    )
+    return work
 
 
 def _mirror(row: StatePoint) -> StatePoint:
@@ -786,7 +805,7 @@ def _cumulative_work(
 def _insert_targets(problem, rows, runs, targets):  # type: ignore[no-untyped-def]
     """Add exact states at the requested controls, matched in order along the path.
 
-    A target that falls on a traced point (a pose of a pose path, say) reuses it; one
+    A target that falls on a traced point (a corner of a pose path, say) reuses it; one
     between two points is solved at fixed path parameter in the phase of that interval,
     warm from its right end. Returns the new rows and runs, and the indices of the
     requested states, and the controls that could not be solved to tolerance.
@@ -803,7 +822,7 @@ def _insert_targets(problem, rows, runs, targets):  # type: ignore[no-untyped-de
         if j >= len(rows):
             break
         t0, t1 = rows[j - 1][0].path, rows[j][0].path
-        tau = t0 + (a - c0) / (c1 - c0) * (t1 - t0)
+        tau = drive.path_in(a, t0, t1)
         if abs(tau - t1) < 1e-12 or abs(tau - t0) < 1e-12:
             keep_old.append((j if abs(tau - t1) < 1e-12 else j - 1, None))
         else:
