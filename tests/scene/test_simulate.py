@@ -251,3 +251,34 @@ def test_a_curved_whisker_is_pressed_on_its_concave_or_its_convex_side(side):
         )
         assert a.m[r] == pytest.approx(lever, rel=1e-9)
         assert a.m[r] * side < 0
+
+
+def test_sweeps_without_energies_step_over_small_kinks_and_give_the_same_states():
+    """A finely sampled whisk (out and back) as a pose path: with ``energies=False`` the
+    trace stops only at the reversal, not at every pose, yet the states at the poses
+    are those of the pose-by-pose trace, stick at the reversal included."""
+    from tactile.mechanics.drive import PosePath
+
+    n, m = 241, 0.1
+    angle = 0.6 * np.sin(np.linspace(0.0, np.pi, n))  # out to 0.6 rad and back
+    poses = tuple((0.0, 0.0, a) for a in angle)
+    drive = PosePath(m, poses=poses, center=(1.0, m))
+    problem = ContactProblem(drive, 3.0, 0.3)
+    at = np.arange(1, n)
+    full = sweep(problem, at=at)
+    fast = sweep(problem, at=at, energies=False)
+    assert full.success and fast.success
+    assert fast.work is None and fast.dissipated is None
+    assert len(drive.corners) == 1  # the reversal
+    assert fast.nfev < full.nfev / 2
+    assert [p.phase for p in fast.points] == [p.phase for p in full.points]
+    assert "stick" in [p.phase for p in fast.points]
+    # Both land on the reversal to the continuation's tolerance (1e-10 in the residual),
+    # from different predictors. Sliding states depend on the pose alone and agree to
+    # 1e-9; sticking ones also on the slip coordinate caught at the reversal, which they
+    # amplify (by about 1e3 here), so they agree to 1e-7.
+    for a, b in zip(fast.points, full.points, strict=True):
+        tol = 1e-7 if b.phase == "stick" else 1e-9
+        for name in ("Fx", "Fy", "M"):
+            u, v = getattr(a.loads, name), getattr(b.loads, name)
+            assert abs(u - v) <= tol * (1.0 + abs(v)), (name, b.control)
