@@ -670,26 +670,16 @@ def _assemble(  # type: ignore[no-untyped-def]
 
 
 def _work(drive: Drive, rows, runs) -> NDArray[np.float64]:  # type: ignore[no-untyped-def]
-    """The work done by the drive up to each row, integrated run by run."""
-    taus = np.array([r[0].path for r in rows])
+    """The work done by the drive up to each row, integrated run by run (error-controlled,
+    see :func:`_cumulative_work`)."""
     power = np.array([_power(drive, r[0]) for r in rows])
     ends = {run[-1][0] for run in runs[:-1]}  # a run's last point takes the left limit
+    smooth = [_work_run(run, rows, power, ends, drive) for run in runs if len(run) >= 2]
+    first = [_interval_work(r.power, r.tau, r.xs) for r in smooth]
+    tol = _WORK_RTOL * _work_scale(first)
     work = np.zeros(len(rows))
-    for run in runs:
-        if len(run) >= 2:
-            idx = [i for i, _ in run]
-            xs = np.array([x for _, x in run])
-            pw = power[idx].copy()
-            if idx[-1] in ends:
-                pw[-1] = _power(drive, rows[idx[-1]][0], left=True)
-            if len(run) == 2:  # one step between kinks: Simpson with a solved midpoint
-                phase = rows[idx[1]][2]
-                h = taus[idx[1]] - taus[idx[0]]
-                xm, ok = _between(phase, xs[0], xs[1], taus[idx[0]] + 0.5 * h, drive)
-                pm = _power(drive, _row(phase, xm, drive, None)) if ok else 0.5 * (pw[0] + pw[1])
-                work[idx[1]] = work[idx[0]] + h / 6.0 * (pw[0] + 4.0 * pm + pw[1])
-                continue
-            work[idx] = work[idx[0]] + _cumulative_work(pw, taus[idx], xs)
+    for r, f in zip(smooth, first, strict=True):
+        work[r.rows] = work[r.rows[0]] + _cumulative_work(r, f, tol, drive)
     return work
 
 
@@ -748,58 +738,233 @@ def _power(drive: Drive, row: StatePoint, left: bool = False) -> float:
     return -(ld.Fx * dpose[0] + ld.Fy * dpose[1]) - ld.M * dpose[2]
 
 
-_GL3_X, _GL3_W = np.polynomial.legendre.leggauss(3)
+#: Tolerance of the work quadrature: each interval's error estimate is held below this
+#: times the sweep's largest ``|W|``.
+_WORK_RTOL = 1e-9
+
+#: Refinement rounds of the work quadrature (a run of fewer than five points spends one
+#: on reaching five).
+_WORK_ROUNDS = 4
+
+#: Most pieces one interval is cut into per refinement round.
+_WORK_CUTS = 8
+
+
+def _gauss(deg: int) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """``deg``-point Gauss-Legendre on ``[0, 1]``, exact for the product of a degree-``deg``
+    polynomial and the derivative of another: the matrices that take monomial coefficients
+    to values and to derivatives at the nodes, and the weights."""
+    x, w = np.polynomial.legendre.leggauss(deg)
+    g = 0.5 * (1.0 + x)
+    powers = np.arange(deg + 1)[:, None]
+    return g**powers, powers * g ** np.maximum(powers - 1, 0), 0.5 * w
+
+
+#: :func:`_gauss` by degree.
+_GAUSS = {deg: _gauss(deg) for deg in range(1, 5)}
+
+
+class _WorkRun(NamedTuple):
+    """A smooth run of branch points, ready for the work integral.
+
+    ``rows`` are the run's history rows in order; ``xs``, ``tau`` and ``power`` hold its
+    distinct points (a control requested twice repeats a row) and ``where`` maps each row
+    to its point.
+    """
+
+    phase: object
+    rows: list[int]
+    xs: NDArray[np.float64]
+    tau: NDArray[np.float64]
+    power: NDArray[np.float64]
+    where: NDArray[np.intp]
+
+
+def _work_run(
+    run: list[tuple[int, NDArray[np.float64]]],
+    rows: list[tuple[StatePoint, NDArray[np.float64], object]],
+    power: NDArray[np.float64],
+    ends: set[int],
+    drive: Drive,
+) -> _WorkRun:
+    """Collect a run of at least two points; at a kink (``ends``) the power's left limit."""
+    idx = [i for i, _ in run]
+    xs = np.array([x for _, x in run])
+    pw = power[idx].copy()
+    if idx[-1] in ends:
+        pw[-1] = _power(drive, rows[idx[-1]][0], left=True)
+    tau = np.array([rows[i][0].path for i in idx])
+    distinct = np.concatenate([[True], np.linalg.norm(np.diff(xs, axis=0), axis=1) > 0.0])
+    phase = rows[idx[-1]][2]
+    return _WorkRun(phase, idx, xs[distinct], tau[distinct], pw[distinct], np.cumsum(distinct) - 1)
+
+
+def _work_scale(first: list[tuple[NDArray[np.float64], NDArray[np.float64]]]) -> float:
+    """``max |W|`` over the sweep from the runs' first-pass integrals (the runs chain)."""
+    pieces = np.concatenate([np.zeros(1), *(p for p, _ in first)])
+    return float(np.max(np.abs(np.cumsum(pieces))))
 
 
 def _cumulative_work(
-    power: NDArray[np.float64], tau: NDArray[np.float64], xs: NDArray[np.float64]
+    run: _WorkRun,
+    first: tuple[NDArray[np.float64], NDArray[np.float64]],
+    tol: float,
+    drive: Drive,
 ) -> NDArray[np.float64]:
-    """Cumulative ``int power dtau`` along a smooth run of branch points.
+    """Cumulative ``int power dtau`` along a smooth run, each interval's estimated error
+    held below ``tol``.
 
     ``power`` and ``tau`` are smooth functions of the branch's arclength, but not of
-    ``tau`` near a fold (``dP/dtau`` blows up there). So both are interpolated by cubics
-    in the chord-length parameter ``rho`` over four-point stencils and
-    ``int power(rho) tau'(rho) drho`` is integrated exactly by 3-point Gauss-Legendre on
-    each interval: fourth-order accurate, folds included. (A run of only two points, one
-    step between two kinks of a finely sampled pose path, is integrated by the caller
-    with Simpson's rule on a solved midpoint.)
+    ``tau`` near a fold (``dP/dtau`` blows up there), so each interval is integrated in
+    the chord-length parameter, folds included (:func:`_interval_work`: the mean of two
+    quartic interpolations, with an error estimate). Intervals whose estimate exceeds
+    ``tol`` are cut into ``k`` pieces, ``k`` from the ``h^5`` law of the estimate (at most
+    :data:`_WORK_CUTS`), by branch points solved to the continuation's tolerance on the
+    hyperplanes orthogonal to the interval's chord at equal fractions of it (the
+    correction :func:`_between` falls back to: no search in ``tau``, robust by a fold),
+    and the run is integrated again, for at most :data:`_WORK_ROUNDS` rounds. A run of
+    fewer than five points has no estimate: its intervals are cut until it has five (a
+    lone step between two kinks gets three interior points), unless an interval cannot
+    hold ``tol`` worth of work at all.
+
+    The added points serve the quadrature only: the history keeps its rows. A point that
+    cannot be solved is left out and refinement of the run stops there, so its interval
+    keeps the coarser integral (the trapezoid rule for a lone step). Where the rounds run
+    out, the integral is left as it stands, its estimate above ``tol``, without a flag:
+    the work is a derived quantity that no state depends on, and the tests' ``W = U`` and
+    ``W - U = int mu N |d xi|`` identities are what would show such a case.
 
     Parameters
     ----------
-    power, tau : ndarray, shape (n,)
-        Integrand and path parameter at the run's points.
-    xs : ndarray, shape (n, d)
-        The points themselves (their chord lengths parameterise the run).
+    run : _WorkRun
+        The run's points, their path parameters and power.
+    first : tuple of ndarray
+        :func:`_interval_work` of the run as given.
+    tol : float
+        Largest accepted error estimate per interval (units of ``EI/L``).
+    drive : Drive
+        The drive (for the power of added points).
 
     Returns
     -------
-    ndarray, shape (n,)
-        The integral from the first point to each point.
+    ndarray, shape (len(run.rows),)
+        The integral from the run's first row to each of its rows.
+    """
+    xs, tau, power = run.xs, run.tau, run.power
+    node = np.arange(len(tau))  # where the run's own points sit among the refined ones
+    pieces, err = first
+    for _ in range(_WORK_ROUNDS):
+        cuts = _cuts(err, tol)
+        if np.all(cuts == 1):
+            break
+        xs, tau, power, at, solved = _refine(run.phase, drive, xs, tau, power, cuts)
+        node = at[node]
+        pieces, err = _interval_work(power, tau, xs)
+        if not solved:
+            break
+    return np.concatenate([[0.0], np.cumsum(pieces)])[node][run.where]
+
+
+def _cuts(err: NDArray[np.float64], tol: float) -> NDArray[np.intp]:
+    """Pieces to cut each interval whose ``err`` exceeds ``tol`` into: enough for
+    ``err / k^5 <= tol`` (at most :data:`_WORK_CUTS`), or, in a run too short for an
+    estimate (fewer than four intervals), enough for five points."""
+    if len(err) < 4:
+        k = np.full(len(err), 4.0 if len(err) == 1 else 2.0)
+    else:
+        k = np.ceil(np.minimum(err / max(tol, np.finfo(float).tiny), _WORK_CUTS**5) ** 0.2)
+    return np.where(err > tol, np.maximum(k, 2), 1).astype(np.intp)
+
+
+def _refine(phase, drive: Drive, xs, tau, power, cuts):  # type: ignore[no-untyped-def]
+    """Cut interval ``i`` of a run into ``cuts[i]`` pieces by solved branch points.
+
+    Returns the new points, path parameters and power, the positions of the old points
+    among the new, and whether every added point was solved (an unsolved one is left out).
+    """
+    fun = lambda z: phase.residual(z, drive)  # noqa: E731
+    opts = DEFAULT_OPTIONS
+    new_x, new_tau, new_power, at = [xs[0]], [tau[0]], [power[0]], [0]
+    solved = True
+    for i, k in enumerate(cuts.tolist()):
+        if k > 1:
+            chord = xs[i + 1] - xs[i]
+            length = float(np.linalg.norm(chord))
+            for j in range(1, k):
+                s = j / k * length
+                x, _, ok, _ = on_chord(fun, xs[i], chord / length, s, opts.tol, opts.max_newton)
+                solved = solved and ok
+                if ok:
+                    new_x.append(x)
+                    new_tau.append(float(x[-1]))
+                    new_power.append(_power(drive, _row(phase, x, drive, None)))
+        at.append(len(new_x))
+        new_x.append(xs[i + 1])
+        new_tau.append(tau[i + 1])
+        new_power.append(power[i + 1])
+    return np.array(new_x), np.array(new_tau), np.array(new_power), np.array(at), solved
+
+
+def _interval_work(
+    power: NDArray[np.float64], tau: NDArray[np.float64], xs: NDArray[np.float64]
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """``int power dtau`` over each interval of a run of distinct points, and its error.
+
+    ``power`` and ``tau`` are interpolated in the chord-length parameter and their product
+    integrated exactly. Each interval takes the mean of the quartic interpolations over
+    the two five-point stencils that start one and two points before it: their leading
+    error terms are mirror images and cancel. Their difference estimates the error; where
+    the run's end leaves a single stencil (the two intervals at either end), the
+    difference between it and the cubic over four points. A run of fewer than five points
+    gets the polynomial through all of them (at most a cubic) and no estimate. The
+    estimate is capped by what the interval can hold, ``max |power| |delta tau|`` at its
+    ends (``tau`` is monotone between two traced points): that keeps a pair of nearly
+    coincident points (a requested control next to a traced one) from being refined for
+    ever, and is all that a short run has.
+
+    Returns
+    -------
+    pieces, err : ndarray, shape (n - 1,)
     """
     rho = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(xs, axis=0), axis=1))])
-    distinct = np.concatenate([[True], np.diff(rho) > 0.0])
-    if not distinct.all():  # repeated points (a control requested twice): integrate once
-        inner = _cumulative_work(power[distinct], tau[distinct], xs[distinct])
-        return inner[np.cumsum(distinct) - 1]
     n = len(tau)
     if n < 2:
-        return np.zeros(n)
+        return np.zeros(0), np.zeros(0)
+    reach = np.maximum(np.abs(power[:-1]), np.abs(power[1:])) * np.abs(np.diff(tau))
     deg = min(3, n - 1)
-    lo = np.clip(np.arange(n - 1) - 1, 0, n - 1 - deg)
+    cubic = _stencil_work(power, tau, rho, _stencil_starts(n, deg, 1), deg)
+    if n < 5:
+        return cubic, reach
+    left, right = _stencil_starts(n, 4, 2), _stencil_starts(n, 4, 1)
+    b = _stencil_work(power, tau, rho, right, 4)
+    a = b if np.array_equal(left, right) else _stencil_work(power, tau, rho, left, 4)
+    err = np.abs(np.where(left == right, b - cubic, b - a))
+    return 0.5 * (a + b), np.minimum(err, reach)
+
+
+def _stencil_starts(n: int, deg: int, back: int) -> NDArray[np.intp]:
+    """First point of each interval's ``deg + 1``-point stencil: ``back`` points before the
+    interval, shifted to fit in a run of ``n`` points."""
+    return np.clip(np.arange(n - 1) - back, 0, n - 1 - deg)
+
+
+def _stencil_work(
+    power: NDArray[np.float64],
+    tau: NDArray[np.float64],
+    rho: NDArray[np.float64],
+    lo: NDArray[np.intp],
+    deg: int,
+) -> NDArray[np.float64]:
+    """Per interval, ``int p tau' drho`` of the degree-``deg`` interpolants of ``power``
+    and ``tau`` in ``rho`` over the stencils starting at ``lo``."""
     sten = lo[:, None] + np.arange(deg + 1)  # (n-1, deg+1) node indices per interval
-    r0 = rho[:-1]
     h = np.diff(rho)
-    nodes = (rho[sten] - r0[:, None]) / h[:, None]  # interval mapped to [0, 1]
+    nodes = (rho[sten] - rho[:-1, None]) / h[:, None]  # interval mapped to [0, 1]
     vander = nodes[:, :, None] ** np.arange(deg + 1)  # (n-1, deg+1, deg+1)
-    cp = np.linalg.solve(vander, power[sten][:, :, None])[:, :, 0]
-    ct = np.linalg.solve(vander, tau[sten][:, :, None])[:, :, 0]
-    g = 0.5 * (1.0 + _GL3_X)  # Gauss points on [0, 1]
-    powers = np.arange(deg + 1)
-    val = cp @ (g[None, :] ** powers[:, None])  # (n-1, 3)
-    dmat = powers[1:, None] * g[None, :] ** (powers[1:, None] - 1)
-    dtau = ct[:, 1:] @ dmat  # d tau / d(normalised rho)
-    pieces = 0.5 * (val * dtau) @ _GL3_W
-    return np.concatenate([[0.0], np.cumsum(pieces)])
+    coef = np.linalg.solve(vander, np.stack([power[sten], tau[sten]], axis=-1))
+    value, slope, w = _GAUSS[deg]
+    # power and d tau / d(normalised rho) at the Gauss points
+    return ((coef[:, :, 0] @ value) * (coef[:, :, 1] @ slope)) @ w
 
 
 def _insert_targets(problem, rows, runs, targets):  # type: ignore[no-untyped-def]

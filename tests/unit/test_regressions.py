@@ -174,3 +174,27 @@ def test_very_long_whisker_steps_scale_with_the_loaded_length():
         force = math.hypot(ld.Fx, ld.Fy)
         assert abs(ref.Fx - ld.Fx) <= 1e-9 * force and abs(ref.Fy - ld.Fy) <= 1e-9 * force
         assert abs(ref.M - ld.M) <= 1e-9 * abs(ld.M)
+
+
+def _w_u_gap(res):
+    """``max |W - U| / max |W|`` of a frictionless sweep."""
+    return float(np.max(np.abs(res.dissipated)) / np.max(np.abs(res.work)))
+
+
+def test_work_quadrature_holds_w_equal_u_at_high_loads():
+    """Found by hypothesis: at m = 0.96875, L_w = 2 the load reaches P ~ 700 and the fixed
+    fourth-order work quadrature missed W = U by 1.4e-6 of max W. The error-controlled
+    one is down to the states' own accuracy (~3e-9)."""
+    res = sweep(ContactProblem(Translation(0.96875), 2.0, 0.0))
+    assert res.success, res.message
+    assert _w_u_gap(res) <= 2e-8
+
+
+def test_requested_controls_next_to_traced_points_keep_w_equal_u():
+    """A control requested 1e-10 from a traced point made the work stencils around it
+    nearly singular: W missed U by 1e-4 of max W."""
+    problem = ContactProblem(Translation(0.5), 3.0, 0.0)
+    traced = np.array([p.control for p in sweep(problem).points])
+    res = sweep(problem, at=traced[5:-5:3] + 1e-10)
+    assert res.success, res.message
+    assert _w_u_gap(res) <= 2e-8
