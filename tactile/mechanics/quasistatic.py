@@ -253,7 +253,7 @@ def sweep(
         if not res.success:
             status, message = 2, f"{phase.name} phase: {res.message}"  # type: ignore[attr-defined]
             break
-        last = res.points[-1]
+        last = res.points[-1] = _onto_stop(res.points[-1], stop)
         ev = res.event
         loads = phase.loads(last.x, drive)
         lam = drive.control(float(last.x[-1]))[0]
@@ -410,6 +410,26 @@ def _stop(drive: Drive, tau_end: float, tau0: float, kinks: bool) -> tuple[str, 
     if nxt is not None:
         return "breakpoint", nxt
     return ("end", tau_end) if math.isfinite(tau_end) else None
+
+
+def _onto_stop(point: Point, stop: tuple[str, float] | None) -> Point:
+    """An event located within rounding before the trace's stop is at the stop.
+
+    Event functions jump at a kink of the drive (a slip rate changes sign as the motion
+    reverses), so Brent brackets such an event at the kink and returns a point a few
+    ulps short of it, where the drive still moves the old way: the next phase would
+    start heading backwards (a stick begun there, say, sees the protraction instead of
+    the retraction). The state is moved onto the stop (a change far below tolerance).
+    """
+    if stop is None or not 0.0 < stop[1] - float(point.x[-1]) <= _KINK_SNAP:
+        return point
+    x = np.array(point.x, dtype=float)
+    x[-1] = stop[1]
+    return point._replace(x=x)
+
+
+#: How far before a trace's stop an event counts as at it (path parameter).
+_KINK_SNAP = 1e-12
 
 
 def _step_scale(problem: ContactProblem, phase: object):  # type: ignore[no-untyped-def]

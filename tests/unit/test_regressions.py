@@ -198,3 +198,23 @@ def test_requested_controls_next_to_traced_points_keep_w_equal_u():
     res = sweep(problem, at=traced[5:-5:3] + 1e-10)
     assert res.success, res.message
     assert _w_u_gap(res) <= 2e-8
+
+
+def test_stick_begun_at_a_reversal_sees_the_retraction():
+    """A stick event is bracketed at the reversal (the slip rate jumps there) and Brent
+    returned a point 4e-17 before it, where the drive still advanced: the stick phase
+    headed back into protraction, left the friction cone on the same side at once, and
+    the sweep slid on as slide+ while slipping backwards, friction feeding energy in
+    (U_f fell by 4e-5 of its peak per step). Snapped onto the reversal, the stick
+    lasts until the friction reverses: slide-, and U_f never falls."""
+    problem = ContactProblem(
+        Translation(4.8578035423079005, reverse_at=0.06170849295998858),
+        6.481074427680455,
+        0.7965511193587411,
+    )
+    res = sweep(problem)
+    assert res.success, res.message
+    events = [p.event for p in res.points if p.event]
+    assert events[:3] == ["onset", "stick", "slide-"]
+    # Constant while sticking, to the work quadrature's accuracy (1e-9 of max W).
+    assert np.min(np.diff(res.dissipated)) >= -1e-8 * np.max(np.abs(res.work))
