@@ -182,8 +182,9 @@ def circle_from_normals(points: Array, normals: Array) -> tuple[Array, Array]:
 
 
 def world_normals(
-    base: Array, loads: Array, whisker: Whisker, *, snr: float, inv_sigma: Array
-) -> tuple[Array, Array, NDArray[np.bool_]]:
+    base: Array, loads: Array, whisker: Whisker, *, snr: float, inv_sigma: Array,
+    steps: int = 1000,
+) -> tuple[Array, Array, NDArray[np.bool_]]:  # fmt: skip
     """Contact points and normals (world) of the well-loaded frames of an episode.
 
     Parameters
@@ -199,6 +200,8 @@ def world_normals(
         of a barely loaded whisker is ill-determined).
     inv_sigma : ndarray, shape (3,)
         Inverse noise standard deviations (1/N, 1/N, 1/(N·m)).
+    steps : int
+        Runge-Kutta steps over the whisker's length (:func:`contact_points`).
 
     Returns
     -------
@@ -211,7 +214,7 @@ def world_normals(
         Which frames gave the points.
     """
     strong = np.sqrt(np.sum((loads * inv_sigma) ** 2, axis=1)) >= snr
-    cp = contact_points(loads[strong], whisker)
+    cp = contact_points(loads[strong], whisker, steps=steps)
     used = np.zeros(len(loads), dtype=bool)
     used[np.flatnonzero(strong)[cp.ok]] = True
     b, y = base[used], loads[used]

@@ -11,8 +11,18 @@ Runs
 A *run* is one estimator on one sweep at one noise level and draw. Its time is that of
 feeding the frames and asking for the final estimates (the factory call is not
 included), divided by the frames, free frames included. Before the suite each estimator
-has one untimed, unscored *warm-up* run on the first sweep, so one-time costs (loading
-or building the lookup tables) are not charged to a sweep.
+has one untimed, unscored *warm-up* run on the first sweep of each family, so one-time
+costs (loading or building each motion's lookup tables) are not charged to a sweep;
+their time is recorded.
+
+Knobs (the Pareto front)
+------------------------
+Each built-in method with an accuracy knob (:data:`KNOBS`: the lookup tables'
+resolution for ``ukf`` and ``lookup``, the Runge-Kutta steps for ``inverse``) is run at
+each of the knob's values as well as at its default, a :class:`Variant` each, on the
+same frames; each gives its own rows, so a family's table reads, per noise level, as
+the run time against the error of every method and setting. The goals read the rows at
+the defaults (``default``); the recording runs the defaults only.
 
 A run **fails**, and is reported so while the benchmark carries on, when the estimator
 
@@ -35,7 +45,7 @@ The estimates of a run are matched to the true obstacles by the Hungarian method
 allowed for an obstacle when its centre lies within :data:`MATCH_GATE` whisker lengths
 of the obstacle's boundary (:func:`match`). A true obstacle with no match is *missed*,
 an estimate with none *spurious*. Over the matched pairs of the runs of a
-family, noise level and method:
+family, noise level and variant:
 
 * centre error in % of the obstacle's ``L`` (base to contact at first touch): median
   and 95th percentile;
@@ -52,20 +62,26 @@ JSON document (``--json``), stable keys
 ::
 
     {"benchmark": "estimator", "version", "quick", "date", "machine": {...},
-     "config": {"suite": {...spec}, "timeout", "estimators": [[name, source], ...]},
+     "config": {"suite": {...spec}, "timeout", "estimators": [[name, source], ...],
+                "knobs": {method: [field, [values]]}},
      "suite": {"name", "version", "key", "cached", "sweeps", "seconds"},
-     "rows": [{"family", "noise", "method", "runs", "failed", "us_per_frame",
-               "centre_median_pct", "centre_p95_pct", "radius_median_pct",
-               "radius_p95_pct", "rms_over_crlb", "obstacles", "missed", "spurious"}],
+     "warmup": [{"method", "knob", "default", "label", "seconds"}],
+     "rows": [{"family", "noise", "method", "knob", "default", "label", "runs", "failed",
+               "us_per_frame", "centre_median_pct", "centre_p95_pct",
+               "radius_median_pct", "radius_p95_pct", "rms_over_crlb", "obstacles",
+               "missed", "spurious"}],
      "goals": [{"key", "goal", "target", "measured", "met"}],
-     "runs": [{"method", "sweep", "family", "noise", "draw", "status", "message",
-               "frames", "us_per_frame", "estimates", "missed", "spurious",
+     "runs": [{"method", "knob", "default", "sweep", "family", "noise", "draw", "status",
+               "message", "frames", "us_per_frame", "estimates", "missed", "spurious",
                "matched": [{"obstacle", "estimate", "centre_error", "centre_error_pct",
                             "radius_error_pct"}]}]}
 
 ``noise`` is the level (fraction of full scale), ``centre_error`` in m. ``version`` is
-tactile's, ``suite.version`` :data:`tactile.estimate.suite.SUITE_VERSION`. Values that
-could not be measured are ``null``.
+tactile's, ``suite.version`` :data:`tactile.estimate.suite.SUITE_VERSION`. ``knob`` is
+``{field: value}`` of a :class:`Variant` (``{}`` for a method without one), ``label``
+its ``field=value`` text, and ``default`` whether it is the method at its defaults: the
+rows with ``default`` true are one per family, noise level and method, as before the
+knobs. Values that could not be measured are ``null``.
 
 Recording (``--rrd``)
 ---------------------
@@ -87,7 +103,7 @@ import sys
 import threading
 import time
 from collections.abc import Iterator, Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -110,11 +126,14 @@ __all__ = [
     "DEFAULT_TIMEOUT",
     "MATCH_GATE",
     "BELIEF_SAMPLES",
+    "KNOBS",
     "Config",
+    "Variant",
     "RunOutcome",
     "builtin_estimators",
     "load_factory",
     "run_estimator",
+    "variants",
     "match",
     "estimator_benchmark",
     "format_estimator_report",
@@ -138,6 +157,20 @@ BELIEF_SAMPLES = 16
 #: Radius errors are scored for obstacles with at least this ``R / L``.
 RADIUS_SCORED = 0.05
 
+#: The accuracy knob of each built-in method that the benchmark sweeps: ``method:
+#: (MethodConfig field, values)``; the default value is always run too. The lookup
+#: tables' resolution (:attr:`~tactile.estimate.methods.MethodConfig.table_resolution`:
+#: a quarter of the standard grid's intervals per axis, the standard grid, twice them)
+#: and the inversion's Runge-Kutta steps
+#: (:attr:`~tactile.estimate.methods.MethodConfig.inverse_steps`). ``lookup`` polishes
+#: the table's values to the solver's (the table is only its Newton start), so a finer
+#: grid cannot make it more accurate: it is run coarser only.
+KNOBS: dict[str, tuple[str, tuple[float, ...]]] = {
+    "ukf": ("table_resolution", (0.25, 1.0, 2.0)),
+    "lookup": ("table_resolution", (0.25, 1.0)),
+    "inverse": ("inverse_steps", (25, 100, 1000)),
+}
+
 Array = NDArray[np.float64]
 
 
@@ -152,11 +185,46 @@ class Config:
         Budget of one run, s.
     estimators : tuple of (str, str)
         ``(name, source)`` of each estimator, in table order.
+    knobs : dict of str to (str, tuple)
+        The knobs swept (:data:`KNOBS`), of the built-ins benchmarked.
     """
 
     suite: SuiteSpec
     timeout: float
     estimators: tuple[tuple[str, str], ...]
+    knobs: dict[str, tuple[str, tuple[float, ...]]]
+
+
+@dataclass(frozen=True)
+class Variant:
+    """An estimator at one value of its knob: the runs behind one row per family and
+    noise level.
+
+    Attributes
+    ----------
+    method : str
+        The estimator's table name.
+    factory : Factory
+    knob : tuple of (str, float)
+        The swept setting and its value; empty for an estimator without a knob.
+    default : bool
+        Whether it is the estimator as given (at its defaults): the goals' rows.
+    """
+
+    method: str
+    factory: Factory
+    knob: tuple[tuple[str, float], ...] = ()
+    default: bool = True
+
+    @property
+    def label(self) -> str:
+        """``field=value`` of the knob (empty without one)."""
+        return _label(dict(self.knob))
+
+    @property
+    def key(self) -> dict[str, Any]:
+        """What identifies its runs and rows in the document."""
+        return {"method": self.method, "knob": dict(self.knob), "default": self.default}
 
 
 @dataclass(frozen=True)
@@ -245,6 +313,40 @@ def load_factory(spec: str) -> tuple[str, Factory]:
         raise TactileInputError(f"--estimator: {spec!r} is not callable (a Factory takes a Setup)")
     name = getattr(obj, "name", None)
     return (name if isinstance(name, str) and name else attr.split(".")[-1]), obj
+
+
+def _label(knob: Mapping[str, float]) -> str:
+    return ", ".join(f"{k}={v:g}" for k, v in knob.items())
+
+
+def variants(entries: Mapping[str, Factory],
+             knobs: Mapping[str, tuple[str, Sequence[float]]]) -> list[Variant]:  # fmt: skip
+    """Every estimator at each value of its knob (built-ins only, :data:`KNOBS`), in
+    table order: the entries', and within one the knob's values, ascending.
+
+    Raises
+    ------
+    TactileInputError
+        A knob that is not a :class:`~tactile.estimate.methods.MethodConfig` field, or a
+        value it rejects.
+    """
+    from tactile.estimate.methods import METHODS, MethodConfig, factory
+
+    defaults = MethodConfig()
+    out = []
+    for name, fac in entries.items():
+        swept = knobs.get(name) if fac is METHODS.get(name) else None
+        if swept is None:
+            out.append(Variant(name, fac))
+            continue
+        knob, values = swept
+        if knob not in MethodConfig.__dataclass_fields__:
+            raise TactileInputError(f"knobs: {name!r} has no setting {knob!r}")
+        default = getattr(defaults, knob)
+        for v in sorted({*values, default}):
+            made = fac if v == default else factory(name, replace(defaults, **{knob: v}))
+            out.append(Variant(name, made, ((knob, v),), v == default))
+    return out
 
 
 def _source(factory: Any) -> str:
@@ -427,9 +529,9 @@ def _q(values: Sequence[float], q: float) -> float | None:
     return float(np.percentile(values, q)) if len(values) else None
 
 
-def _row(family: str, level: float, method: str, runs: list[dict[str, Any]],
+def _row(family: str, level: float, variant: Variant, runs: list[dict[str, Any]],
          bounds: dict[str, float]) -> dict[str, Any]:  # fmt: skip
-    """One table row from the runs of a family, noise level and method."""
+    """One table row from the runs of a family, noise level and variant."""
     ok = [r for r in runs if r["status"] == "ok"]
     pairs = [p for r in ok for p in r["matched"]]
     centre = [p["centre_error_pct"] for p in pairs]
@@ -442,8 +544,8 @@ def _row(family: str, level: float, method: str, runs: list[dict[str, Any]],
     ratios = [math.sqrt(np.mean(np.square(e))) / (bounds[s] * level)
               for s, e in by_sweep.items() if e]  # fmt: skip
     return {
-        "family": family, "noise": level, "method": method, "runs": len(runs),
-        "failed": len(runs) - len(ok),
+        "family": family, "noise": level, **variant.key, "label": variant.label,
+        "runs": len(runs), "failed": len(runs) - len(ok),
         "us_per_frame": _q([r["us_per_frame"] for r in ok], 50),
         "centre_median_pct": _q(centre, 50), "centre_p95_pct": _q(centre, 95),
         "radius_median_pct": _q(radius, 50), "radius_p95_pct": _q(radius, 95),
@@ -470,6 +572,7 @@ GOALS = (
 def _goals(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
     def get(method: str, level: float | None, key: str) -> list[float | None]:
         return [r[key] for r in rows if r["family"] == "whisk" and r["method"] == method
+                and r["default"]
                 and (level is None or math.isclose(r["noise"], level))]  # fmt: skip
 
     def one(values: list[float | None]) -> float | None:
@@ -529,6 +632,7 @@ def estimator_benchmark(
     timeout: float = DEFAULT_TIMEOUT,
     rrd: str | os.PathLike[str] | None = None,
     directory: str | os.PathLike[str] | None = None,
+    knobs: Mapping[str, tuple[str, Sequence[float]]] | None = None,
 ) -> dict[str, Any]:
     """Run estimators on a suite and return the results document (module docstring).
 
@@ -546,6 +650,9 @@ def estimator_benchmark(
         Also write the beliefs beside the truth to this recording (``.rrd``).
     directory : path-like, optional
         Suite cache directory (default: the user cache, :mod:`tactile.estimate.suite`).
+    knobs : mapping of str to (str, sequence of float), optional
+        The built-ins' knobs to sweep, ``method: (MethodConfig field, values)``
+        (default :data:`KNOBS`; ``{}``: every method at its defaults only).
 
     Returns
     -------
@@ -557,8 +664,8 @@ def estimator_benchmark(
     ------
     TactileInputError
         An unknown suite or method, a duplicate or empty name, a factory that is not
-        callable, a ``timeout`` that is not > 0, or an unwritable ``rrd``; all before
-        any work.
+        callable, a ``timeout`` that is not > 0, an unwritable ``rrd``, or a knob the
+        config does not have or a value it rejects; all before any work.
 
     Examples
     --------
@@ -579,7 +686,10 @@ def estimator_benchmark(
         from tactile.recording import check_recording_path
 
         check_recording_path(rrd, name="rrd")
-    config = Config(spec, timeout, tuple((n, _source(f)) for n, f in entries.items()))
+    knobs = KNOBS if knobs is None else knobs
+    rows_of = variants(entries, knobs)
+    swept = {n: (k, tuple(v)) for n, (k, v) in knobs.items() if n in entries}
+    config = Config(spec, timeout, tuple((n, _source(f)) for n, f in entries.items()), swept)
     doc = _document("estimator", config, spec.name == "quick")
     t0 = time.perf_counter()
     loaded = load_suite(spec, directory=directory, progress=Progress("bench estimator: suite", 0))
@@ -587,10 +697,18 @@ def estimator_benchmark(
                     "cached": loaded.cached, "sweeps": len(loaded.sweeps),
                     "seconds": time.perf_counter() - t0}  # fmt: skip
     sweeps = loaded.sweeps
-    first = sweeps[0]
-    for fac in entries.values():  # warm-up: one-time costs, not charged to a sweep
-        run_estimator(fac, _setup(first, spec.levels[0]), first.noisy(spec.levels[0], 0),
-                      timeout=timeout)  # fmt: skip
+    # Warm-up on each family's first sweep: one-time costs (each motion's tables), not
+    # charged to a sweep.
+    firsts: dict[str, Sweep] = {}
+    for sweep in sweeps:
+        firsts.setdefault(sweep.family, sweep)
+    doc["warmup"] = []
+    for v in rows_of:
+        t1 = time.perf_counter()
+        for first in firsts.values():
+            run_estimator(v.factory, _setup(first, spec.levels[0]),
+                          first.noisy(spec.levels[0], 0), timeout=timeout)  # fmt: skip
+        doc["warmup"].append({**v.key, "label": v.label, "seconds": time.perf_counter() - t1})
     progress = Progress("bench estimator", len(sweeps) * len(spec.levels) * spec.draws)
     runs = []
     for sweep in sweeps:
@@ -598,10 +716,10 @@ def estimator_benchmark(
             setup = _setup(sweep, level)
             for draw in range(spec.draws):
                 frames = sweep.noisy(level, draw)
-                for name, fac in entries.items():
-                    out = run_estimator(fac, setup, frames, timeout=timeout)
+                for v in rows_of:
+                    out = run_estimator(v.factory, setup, frames, timeout=timeout)
                     runs.append({
-                        "method": name, "sweep": sweep.name, "family": sweep.family,
+                        **v.key, "sweep": sweep.name, "family": sweep.family,
                         "noise": level, "draw": draw, "status": out.status,
                         "message": out.message, "frames": out.frames,
                         "us_per_frame": 1e6 * out.seconds / max(out.frames, 1),
@@ -612,14 +730,16 @@ def estimator_benchmark(
     from tactile.estimate.crlb import centre_rms_bound
 
     bounds = {s.name: centre_rms_bound(s.bound) for s in sweeps if np.all(np.isfinite(s.bound))}
+    grouped: dict[tuple[str, float, str, str], list[dict[str, Any]]] = {}
+    for r in runs:
+        grouped.setdefault((r["family"], r["noise"], r["method"], repr(r["knob"])), []).append(r)
     rows = []
     for family in FAMILIES:
         for level in spec.levels:
-            for name in entries:
-                mine = [r for r in runs if r["family"] == family and r["noise"] == level
-                        and r["method"] == name]  # fmt: skip
+            for v in rows_of:
+                mine = grouped.get((family, level, v.method, repr(dict(v.knob))))
                 if mine:
-                    rows.append(_row(family, level, name, mine, bounds))
+                    rows.append(_row(family, level, v, mine, bounds))
     doc["rows"] = rows
     doc["goals"] = _goals(rows)
     doc["runs"] = runs
@@ -654,6 +774,12 @@ def _record(path: Any, sweeps: Sequence[Sweep], level: float, entries: Mapping[s
 # ----------------------------------------------------------------------------------------
 
 
+def _knob(r: dict[str, Any]) -> str:
+    """A row's or run's knob cell: ``field=value``, starred at the default; ``-`` for none."""
+    label = _label(r["knob"])
+    return (label + " *" if r["default"] else label) if label else "-"
+
+
 def format_estimator_report(doc: dict[str, Any]) -> str:
     """The document as plain-text tables: one per family, then goals and failures."""
     from tactile.bench import _col, _heading, _table
@@ -671,6 +797,7 @@ def format_estimator_report(doc: dict[str, Any]) -> str:
     columns = [
         ("noise", lambda r: f"{100 * r['noise']:g}%", ""),
         _col("method", "method"),
+        ("knob", _knob, ""),
         _col("us/frame", "us_per_frame"),
         _col("centre med %L", "centre_median_pct"),
         _col("centre p95 %L", "centre_p95_pct"),
@@ -687,8 +814,11 @@ def format_estimator_report(doc: dict[str, Any]) -> str:
     for family in FAMILIES:
         rows = [r for r in doc["rows"] if r["family"] == family]
         if rows:
-            parts.append(_table(titles[family], columns, rows, [], text=2))
+            parts.append(_table(titles[family], columns, rows, [], text=3))
     notes = [
+        "knob: the accuracy setting swept (MethodConfig; * its default, the row the goals "
+        "read): table_resolution, the lookup tables' nodes per axis relative to the standard "
+        "grid; inverse_steps, the inversion's Runge-Kutta steps over the whisker.",
         "centre error: % of the obstacle's L (base to contact at first touch); radius error: "
         "% of R, obstacles with R >= 0.05 L; errors over matched pairs (Hungarian; an "
         f"estimate within {MATCH_GATE:g} L_w of the obstacle's boundary).",
@@ -697,6 +827,11 @@ def format_estimator_report(doc: dict[str, Any]) -> str:
         "missed: true obstacles without a match / all, over successful runs; spurious: "
         "estimates without a match; failed: runs that raised, gave NaN or overran.",
     ]
+    warm = [w for w in doc["warmup"] if w["label"]]
+    if warm:
+        notes.append("warm-up run (untimed above; loading, or building, the tables "
+                     "included): " + ", ".join(f"{w['method']} {w['label']} "
+                                               f"{w['seconds']:.1f} s" for w in warm))  # fmt: skip
     parts.append("\n".join(notes) + "\n")
     goals = [g for g in doc["goals"] if g["measured"] is not None]
     if goals:
@@ -710,8 +845,9 @@ def format_estimator_report(doc: dict[str, Any]) -> str:
     failed = [r for r in doc["runs"] if r["status"] != "ok"]
     if failed:
         lines = [f"Failed runs: {len(failed)}"]
-        lines += [f"  {r['method']} on {r['sweep']} (noise {100 * r['noise']:g}%, draw "
-                  f"{r['draw']}): {r['status']}: {r['message']}" for r in failed[:20]]  # fmt: skip
+        lines += [f"  {r['method']}{'' if r['default'] else ' ' + _knob(r)} on {r['sweep']} "
+                  f"(noise {100 * r['noise']:g}%, draw {r['draw']}): {r['status']}: "
+                  f"{r['message']}" for r in failed[:20]]  # fmt: skip
         if len(failed) > 20:
             lines.append(f"  ... and {len(failed) - 20} more (see --json)")
         parts.append("\n".join(lines) + "\n")

@@ -185,7 +185,7 @@ def anchor_for(obs: Observation) -> Anchor:
     pose = (float(b[0]), float(b[1]), float(b[2]))
     if not obs.exact:
         return Anchor(obs.motion.kind, obs.motion.side, pose, obs.whisker.length)
-    side = 1 if float(np.sum(obs.loads[obs.lead:, 2])) <= 0 else -1
+    side = 1 if float(np.sum(obs.loads[obs.lead :, 2])) <= 0 else -1
     return Anchor("rotation", side, pose, obs.whisker.length)
 
 
@@ -275,6 +275,12 @@ class Residuals:
             self._prior_whiten[0, 2] = 1.0 / prior_sd
         self._inv_sigma = 1.0 / noise.array
         self._y = (np.concatenate([o.loads for o in observations]) * self._inv_sigma).ravel()
+        # Per observation, where its frames lie along the anchor's motion when they move
+        # as the anchor does (the lookup then needs no detour through the world frame,
+        # and the Jacobian is the table's own), else None: found once for every call.
+        own = (anchor.kind, anchor.side)
+        self._along = [None if o.exact or (o.motion.kind, o.motion.side) != own
+                       else anchor.coordinates(o.base) for o in observations]  # fmt: skip
         self.step = _STEP["exact" if any(o.exact for o in observations) else "lookup"]
         self.evaluations = 0
 
@@ -287,15 +293,13 @@ class Residuals:
         """Residuals at each row of ``u`` (shape (k, n)), shape (k, residuals)."""
         self.evaluations += 1
         mu = np.full(len(u), self.mu) if self.mu is not None else np.clip(u[:, 3], 0.0, None)
-        # Frames that move as the anchor does need no detour through the world frame.
-        parts = [None if o.exact else self.anchor.lookup_loads(self.model, o.motion, u, mu,
-                                                               o.base, o.whisker)
-                 for o in self.observations]  # fmt: skip
-        if any(p is None for p in parts):
+        if any(c is None for c in self._along):
             centre, radius = self.anchor.to_world(u)
             h = predict_batch(self.model, self.observations, centre, radius, mu)
         else:
-            h = np.concatenate(parts, axis=1)
+            h = np.concatenate([self.anchor.loads_at(self.model, o.motion, u, mu, c, o.whisker)
+                                for o, c in zip(self.observations, self._along, strict=True)],
+                               axis=1)  # fmt: skip
         h = (h * self._inv_sigma).reshape(len(u), -1)
         # Where the model does not apply, predict no contact: a finite, bounded residual.
         res = np.where(np.isfinite(h), h - self._y, -self._y)
@@ -326,21 +330,18 @@ class Residuals:
 
     def _analytic(self, u: Array) -> Array | None:
         """The Jacobian from the table's derivatives, when every observation moves as the
-        anchor does (:meth:`tactile.estimate.onset.Anchor.lookup_onset`); else ``None``.
+        anchor does (:meth:`tactile.estimate.onset.Anchor.coordinates`); else ``None``.
 
         With ``L = l e^u0``, ``m = e^u2`` and the control ``side (angle - u1)`` (rotation)
         or ``side (d - u1 l) / L`` (translation), the chain rule through
         :meth:`tactile.estimate.model.LookupModel.gradient_onset`.
         """
         a = self.anchor
+        if any(c is None for c in self._along):
+            return None
         rows = []
-        for o in self.observations:
-            if o.exact or (o.motion.kind, o.motion.side) != (a.kind, a.side):
-                return None
-            onset = a.lookup_onset(u[None, :], o.base)
-            if onset is None:
-                return None
-            L, m, control = onset[0][0], onset[1][0], onset[2][0]
+        for o, along in zip(self.observations, self._along, strict=True):
+            L, m, control = (v[0] for v in a.onset_at(u[None, :], along))
             n = len(o.t)
             mu = np.full(n, self.mu if self.mu is not None else max(float(u[3]), 0.0))
             with np.errstate(invalid="ignore", divide="ignore"):
@@ -592,7 +593,7 @@ def _path_start(obs: Observation, noise: Noise, problem: Residuals) -> Array:
     from tactile.estimate.baselines import circle_from_normals, world_normals
 
     anchor = problem.anchor
-    base, loads = obs.base[obs.lead:], obs.loads[obs.lead:]
+    base, loads = obs.base[obs.lead :], obs.loads[obs.lead :]
     pts, nrm, used = world_normals(base, loads, obs.whisker, snr=20.0,
                                    inv_sigma=1.0 / noise.array)  # fmt: skip
     candidates = []

@@ -28,17 +28,19 @@ from __future__ import annotations
 import hashlib
 import os
 import pathlib
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from tactile.errors import TactileInputError
+from tactile.errors import TactileInputError, check_positive
 
 __all__ = [
     "TABLE_FORMAT",
     "TableSpec",
+    "RESOLUTIONS",
+    "scaled_spec",
     "Table",
     "NondimLoads",
     "build_table",
@@ -118,6 +120,40 @@ class TableSpec:
     def shape(self) -> tuple[int, int, int, int]:
         """Shape of :attr:`Table.values`."""
         return (self.radius_nodes, self.mu_nodes, self.control_nodes, 4)
+
+
+#: Least and largest resolution of :func:`scaled_spec` the estimators accept
+#: (:class:`tactile.estimate.methods.MethodConfig`): at 1/8 the ``mu`` axis keeps 4
+#: nodes; a table at 4 has 64 times the standard one's nodes (about 0.5 GB).
+RESOLUTIONS = (0.125, 4.0)
+
+
+def scaled_spec(mode: str, resolution: float) -> TableSpec:
+    """The standard grid of ``mode`` (``TableSpec(mode)``) with ``resolution`` times as
+    many intervals along every axis (rounded), over the same ranges.
+
+    The interpolation error falls as the fourth power of the node spacing (third-order
+    stencils): about 16 times per doubling. Resolution 1 is the standard grid itself.
+
+    Parameters
+    ----------
+    mode : {"rotation", "translation"}
+    resolution : float
+        ``> 0``; :class:`TableSpec` rejects an axis left with fewer than 4 nodes.
+
+    Returns
+    -------
+    TableSpec
+    """
+    check_positive("resolution", resolution)
+    standard = TableSpec(mode)
+
+    def nodes(n: int) -> int:
+        return round((n - 1) * resolution) + 1
+
+    return replace(standard, radius_nodes=nodes(standard.radius_nodes),
+                   mu_nodes=nodes(standard.mu_nodes),
+                   control_nodes=nodes(standard.control_nodes))  # fmt: skip
 
 
 class NondimLoads(NamedTuple):
@@ -202,14 +238,16 @@ class Table:
 
     def _interpolate(self, x: Array, *, gradient: bool) -> tuple[Array, Array | None]:
         hi, n, inv_step, strides, offsets, flat, plane_offsets = self._layout()
-        inside = np.all((x >= 0.0) & (x <= hi), axis=1)
-        u = np.where(inside[:, None], x, 0.0) * inv_step  # outside: masked below
+        inside = ((x >= 0.0) & (x <= hi)).all(axis=1)
+        everywhere = bool(inside.all())
+        # outside: masked below
+        u = (x if everywhere else np.where(inside[:, None], x, 0.0)) * inv_step
         i = np.minimum(np.maximum(u.astype(np.int64) - 1, 0), n - 4)
         t = u - i
         w = _weights(t)  # (k, 3, 4)
         mu = x[:, 1]
         k = len(x)
-        if k and inside.all() and np.all(mu == mu[0]):
+        if k and everywhere and bool((mu == mu[0]).all()):
             plane = self._slice(float(mu[0]), int(i[0, 1]), w[0, 1])
             index = (i[:, 0] * n[2] + i[:, 2])[:, None] + plane_offsets
             block = np.take(plane, index, axis=0)  # (k, 16, 4)
@@ -304,16 +342,23 @@ def _weights(t: Array) -> Array:
     (node units from the first), shape ``t.shape + (4,)``."""
     t1, t2, t3 = t - 1.0, t - 2.0, t - 3.0
     a, b = t * t1, t2 * t3
-    return np.stack([t1 * b * (-1.0 / 6.0), t * b * 0.5, a * t3 * -0.5, a * t2 * (1.0 / 6.0)],
-                    axis=-1)  # fmt: skip
+    w = np.empty(t.shape + (4,))  # filled in place: cheaper than stacking (the hot path)
+    w[..., 0] = t1 * b * (-1.0 / 6.0)
+    w[..., 1] = t * b * 0.5
+    w[..., 2] = a * t3 * -0.5
+    w[..., 3] = a * t2 * (1.0 / 6.0)
+    return w
 
 
 def _derivative_weights(t: Array) -> Array:
     """``d/dt`` of :func:`_weights` (per node unit), shape ``t.shape + (4,)``."""
     t1, t2, t3 = t - 1.0, t - 2.0, t - 3.0
-    return np.stack([-(t2 * t3 + t1 * t3 + t1 * t2) / 6.0, (t2 * t3 + t * t3 + t * t2) * 0.5,
-                     -(t1 * t3 + t * t3 + t * t1) * 0.5, (t1 * t2 + t * t2 + t * t1) / 6.0],
-                    axis=-1)  # fmt: skip
+    w = np.empty(t.shape + (4,))
+    w[..., 0] = -(t2 * t3 + t1 * t3 + t1 * t2) / 6.0
+    w[..., 1] = (t2 * t3 + t * t3 + t * t2) * 0.5
+    w[..., 2] = -(t1 * t3 + t * t3 + t * t1) * 0.5
+    w[..., 3] = (t1 * t2 + t * t2 + t * t1) / 6.0
+    return w
 
 
 def _polish(mode: str, m: Array, mu: Array, control: Array, guess: Array) -> NondimLoads:

@@ -43,11 +43,12 @@ from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from tactile.errors import TactileInputError, check_positive
 from tactile.estimate.baselines import circle_from_normals, classic_point, world_normals
 from tactile.estimate.fit import PRIOR_M, FitResult, Observation, fit, fit_episode, refine
+from tactile.estimate.lookup import RESOLUTIONS, scaled_spec
 from tactile.estimate.model import LookupModel, Motion
 from tactile.estimate.protocol import Factory, ObstacleEstimate, Setup
 from tactile.estimate.signals import CONTACT_THRESHOLD, Frame, Segmenter
@@ -55,6 +56,7 @@ from tactile.estimate.tracks import (
     TRACK_GATE,
     EpisodeFeed,
     EpisodeFrames,
+    Pose,
     associate,
     continues,
     lookup_observation,
@@ -102,6 +104,17 @@ class MethodConfig:
     classic_fraction : float
         The classic slope is fitted to the first frames whose moment is below this
         fraction of the episode's largest (the small-deflection regime; at least 3).
+    table_resolution : float
+        The lookup tables' resolution (``lookup`` and ``ukf``): every axis of each
+        mode's grid has this many times the standard grid's intervals
+        (:func:`tactile.estimate.lookup.scaled_spec`), within
+        :data:`tactile.estimate.lookup.RESOLUTIONS`. The interpolation error falls as
+        the fourth power of the spacing; a table not yet cached is built on first use
+        (on a 2-core machine about 3 s per mode at 1, 15-20 s at 2).
+    inverse_steps : int
+        Runge-Kutta steps over the whisker's length of the ``inverse`` method's
+        integration (:func:`tactile.estimate.baselines.contact_points`; ``>= 1``): its
+        time per frame grows with them, its error as their fourth power falls.
     cache_dir : str or None
         Lookup table cache directory (default: the user cache, see
         :func:`tactile.estimate.lookup.cache_dir`).
@@ -115,6 +128,8 @@ class MethodConfig:
     gate: float = TRACK_GATE
     inverse_snr: float = 20.0
     classic_fraction: float = 0.2
+    table_resolution: float = 1.0
+    inverse_steps: int = 1000
     cache_dir: str | None = None
 
     def __post_init__(self) -> None:
@@ -122,10 +137,22 @@ class MethodConfig:
         check_positive("gate", self.gate)
         check_positive("inverse_snr", self.inverse_snr)
         check_positive("classic_fraction", self.classic_fraction)
-        for name in ("max_gap", "min_frames"):
+        lo, hi = RESOLUTIONS
+        if not lo <= check_positive("table_resolution", self.table_resolution) <= hi:
+            raise TactileInputError(
+                f"table_resolution: must be in [{lo:g}, {hi:g}], got {self.table_resolution!r}"
+            )
+        for name, least in (("max_gap", 0), ("min_frames", 0), ("inverse_steps", 1)):
             v = getattr(self, name)
-            if not (isinstance(v, int) and v >= 0):
-                raise TactileInputError(f"{name}: must be an integer >= 0, got {v!r}")
+            if not (isinstance(v, int) and v >= least):
+                raise TactileInputError(f"{name}: must be an integer >= {least}, got {v!r}")
+
+    def lookup_model(self, polish: bool) -> LookupModel:
+        """The lookup measurement model of these settings (tables of
+        :attr:`table_resolution`, cached in :attr:`cache_dir`)."""
+        specs = {mode: scaled_spec(mode, self.table_resolution)
+                 for mode in ("rotation", "translation")}  # fmt: skip
+        return LookupModel(polish=polish, directory=self.cache_dir, specs=specs)
 
 
 class _EpisodeMethod:
@@ -183,7 +210,7 @@ def _fuse(items: list[tuple[Array, Array]]) -> tuple[Array, Array]:
 
 
 def _estimate_from_fit(res: FitResult, observations: list[Observation], mu: float | None):  # type: ignore[no-untyped-def]
-    t = np.concatenate([o.t[o.lead:] for o in observations])
+    t = np.concatenate([o.t[o.lead :] for o in observations])
     return ObstacleEstimate(
         x=res.x, y=res.y, radius=res.radius, mu=res.mu if mu is None else None,
         covariance=res.covariance, frames=res.frames, t_first=float(t.min()),
@@ -202,7 +229,7 @@ class LookupEstimator(_EpisodeMethod):
 
     def __init__(self, setup: Setup, config: MethodConfig | None = None) -> None:
         super().__init__(setup, config)
-        self._model = LookupModel(polish=self.config.polish, directory=self.config.cache_dir)
+        self._model = self.config.lookup_model(self.config.polish)
         self._fits: dict[tuple[int, ...], FitResult | None] = {}
 
     def _observations(self) -> list[tuple[tuple[int, int], Observation, FitResult]]:
@@ -254,7 +281,7 @@ class _Track:
     t_first: float
     t_last: float
     models: set[str]
-    pending: list[tuple[Motion, int, Array, Array, float, int]] = field(default_factory=list)
+    pending: list[tuple[Motion, int, Pose, ArrayLike, float, int]] = field(default_factory=list)
     history: list[int] = field(default_factory=list)
     last: tuple[Observation, tuple[Array, Array] | None, int] | None = None
 
@@ -274,7 +301,7 @@ class _Open:
 
     motion: Motion | None = None
     track: int | None = None
-    last: Array | None = None
+    last: Pose | None = None
     first: Array | None = None
     active: bool = True
     done: bool = False
@@ -297,8 +324,7 @@ class UKFEstimator(_EpisodeMethod):
 
     def __init__(self, setup: Setup, config: MethodConfig | None = None) -> None:
         super().__init__(setup, config)
-        ukf = self.config.ukf
-        self._model = LookupModel(polish=ukf.polish, directory=self.config.cache_dir)
+        self._model = self.config.lookup_model(self.config.ukf.polish)
         self._tracks: list[_Track] = []
         self._state: dict[int, _Open] = {}
         self._exact: dict[tuple[int, int], FitResult | None] = {}
@@ -311,7 +337,9 @@ class UKFEstimator(_EpisodeMethod):
             self._finish(ended)
         if ep is None:
             return
-        st = self._state.setdefault(id(ep), _Open(next_try=self.config.ukf.init_frames))
+        st = self._state.get(id(ep))
+        if st is None:
+            st = self._state[id(ep)] = _Open(next_try=self.config.ukf.init_frames)
         if st.done:
             return
         if st.track is None:
@@ -319,15 +347,14 @@ class UKFEstimator(_EpisodeMethod):
                 self._start(ep, st, self._tracks, final=False)
             return
         whisker = self.setup.whisker(ep.whisker)
-        base = np.asarray(frame.base)
+        base = frame.base
         if st.motion is None or st.first is None or st.last is None:
             raise RuntimeError("ukf: a started episode has no motion")  # not reachable
         if not (st.active and continues(st.motion, st.first, st.last, base, whisker.length)):
             st.active = False
             return
         tr = self._tracks[st.track]
-        tr.pending.append((st.motion, ep.whisker, base, np.asarray(frame.loads), frame.t,
-                           id(ep)))  # fmt: skip
+        tr.pending.append((st.motion, ep.whisker, base, frame.loads, frame.t, id(ep)))
         st.last, st.used = base, st.used + 1
         if len(tr.pending) >= self.config.ukf.batch:
             self._flush(tr.filt, tr, self.config.ukf.batch)
@@ -340,8 +367,8 @@ class UKFEstimator(_EpisodeMethod):
         while len(tr.pending) >= least and tr.pending:
             head = tr.pending[0]
             n = 1
-            while (n < min(size, len(tr.pending)) and tr.pending[n][0] == head[0]
-                   and tr.pending[n][5] == head[5]):  # fmt: skip
+            while (n < min(size, len(tr.pending)) and tr.pending[n][5] == head[5]
+                   and tr.pending[n][0] == head[0]):  # fmt: skip
                 n += 1
             batch, tr.pending = tr.pending[:n], tr.pending[n:]
             tr.history.append(head[5])
@@ -484,7 +511,7 @@ class UKFEstimator(_EpisodeMethod):
         res = self._exact_fit(ep, obs)
         if res is None:
             return
-        t = obs.t[obs.lead:]
+        t = obs.t[obs.lead :]
         j = associate(np.array([res.x, res.y]), _centre_cov(res.covariance),
                       [tr.centre() for tr in tracks], self.config.gate)  # fmt: skip
         if j is not None:
@@ -551,7 +578,8 @@ class InverseEstimator(_EpisodeMethod):
             w = self.setup.whisker(ep.whisker)
             t, base, loads = ep.arrays()
             pts, nrm, used = world_normals(base, loads, w, snr=self.config.inverse_snr,
-                                           inv_sigma=inv_sigma)  # fmt: skip
+                                           inv_sigma=inv_sigma,
+                                           steps=self.config.inverse_steps)  # fmt: skip
             if len(pts) >= max(self.config.min_frames, 2):
                 out.append((pts, nrm, t[used]))
         return out

@@ -57,6 +57,10 @@ MOTION_TOL = 1e-9
 
 Array = NDArray[np.float64]
 
+#: ``d log(loads) / d log L`` of the scaling: forces go as ``EI / L^2``, the moment as
+#: ``EI / L``.
+_SCALING = np.array([-2.0, -2.0, -1.0])
+
 
 @dataclass(frozen=True)
 class Motion:
@@ -308,29 +312,32 @@ class LookupModel:
 
     def _onset(self, motion: Motion, L: Array, m: Array, mu: Array, control: Array,
                whisker: Whisker, *, gradient: bool) -> tuple[Array, Array | None]:  # fmt: skip
+        # Arrays are filled in place rather than stacked: this is the filter's hot path.
         touching = control > 0
         table = self.table(motion.kind)
-        lam = np.where(touching, control, 0.0)
-        q = np.stack([m, mu, lam], axis=1)
+        k = len(L)
+        q = np.empty((k, 3))
+        q[:, 0], q[:, 1], q[:, 2] = m, mu, np.where(touching, control, 0.0)
         grad = None
         if gradient:
             values, grad = table.gradient_points(q)
         if self.polish:
-            values = np.stack(table.evaluate(m, mu, lam, polish=True), axis=1)
+            values = np.stack(table.evaluate(m, mu, q[:, 2], polish=True), axis=1)
         elif not gradient:
             values = table.interpolate_points(q)
-        fx, fy, M, s_c = values.T
         moment = whisker.EI / L
         force = moment / L
-        scale = np.stack([force, motion.side * force, motion.side * moment], axis=1)  # (k, 3)
+        scale = np.empty((k, 3))
+        scale[:, 0], scale[:, 1], scale[:, 2] = force, motion.side * force, motion.side * moment
         out = values[:, :3] * scale
-        invalid = (touching & ~((s_c * L < whisker.length) & (L < whisker.length))) | ~(L > 0)
+        length = whisker.length
+        invalid = (touching & ~((values[:, 3] * L < length) & (L < length))) | ~(L > 0)
         out[~touching] = 0.0
         out[invalid] = np.nan
         if grad is None:
             return out, None
-        d = np.empty((len(L), 4, 3))
-        d[:, 0] = out * np.array([-2.0, -2.0, -1.0])  # EI / L^2 and EI / L
+        d = np.empty((k, 4, 3))
+        d[:, 0] = out * _SCALING  # EI / L^2 and EI / L
         d[:, 1:] = grad[:, :, :3] * scale[:, None, :]
         d[~touching] = 0.0
         d[invalid] = np.nan

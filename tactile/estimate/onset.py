@@ -141,42 +141,65 @@ class Anchor:
                 onset = (across - self.side * R) / self.scale
             return np.stack([np.log(L / self.scale), onset, np.log(m)], axis=1)
 
-    def lookup_onset(self, u: Array, base: Array) -> tuple[Array, Array, Array] | None:
-        """The lookup's onset quantities straight from ``u``, when the frames move as the
-        anchor does (the same base point turning, or the same line crossed at the same
-        angle; :data:`tactile.estimate.model.MOTION_TOL`), else ``None``.
+    def coordinates(self, base: Array) -> Array | None:
+        """The frames' positions along the anchor's motion, when they move as it does (the
+        same base point turning, or the same line crossed at the same angle;
+        :data:`tactile.estimate.model.MOTION_TOL`), else ``None``.
 
         Parameters
         ----------
-        u : ndarray, shape (s, n)
-            Onset coordinates (sigma points).
         base : ndarray, shape (b, 3)
             The frames' base poses (m, m, rad).
 
         Returns
         -------
-        (L, m, control) : ndarrays, shapes (s,), (s,), (s, b)
-            As :func:`tactile.estimate.model.onset_geometry` of :meth:`to_world`, with no
-            detour through the world frame: ``control = side (angle - onset)`` for
-            rotation, ``side (d - onset l) / L`` for translation (``d`` the frame's
-            displacement along the anchor's normal).
+        ndarray, shape (b,) or None
+            The base angle (rad) for rotation; for translation the displacement ``d``
+            along the anchor's normal ``nu(a0)`` (m).
         """
         from tactile.estimate.model import MOTION_TOL
 
         bx, by, a0 = self.base
         tol = MOTION_TOL * self.scale
         dx, dy = base[:, 0] - bx, base[:, 1] - by
+        if self.kind == "rotation":
+            if np.abs(dx).max() > tol or np.abs(dy).max() > tol:
+                return None
+            return base[:, 2]
+        ca, sa = math.cos(a0), math.sin(a0)
+        if np.abs(base[:, 2] - a0).max() > MOTION_TOL or np.abs(ca * dx + sa * dy).max() > tol:
+            return None
+        return -sa * dx + ca * dy
+
+    def onset_at(self, u: Array, coordinates: Array) -> tuple[Array, Array, Array]:
+        """The lookup's onset quantities of obstacles ``u`` at frames of the given
+        :meth:`coordinates`.
+
+        Parameters
+        ----------
+        u : ndarray, shape (s, n)
+            Onset coordinates (sigma points).
+        coordinates : ndarray, shape (b,)
+            The frames' :meth:`coordinates`.
+
+        Returns
+        -------
+        (L, m, control) : ndarrays, shapes (s,), (s,), (s, b)
+            As :func:`tactile.estimate.model.onset_geometry` of :meth:`to_world`, with no
+            detour through the world frame: ``control = side (angle - onset)`` for
+            rotation, ``side (d - onset l) / L`` for translation.
+        """
         L = self.scale * np.exp(u[:, 0])
         m = np.exp(u[:, 2])
         if self.kind == "rotation":
-            if np.max(np.abs(dx)) > tol or np.max(np.abs(dy)) > tol:
-                return None
-            return L, m, self.side * (base[None, :, 2] - u[:, 1:2])
-        ca, sa = math.cos(a0), math.sin(a0)
-        if np.max(np.abs(base[:, 2] - a0)) > MOTION_TOL or np.max(np.abs(ca * dx + sa * dy)) > tol:
-            return None
-        d = -sa * dx + ca * dy
-        return L, m, self.side * (d[None, :] - self.scale * u[:, 1:2]) / L[:, None]
+            return L, m, self.side * (coordinates[None, :] - u[:, 1:2])
+        return L, m, self.side * (coordinates[None, :] - self.scale * u[:, 1:2]) / L[:, None]
+
+    def lookup_onset(self, u: Array, base: Array) -> tuple[Array, Array, Array] | None:
+        """:meth:`onset_at` the frames of poses ``base`` (b, 3), or ``None`` when they do
+        not move as the anchor does (:meth:`coordinates`)."""
+        along = self.coordinates(base)
+        return None if along is None else self.onset_at(u, along)
 
     def lookup_loads(self, model, motion, u: Array, mu: Array, base: Array,  # type: ignore[no-untyped-def]
                      whisker) -> Array | None:  # fmt: skip
@@ -200,16 +223,20 @@ class Anchor:
         ndarray, shape (s, b, 3) or None
             As :meth:`~tactile.estimate.model.LookupModel.loads` of :meth:`to_world`
             (N, N, N·m); ``None`` when the frames do not move as the anchor does
-            (:meth:`lookup_onset`).
+            (:meth:`coordinates`).
         """
         if (motion.kind, motion.side) != (self.kind, self.side):
             return None
+        along = self.coordinates(base)
+        return None if along is None else self.loads_at(model, motion, u, mu, along, whisker)
+
+    def loads_at(self, model, motion, u: Array, mu: Array, coordinates: Array,  # type: ignore[no-untyped-def]
+                 whisker) -> Array:  # fmt: skip
+        """:meth:`lookup_loads` at frames of known :meth:`coordinates` (b,), of the
+        anchor's motion (a fit's frames: found once, used at every iteration)."""
+        b = len(coordinates)
         with np.errstate(invalid="ignore", divide="ignore"):
-            onset = self.lookup_onset(u, base)
-            if onset is None:
-                return None
-            L, m, control = onset
-            b = len(base)
+            L, m, control = self.onset_at(u, coordinates)
             h = model.loads_onset(motion, np.repeat(L, b), np.repeat(m, b), np.repeat(mu, b),
                                   control.ravel(), whisker)  # fmt: skip
         return h.reshape(len(u), b, 3)

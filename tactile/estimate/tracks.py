@@ -14,6 +14,7 @@ one whisker touching it on every whisk, so feed one track.
 
 from __future__ import annotations
 
+import math
 from collections import deque
 from dataclasses import dataclass, field
 
@@ -34,6 +35,7 @@ __all__ = [
     "observation",
     "TRACK_GATE",
     "LEAD_FRAMES",
+    "Pose",
 ]
 
 #: Gate on the centre's Mahalanobis distance squared (chi-square 99.9%, 2 degrees).
@@ -45,6 +47,9 @@ TRACK_GATE = 13.8
 LEAD_FRAMES = 30
 
 Array = NDArray[np.float64]
+
+#: A base pose ``(x, y, angle)``: a row of an array, or a frame's tuple.
+Pose = Array | tuple[float, float, float]
 
 
 @dataclass
@@ -156,30 +161,34 @@ def observation(ep: EpisodeFrames, whisker: Whisker) -> tuple[Motion, Observatio
     return motion, Observation(motion, whisker, t, base, loads, lead=len(ep.lead))
 
 
-def continues(motion: Motion, first: Array, last: Array, new: Array, length: float) -> bool:
+def continues(motion: Motion, first: Pose, last: Pose, new: Pose, length: float) -> bool:
     """Whether pose ``new`` continues an episode's lookup-admissible motion.
 
     Parameters
     ----------
     motion : Motion
         The motion of the episode so far.
-    first, last, new : ndarray, shape (3,)
+    first, last, new : ndarray or tuple, shape (3,)
         The episode's first and latest admitted base poses, and the new one.
     length : float
         Whisker length (m), the position tolerance's scale.
+
+    Notes
+    -----
+    Scalar arithmetic throughout: it runs on every contact frame of the filter.
     """
+    x0, y0, a0 = (float(v) for v in first)
+    x, y, a = (float(v) for v in new)
     if motion.kind == "rotation":
-        still = np.hypot(*(new[:2] - first[:2])) <= MOTION_TOL * length
-        return bool(still and motion.side * (new[2] - last[2]) >= 0)
+        still = math.hypot(x - x0, y - y0) <= MOTION_TOL * length
+        return still and motion.side * (a - float(last[2])) >= 0
     if motion.kind == "translation":
-        if abs(new[2] - first[2]) > MOTION_TOL:
+        if abs(a - a0) > MOTION_TOL:
             return False
-        th = first[2]
-        nu = np.array([-np.sin(th), np.cos(th)])
-        tang = np.array([np.cos(th), np.sin(th)])
-        step = new[:2] - last[:2]
-        along = abs(float(tang @ (new[:2] - first[:2])))
-        return bool(along <= MOTION_TOL * length and motion.side * float(nu @ step) >= 0)
+        c, s = math.cos(a0), math.sin(a0)
+        along = abs(c * (x - x0) + s * (y - y0))
+        step = -s * (x - float(last[0])) + c * (y - float(last[1]))
+        return along <= MOTION_TOL * length and motion.side * step >= 0
     return False
 
 

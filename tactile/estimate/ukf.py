@@ -59,6 +59,9 @@ Array = NDArray[np.float64]
 #: What :meth:`ObstacleFilter.update` did with a frame.
 STEP_STATUS = ("updated", "gated", "unavailable")
 
+#: The whitened measurement noise of one frame.
+_EYE3 = np.eye(3)
+
 
 @dataclass(frozen=True)
 class UKFConfig:
@@ -357,11 +360,11 @@ class ObstacleFilter:
         h = self._whitened(motion, whisker, sigmas, base)
         z = np.asarray(loads, dtype=float).reshape(b, 3) * self._inv_sigma
         kf = self._kf
-        available = np.all(np.isfinite(h), axis=(0, 2))
-        hz = np.where(available[None, :, None], h, 0.0)
+        available = np.isfinite(h).all(axis=(0, 2))
+        hz = h if available.all() else np.where(available[None, :, None], h, 0.0)
         zp = np.einsum("s,sbi->bi", kf.Wm, hz)
         dev = hz - zp
-        S = np.einsum("s,sbi,sbj->bij", kf.Wc, dev, dev) + np.eye(3)
+        S = np.einsum("s,sbi,sbj->bij", kf.Wc, dev, dev) + _EYE3
         y = z - zp
         d2 = np.einsum("bi,bi->b", y, np.linalg.solve(S, y[:, :, None])[:, :, 0])
         good = available & (d2 <= self.config.gate)
@@ -373,8 +376,8 @@ class ObstacleFilter:
 
             self._progressive(z[good].ravel(), h[:, good].reshape(s, 3 * g), np.eye(3 * g),
                               predict_h, identity=True)  # fmt: skip
-        status = np.where(good, "updated", np.where(available, "gated", "unavailable"))
-        out = [str(v) for v in status]
+        out = ["updated" if ok else "gated" if seen else "unavailable"
+               for ok, seen in zip(good.tolist(), available.tolist(), strict=True)]  # fmt: skip
         for v in out:
             self.counts[v] += 1
         return out

@@ -18,6 +18,7 @@ import pytest
 
 from tactile.cli import main
 from tactile.errors import TactileInputError
+from tactile.estimate import bench as bench_module
 from tactile.estimate import suite as suite_module
 from tactile.estimate.bench import (
     estimator_benchmark,
@@ -305,6 +306,70 @@ def test_failing_estimators_are_reported_and_the_other_rows_stay_intact(tiny):
 
 
 # ----------------------------------------------------------------------------------------
+# the knobs: rows as a run-time-versus-error front
+# ----------------------------------------------------------------------------------------
+
+#: Cheap knobs for the tests: a coarse table builds in about a second per mode.
+CHEAP_KNOBS = {"ukf": ("table_resolution", (0.25,)), "inverse": ("inverse_steps", (25,))}
+
+
+def test_knobs_sweep_the_built_ins_into_rows_beside_their_defaults(tiny):
+    """Each knob value gives rows of its own, per family and noise level, beside the
+    default's (added even when not listed); the default rows, the goals and the
+    recording's estimators are those of a run without knobs."""
+    _, folder = tiny
+    methods = ("ukf", "inverse", "classic")
+    doc = estimator_benchmark(suite=TINY, builtins=methods, directory=folder,
+                              knobs=CHEAP_KNOBS)  # fmt: skip
+    plain = estimator_benchmark(suite=TINY, builtins=methods, directory=folder, knobs={})
+    assert doc["config"]["knobs"] == {k: [f, list(v)] for k, (f, v) in CHEAP_KNOBS.items()}
+    assert plain["config"]["knobs"] == {} and doc["config"]["estimators"] == plain[
+        "config"]["estimators"]  # fmt: skip
+    for family in ("whisk", "translate", "field"):
+        rows = [r for r in doc["rows"] if r["family"] == family]
+        assert [(r["method"], r["knob"], r["default"]) for r in rows] == [
+            ("ukf", {"table_resolution": 0.25}, False), ("ukf", {"table_resolution": 1.0}, True),
+            ("inverse", {"inverse_steps": 25}, False), ("inverse", {"inverse_steps": 1000}, True),
+            ("classic", {}, True)]  # fmt: skip
+        assert all(r["failed"] == 0 and r["runs"] == 1 for r in rows)
+        # 25 Runge-Kutta steps already integrate far below the noise
+        inv = [r for r in rows if r["method"] == "inverse"]
+        assert inv[0]["centre_median_pct"] == pytest.approx(inv[1]["centre_median_pct"],
+                                                            rel=1e-3)  # fmt: skip
+
+    def scores(d):
+        own = ("us_per_frame", "knob", "label")  # the run without knobs names none
+        return [{k: v for k, v in r.items() if k not in own} for r in d["rows"]
+                if r["default"]]  # fmt: skip
+
+    assert scores(doc) == scores(plain)
+    assert [g["measured"] for g in doc["goals"] if g["key"] != "us_per_frame"] == [
+        g["measured"] for g in plain["goals"] if g["key"] != "us_per_frame"]  # fmt: skip
+    assert len(doc["runs"]) == 5 * 3 and len(plain["runs"]) == 3 * 3
+    assert [(w["method"], w["label"]) for w in doc["warmup"]] == [
+        ("ukf", "table_resolution=0.25"),
+        ("ukf", "table_resolution=1"),
+        ("inverse", "inverse_steps=25"),
+        ("inverse", "inverse_steps=1000"),
+        ("classic", ""),
+    ]
+    text = format_estimator_report(doc)
+    assert "table_resolution=0.25 " in text and "table_resolution=1 *" in text
+    assert "inverse_steps=1000 *" in text and "warm-up run" in text
+
+
+@pytest.mark.parametrize(("knobs", "text"), [
+    ({"ukf": ("nope", (1,))}, "knobs: 'ukf' has no setting 'nope'"),
+    ({"ukf": ("table_resolution", (100,))}, "table_resolution: must be in [0.125, 4], got 100"),
+    ({"inverse": ("inverse_steps", (0,))}, "inverse_steps: must be an integer >= 1, got 0"),
+])  # fmt: skip
+def test_bad_knobs_are_one_line_errors_before_any_work(knobs, text, tmp_path):
+    with pytest.raises(TactileInputError) as err:
+        estimator_benchmark(suite=TINY, directory=tmp_path, knobs=knobs)
+    assert str(err.value) == text and not list(tmp_path.iterdir())  # no suite generated
+
+
+# ----------------------------------------------------------------------------------------
 # the worked example and the command line
 # ----------------------------------------------------------------------------------------
 
@@ -364,10 +429,12 @@ def test_contact_json_prints_and_takes_no_file(tmp_path, capsys):
 
 def test_the_command_runs_user_estimators_and_writes_json(tmp_path, monkeypatch, capsys):
     """A failing user estimator and the four built-ins, with the tiny suite's single posts
-    standing in for the quick suite (made first where the command looks: from the cache)."""
+    standing in for the quick suite (made first where the command looks: from the cache),
+    and cheap knobs for the default ones."""
     single = dataclasses.replace(TINY, name="tiny-single-posts", fields=0)
     load_suite(single, directory=os.environ["TACTILE_CACHE_DIR"])
     monkeypatch.setitem(SUITES, "quick", single)
+    monkeypatch.setattr(bench_module, "KNOBS", CHEAP_KNOBS)
     out = tmp_path / "bench.json"
     status, err = _cli(capsys, "estimator", "--quick", "--estimator",
                        "tests.estimate.test_bench:Raises", "--json", out)  # fmt: skip
@@ -376,23 +443,28 @@ def test_the_command_runs_user_estimators_and_writes_json(tmp_path, monkeypatch,
     assert doc["suite"] == {**doc["suite"], "name": single.name, "cached": True, "sweeps": 2,
                             "version": suite_module.SUITE_VERSION}  # fmt: skip
     assert doc["version"] == __import__("tactile").__version__
-    methods = [r["method"] for r in doc["rows"] if r["family"] == "whisk"]
-    assert methods == ["ukf", "lookup", "inverse", "classic", "raises"]
+    methods = [(r["method"], r["label"]) for r in doc["rows"] if r["family"] == "whisk"]
+    assert methods == [
+        ("ukf", "table_resolution=0.25"), ("ukf", "table_resolution=1"), ("lookup", ""),
+        ("inverse", "inverse_steps=25"), ("inverse", "inverse_steps=1000"), ("classic", ""),
+        ("raises", "")]  # fmt: skip
     assert all(r["failed"] == (r["method"] == "raises") for r in doc["rows"])
     assert "raises" in err.out and "Failed runs: 2" in err.out
 
 
 @pytest.mark.slow
-def test_the_quick_suite_through_the_command(capsys):
-    """The real quick suite (what CI runs as a smoke test): every built-in succeeds on
-    every run, and the UKF is sub-percent at 0.1% noise on the whisked posts."""
+def test_the_quick_suite_through_the_command(capsys, monkeypatch):
+    """The real quick suite (what CI runs as a smoke test; cheap knobs, not the finer
+    tables' build): every built-in succeeds on every run, and the UKF is sub-percent at
+    0.1% noise on the whisked posts."""
+    monkeypatch.setattr(bench_module, "KNOBS", CHEAP_KNOBS)
     status, err = _cli(capsys, "estimator", "--suite", "quick", "--json")
     assert status == 0, err.err
     doc = json.loads(err.out)
-    assert doc["suite"]["name"] == "quick" and len(doc["rows"]) == 3 * 2 * 4
+    assert doc["suite"]["name"] == "quick" and len(doc["rows"]) == 3 * 2 * (4 + 2)
     assert all(r["failed"] == 0 for r in doc["rows"])
     (ukf,) = [r for r in doc["rows"] if r["family"] == "whisk" and r["method"] == "ukf"
-              and r["noise"] == 0.001]  # fmt: skip
+              and r["noise"] == 0.001 and r["default"]]  # fmt: skip
     assert ukf["missed"] == 0 and ukf["centre_median_pct"] < 1.0
 
 

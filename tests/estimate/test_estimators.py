@@ -6,8 +6,10 @@ import math
 import numpy as np
 import pytest
 
+from tactile.errors import TactileInputError
 from tactile.estimate.crlb import crlb
 from tactile.estimate.fit import Observation, fit_episode
+from tactile.estimate.lookup import TableSpec
 from tactile.estimate.methods import MethodConfig, make
 from tactile.estimate.model import LookupModel, classify_motion
 from tactile.estimate.protocol import Estimator, Setup, run
@@ -150,6 +152,38 @@ def test_baselines_on_clean_signals():
     contact = np.asarray(base[0, :2]) + 0.05 * np.array([math.cos(0.2), math.sin(0.2)])
     # small-deflection theory: the onset contact point, to a few percent of L
     assert np.hypot(cl.x - contact[0], cl.y - contact[1]) < 0.05 * 0.05
+
+
+@pytest.mark.parametrize(("field", "value", "text"), [
+    ("table_resolution", 0.1, "table_resolution: must be in [0.125, 4], got 0.1"),
+    ("table_resolution", 8, "table_resolution: must be in [0.125, 4], got 8"),
+    ("table_resolution", math.nan, "table_resolution: must be finite, got nan"),
+    ("table_resolution", "fine", "table_resolution: must be a real number, got 'fine'"),
+    ("inverse_steps", 0, "inverse_steps: must be an integer >= 1, got 0"),
+    ("inverse_steps", 50.0, "inverse_steps: must be an integer >= 1, got 50.0"),
+])  # fmt: skip
+def test_the_accuracy_knobs_are_validated_naming_field_and_value(field, value, text):
+    with pytest.raises(TactileInputError) as err:
+        MethodConfig(**{field: value})
+    assert str(err.value) == text and isinstance(err.value, ValueError)
+
+
+def test_the_accuracy_knobs_reach_the_tables_and_the_integration(tmp_path):
+    """``table_resolution`` picks both lookup methods' grids (a coarse one builds in a
+    second); the inversion at 50 Runge-Kutta steps recovers a clean post as at 1000."""
+    from tactile.estimate.lookup import scaled_spec
+
+    t, base, y, centre, R = whisk_frames(m=0.1)
+    setup = Setup((WHISKER,), _noise(y, 1e-9), mu=0.3)
+    coarse = MethodConfig(table_resolution=0.25, cache_dir=str(tmp_path))
+    for method in ("lookup", "ukf"):
+        est = make(method, setup, coarse)
+        assert est._model.table("rotation").spec == scaled_spec("rotation", 0.25)
+    assert make("ukf", setup)._model.table("rotation").spec == TableSpec("rotation")
+    (few,) = run(make("inverse", setup, MethodConfig(inverse_steps=50)),
+                 _frames(t, base, y)).obstacles  # fmt: skip
+    (many,) = run(make("inverse", setup), _frames(t, base, y)).obstacles
+    assert np.allclose([few.x, few.y, few.radius], [many.x, many.y, many.radius], rtol=1e-7)
 
 
 def test_crlb_equals_the_gauss_newton_covariance_at_the_optimum():

@@ -108,3 +108,19 @@ def test_a_known_friction_reads_a_slice_and_the_derivatives_are_the_interpolants
             fd = (table.interpolate_points(pts + e) - table.interpolate_points(pts - e)) / (2 * h)
             # (to the slope jumps between the coarse grid's cells)
             assert np.allclose(grad[:, a], fd, rtol=1e-4, atol=1e-6 * np.abs(fd).max(axis=0))
+
+
+def test_a_scaled_grid_has_that_many_times_the_intervals_and_1_is_the_standard():
+    from tactile.estimate.lookup import scaled_spec
+
+    for mode in ("rotation", "translation"):
+        assert scaled_spec(mode, 1.0) == TableSpec(mode)  # the same cache key
+        std, half = TableSpec(mode), scaled_spec(mode, 0.5)
+        assert (half.radius_max, half.mu_max, half.control_max) == (
+            std.radius_max, std.mu_max, std.control_max)  # fmt: skip
+        assert (half.radius_nodes, half.control_nodes) == (26, 101)
+        assert scaled_spec(mode, 2.0).shape[:3] == (101, 51, 401)
+    with pytest.raises(ValueError, match="resolution: must be > 0"):
+        scaled_spec("rotation", 0.0)
+    with pytest.raises(ValueError, match="_nodes: must be an integer in"):
+        scaled_spec("rotation", 0.05)  # too coarse: fewer than 4 nodes
