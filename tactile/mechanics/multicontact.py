@@ -34,9 +34,10 @@ angle of the contact point.
 Unknowns ``(M, [s_i,] F_ix, F_iy ...)``; equations per tangent contact: tangency
 (2) and the friction law (1); per tip contact: ``|r(1) - c| = R`` and the friction law;
 and ``m = 0`` at the outermost contact. The friction law is ``T = sigma mu N`` while
-sliding (``sigma = +1`` when ``xi`` grows) or ``xi = xi_previous`` while sticking. The
-system is integrated with DOP853 over each inter-contact segment (all finite-difference
-perturbations of one Newton step in one vectorised call) and closed by damped Newton.
+sliding (``sigma = +1`` when ``xi`` grows) or ``xi = xi_previous`` while sticking. Each
+inter-contact segment is integrated by Gauss-Legendre collocation
+(:mod:`tactile.mechanics.collocation`), a trial point and all its finite-difference
+perturbations in one vectorised call, and the system is closed by damped Newton.
 
 :func:`advance` moves a state from one base pose (and disk positions) to the next: it
 chooses the active set (a contact is removed when ``N < 0``, a tangent contact that
@@ -54,9 +55,9 @@ from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.integrate import solve_ivp
 
 from tactile.errors import TactileInputError
+from tactile.mechanics.collocation import integrate
 from tactile.mechanics.profile import Profile
 
 __all__ = [
@@ -69,7 +70,6 @@ UNIFORM = Profile()
 
 #: Newton tolerance on the residual (max norm, units of the whisker length / EI).
 TOL = 1e-10
-_RTOL, _ATOL = 1e-12, 1e-14
 _FD = 1e-7
 _MAX_NEWTON = 15
 #: Largest Newton step, relative to ``1 + |u|`` per unknown.
@@ -225,37 +225,6 @@ def free_state(base: tuple[float, float, float], profile: Profile | None = None)
 # ---------------------------------------------------------------------------------------
 
 
-def _rhs(sigma: float, y, scale, g, start, profile: Profile):  # type: ignore[no-untyped-def]
-    """``d/dsigma`` of ``(x, y, theta, m)`` (flattened batch), ``s = a + sigma (b - a)``."""
-    x = y.reshape(4, -1)
-    c, s = np.cos(x[2]), np.sin(x[2])
-    bend = x[3]
-    if not profile.uniform:
-        arc = start + sigma * scale
-        with np.errstate(divide="ignore", invalid="ignore"):  # unloaded tip of a full cone
-            bend = profile.kappa0(arc) + np.where(x[3] == 0.0, 0.0, x[3] / profile.ei(arc))
-    return (scale * np.stack([c, s, bend, g[0] * s - g[1] * c])).ravel()
-
-
-def _segment(y0, start, length, g, profile: Profile, sigma=None):  # type: ignore[no-untyped-def]
-    """Integrate a batch of states ``y0`` (4, B) from arc lengths ``start`` (B,) over
-    ``length`` (B,) under ``g`` (2, B).
-
-    Returns the end states (4, B), or with ``sigma`` (ascending fractions of the segment,
-    shape (n,)) the states there, shape (4, B, n). NaN where the integration failed.
-    """
-    if not np.any(length):
-        return y0 if sigma is None else np.repeat(y0[:, :, None], len(sigma), axis=2)
-    sol = solve_ivp(_rhs, (0.0, 1.0), y0.ravel(), method="DOP853", rtol=_RTOL, atol=_ATOL,
-                    args=(length, g, start, profile), t_eval=sigma)  # fmt: skip
-    if sol.status != 0:
-        shape = y0.shape if sigma is None else (*y0.shape, len(sigma))
-        return np.full(shape, np.nan)
-    if sigma is None:
-        return sol.y[:, -1].reshape(4, -1)
-    return sol.y.reshape(4, -1, len(sigma))
-
-
 def _along(base, moment, arcs, forces, profile: Profile):  # type: ignore[no-untyped-def]
     """States at the contacts for a batch.
 
@@ -284,7 +253,7 @@ def _along(base, moment, arcs, forces, profile: Profile):  # type: ignore[no-unt
     out = np.empty((k, 4, b))
     prev = np.zeros(b)
     for i in range(k):
-        y = _segment(y, prev, arcs[i] - prev, g, profile)
+        y = integrate(y, prev, arcs[i] - prev, g, profile)
         out[i] = y
         g = g - forces[i]
         prev = arcs[i]
@@ -309,16 +278,15 @@ def shape_at(state: MultiState, s: NDArray[np.float64]) -> NDArray[np.float64]:
         end = 1.0 if c is None else c.arc_length
         last = c is None
         pick = (s >= start) & ((s <= end) if last else (s < end))
-        if pick.any() and end > start:
-            sigma = (s[pick] - start) / (end - start)
-            out[pick] = _segment(y[:, None], np.array([start]), np.array([end - start]),
-                                 g[:, None], profile, sigma)[:, 0, :].T  # fmt: skip
-        elif pick.any():
-            out[pick] = y
+        span = end - start
+        sigma = (s[pick] - start) / span if span > 0 else np.zeros(np.count_nonzero(pick))
+        # The segment's end (sigma = 1) comes with the requested points: one integration.
+        states = integrate(y[:, None], np.array([start]), np.array([span]), g[:, None],
+                           profile, np.append(sigma, 1.0))[:, 0, :]  # fmt: skip
+        out[pick] = states[:, :-1].T
         if last:
             break
-        y = _segment(y[:, None], np.array([start]), np.array([end - start]), g[:, None],
-                     profile)[:, 0]  # fmt: skip
+        y = states[:, -1]
         g = g - np.asarray(c.force)
         if c is state.contacts[-1]:
             y[3] = 0.0  # exactly unloaded beyond the outermost contact (not ~TOL)
@@ -381,7 +349,8 @@ def _local(c: Contact, disk: Disk, arc, y, f):  # type: ignore[no-untyped-def]
 
 
 def _residual(base, contacts, disks, u, profile: Profile):  # type: ignore[no-untyped-def]
-    """Residuals (n, B) of unknowns ``u`` (n, B) for a fixed active set and modes."""
+    """Residuals (n, B) of unknowns ``u`` (n, B) for a fixed active set and modes, and the
+    states at the contacts (k, 4, B) (see :func:`_along`)."""
     moment, arcs, forces = _unpack(contacts, u)
     ys = _along(base, moment, arcs, forces, profile)
     rows = []
@@ -401,49 +370,62 @@ def _residual(base, contacts, disks, u, profile: Profile):  # type: ignore[no-un
             rows.append(friction - sign * _sigma(c.mode) * disk.mu * normal)
     last = int(np.argmax(arcs[:, 0]))
     rows.append(ys[last, 3])
-    return np.array(rows)
+    return np.array(rows), ys
+
+
+def _linearise(base, contacts, disks, u, profile: Profile):  # type: ignore[no-untyped-def]
+    """Residual (n,) at ``u`` (n,), its forward-difference Jacobian (n, n) and the states
+    at the contacts (k, 4, 1), from one batched integration of ``u`` and its ``n``
+    perturbations."""
+    h = _FD * (1.0 + np.abs(u))
+    batch = u[:, None] + np.concatenate([np.zeros((len(u), 1)), np.diag(h)], axis=1)
+    rows, ys = _residual(base, contacts, disks, batch, profile)
+    return rows[:, 0], (rows[:, 1:] - rows[:, :1]) / h, ys[:, :, :1]
 
 
 def _newton(base, contacts, disks, u0, profile: Profile):  # type: ignore[no-untyped-def]
-    """Damped Newton with a batched forward-difference Jacobian; ``(u, ok, nfev)``."""
+    """Damped Newton with a batched forward-difference Jacobian.
+
+    Returns ``(u, ys, ok, nfev)``: the unknowns, the states at the contacts (k, 4, 1)
+    there, whether the residual met :data:`TOL`, and the batches integrated.
+
+    Each trial point is integrated together with its perturbations: an accepted trial
+    (the usual case) brings its Jacobian along, so an iteration costs one batch.
+    """
     u = np.array(u0, dtype=float)
-    nfev = 0
-    r = _residual(base, contacts, disks, u[:, None], profile)[:, 0]
-    nfev += 1
+    r, jac, ys = _linearise(base, contacts, disks, u, profile)
+    nfev = 1
     for _ in range(_MAX_NEWTON):
         norm = np.max(np.abs(r))
         if not np.isfinite(norm):
-            return u, False, nfev
+            return u, ys, False, nfev
         if norm <= TOL:
-            return u, True, nfev
-        h = _FD * (1.0 + np.abs(u))
-        batch = u[:, None] + np.diag(h)
-        jac = (_residual(base, contacts, disks, batch, profile) - r[:, None]) / h
-        nfev += 1
+            return u, ys, True, nfev
         try:
             du = np.linalg.solve(jac, -r)
         except np.linalg.LinAlgError:
-            return u, False, nfev
+            return u, ys, False, nfev
         # A trust region keeps trial states where the elastica is cheap to integrate: a
-        # wild step (huge forces) would make DOP853 crawl before backtracking rejects it.
+        # wild step (huge forces) would need many collocation steps before backtracking
+        # rejects it.
         step = min(1.0, _TRUST / max(np.max(np.abs(du) / (1.0 + np.abs(u))), 1e-300))
         for _ in range(6):  # backtrack on the max norm
             trial = u + step * du
-            rt = _residual(base, contacts, disks, trial[:, None], profile)[:, 0]
+            rt, jt, yt = _linearise(base, contacts, disks, trial, profile)
             nfev += 1
             if np.all(np.isfinite(rt)) and np.max(np.abs(rt)) < norm:
                 break
             step *= 0.5
         else:
-            return u, False, nfev
-        u, r = trial, rt
-    return u, bool(np.max(np.abs(r)) <= TOL), nfev
+            return u, ys, False, nfev
+        u, r, jac, ys = trial, rt, jt, yt
+    return u, ys, bool(np.max(np.abs(r)) <= TOL), nfev
 
 
-def _state(base, contacts, disks, u, profile: Profile) -> MultiState:  # type: ignore[no-untyped-def]
-    """The state of converged unknowns ``u``, with each contact's loads filled in."""
+def _state(base, contacts, disks, u, ys, profile: Profile) -> MultiState:  # type: ignore[no-untyped-def]
+    """The state of converged unknowns ``u`` (n,), with each contact's loads filled in
+    from the states ``ys`` (k, 4, 1) at the contacts."""
     moment, arcs, forces = _unpack(contacts, u[:, None])
-    ys = _along(base, moment, arcs, forces, profile)
     out = []
     for i, c in enumerate(contacts):
         normal, friction, slip, _ = _local(c, disks[c.disk], arcs[i], ys[i], forces[i])
@@ -547,7 +529,7 @@ def _settle(previous: MultiState, base, disks: dict[int, Disk]):  # type: ignore
     for _ in range(_MAX_SWITCHES):
         if contacts:
             guess = _pack(MultiState(base, moment, tuple(contacts)))
-            u, ok, n = _newton(base, tuple(contacts), disks, guess, profile)
+            u, ys, ok, n = _newton(base, tuple(contacts), disks, guess, profile)
             nfev += n
             retry = [j for j, modes in untried.items() if modes]
             if not ok and retry:
@@ -571,7 +553,7 @@ def _settle(previous: MultiState, base, disks: dict[int, Disk]):  # type: ignore
                 continue
             if not ok:
                 return f"Newton did not converge with contacts {[c.disk for c in contacts]}"
-            state = _state(base, tuple(contacts), disks, u, profile)
+            state = _state(base, tuple(contacts), disks, u, ys, profile)
         else:
             state = free_state(base, profile)
         untried.clear()

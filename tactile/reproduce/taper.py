@@ -93,6 +93,7 @@ def run(out: str | pathlib.Path = "docs/figures", *, step: float = 0.02) -> list
     from tactile.fileio import write_csv, write_text
 
     out = pathlib.Path(out)
+    out.mkdir(parents=True, exist_ok=True)
     rows = []
     for name, profile in WHISKERS.items():
         for f in FRACTIONS:

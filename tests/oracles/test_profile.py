@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from tactile.errors import TactileInputError
+from tactile.mechanics import collocation
 from tactile.mechanics import multicontact as mc
 from tactile.mechanics.profile import Profile
 from tactile.mechanics.reference import integrate_whisker, solve_tangent_contact
@@ -112,3 +113,53 @@ def test_parabola_rest_shape_is_y_equals_a_x_squared():
     state = mc.free_state((0.0, 0.0, 0.0), Profile.parabola(a))
     xy = state.shape(101)
     assert np.max(np.abs(xy[:, 1] - a * xy[:, 0] ** 2)) <= 1e-5
+
+
+COLLOCATION_PROFILES = [Profile.conical(15.0), Profile.conical(5.0, rest_curvature=2.0),
+                        Profile.conical(1.0, rest_curvature=-3.0)]  # fmt: skip
+# (start arc length, length, force, base angle, base moment): moderate to strong loads
+SEGMENTS = [(0.0, 0.6, (0.3, -2.0), 0.2, 0.5), (0.25, 0.5, (-4.0, 12.0), -0.4, -1.5),
+            (0.3, 0.5, (-1.0, 1.0), 0.5, 0.3)]  # fmt: skip
+
+
+@pytest.mark.parametrize("profile", COLLOCATION_PROFILES, ids=lambda p: p.label)
+@pytest.mark.parametrize("segment", SEGMENTS)
+def test_collocation_matches_the_reference_integrator(profile, segment):
+    """End states (what Newton sees) and states inside the segment (shapes) of a loaded
+    segment starting anywhere on a tapered or curved whisker, against reference.py."""
+    start, length, force, theta, moment = segment
+    ei, k0 = profile.scalar()
+    shifted = {"stiffness": None if ei is None else (lambda s: ei(s + start)),
+               "rest_curvature": None if k0 is None else (lambda s: k0(s + start))}  # fmt: skip
+    ref = integrate_whisker((0.1, -0.2, theta), moment, force, length, rtol=1e-13,
+                            n_points=9, **shifted)[1:5]  # fmt: skip
+    y0 = np.array([[0.1], [-0.2], [theta], [moment]])
+    args = (y0, np.array([start]), np.array([length]), np.array(force)[:, None], profile)
+    end = collocation.integrate(*args)[:, 0]
+    dense = collocation.integrate(*args, sigma=np.linspace(0.0, 1.0, 9))[:, 0, :]
+    scale = np.array([1.0, 1.0, 1.0, max(1.0, np.max(np.abs(ref[3])))])[:, None]
+    assert np.max(np.abs(end - ref[:, -1]) / scale[:, 0]) <= 1e-10
+    assert np.max(np.abs(dense - ref) / scale) <= 1e-10
+
+
+def test_collocation_jacobian_is_the_derivative_of_its_residual():
+    """The exact Newton Jacobian of the collocation equations against central differences."""
+    profile, rule = Profile.conical(15.0, rest_curvature=1.0), collocation._rule(16)
+    start = np.array([[0.0, 0.1], [0.0, 0.0], [0.3, -0.2], [0.5, -1.0]])
+    length, g = np.array([0.5, 0.7]), np.array([[3.0, -1.0], [-8.0, 5.0]])
+    s = np.array([0.2, 0.1])[:, None] + length[:, None] * rule.nodes
+    curvature, flexibility = profile.kappa0(s), 1.0 / profile.ei(s)
+    coupling = collocation._coupling(length, flexibility, rule)
+
+    def system(theta):
+        rates = collocation._rates(theta, g, start, length, curvature, flexibility, rule)
+        return collocation._system(theta, rates, start, length, g, coupling, rule)
+
+    theta = np.random.default_rng(7).uniform(-1.0, 1.0, s.shape)
+    _, jac = system(theta)
+    h = 1e-6
+    for col in range(s.shape[1]):
+        step = np.zeros_like(theta)
+        step[:, col] = h
+        diff = (system(theta + step)[0] - system(theta - step)[0]) / (2 * h)
+        assert np.max(np.abs(diff - jac[:, :, col])) <= 1e-7 * np.max(np.abs(jac))
