@@ -27,7 +27,11 @@ Rows
     The whisking scene over ``long_frames`` frames (``detail=False``). Goal <= 1 s for
     1e4 frames.
 ``many_obstacles``
-    The same path with 10 000 obstacles against 10, per frame. Goal: ratio <= 2.
+    The same path with 10 000 obstacles against 10, per frame (world construction
+    included). Goal: ratio <= 2.
+``world_build``
+    ``World.from_scene`` of those two scenes: the part of the row above that grows with
+    the obstacles whatever the path (pymunk creates and indexes one shape per obstacle).
 ``recording``
     :func:`tactile.recording.write_recording` of the long sweep's detailed signals,
     divided by its frames (rerun already imported; its import is in ``skip_imports``).
@@ -307,6 +311,7 @@ def _long_rows(config: SweepConfig) -> list[dict[str, Any]]:
 
 
 def _many_rows(config: SweepConfig) -> list[dict[str, Any]]:
+    from tactile.scene import World
     from tactile.simulate import sweep_scene
 
     few, many = config.many_obstacles
@@ -316,9 +321,14 @@ def _many_rows(config: SweepConfig) -> list[dict[str, Any]]:
     out = _interleaved({str(n): (lambda s=s: sweep_scene(s)) for n, s in scenes.items()},
                        config.repeats)  # fmt: skip
     us = {n: 1e6 * out[str(n)][0] / config.many_frames for n in scenes}
+    build = _interleaved({str(n): (lambda s=s: World.from_scene(s)) for n, s in scenes.items()},
+                         config.repeats)  # fmt: skip
+    ms = {n: 1e3 * build[str(n)][0] for n in scenes}
     return [
         _row("many_obstacles", "many obstacles", f"{many} obstacles, {config.many_frames} "
              "frames", us[many], "us/frame", f"{few} obstacles", us[few]),
+        _row("world_build", "world build (in the row above)", f"{many} obstacles",
+             ms[many], "ms", f"{few} obstacles", ms[few]),
     ]  # fmt: skip
 
 
@@ -385,7 +395,8 @@ def sweep_benchmark(config: SweepConfig | None = None, *, quick: bool = False) -
     _warm_up()
     rows = [*_free_rows(config), *_long_rows(config), *_many_rows(config),
             *_startup_rows(config)]  # fmt: skip
-    order = [*GOALS, "skip_broad_phase", "skip_shapes", "skip_recording", "skip_imports"]
+    order = ["free_frame", "long_sweep", "many_obstacles", "world_build", "recording",
+             "skip_broad_phase", "skip_shapes", "skip_recording", "skip_imports"]  # fmt: skip
     doc["rows"] = sorted(rows, key=lambda r: order.index(r["key"]))
     return _finished(doc)
 

@@ -199,6 +199,7 @@ class _Whisker:
         self.touches: list[tuple[int, int, float, float, float, float]] = []
         self.events: list[Event] = []
         self.ignored: set[int] = set()  # obstacles in a failed state until they clear
+        self._last_near: tuple[tuple[float, float], NDArray[np.intp]] | None = None
 
     def _rest_shapes(self, rows: NDArray[np.intp]) -> NDArray[np.float64]:
         """Unloaded whisker shapes at frames ``rows``, shape (len(rows), K, 2), m."""
@@ -249,10 +250,17 @@ class _Whisker:
 
     def _near(self, row: int) -> NDArray[np.intp]:
         """Obstacles in reach of the whisker at frame ``row`` (the broad phase: one pymunk
-        query at the frame's base point; the world moves only if anything in it does)."""
+        query at the frame's base point). The world moves only if anything in it does;
+        if nothing does, a base point queried last time (a whisker whisking in place)
+        has the same answer."""
+        point = (float(self.poses[row, 0]), float(self.poses[row, 1]))
         if self.world.moving:
             self.world.advance_to(float(self.times[row]))
-        return self.world.near(self.poses[row, :2], self.length)
+        elif self._last_near is not None and self._last_near[0] == point:
+            return self._last_near[1]
+        found = self.world.near(point, self.length)
+        self._last_near = (point, found)
+        return found
 
     def _touching(self, i: int, near) -> list[tuple[int, float]]:  # type: ignore[no-untyped-def]
         """Obstacles of ``near`` the undeformed whisker meets at frame ``i``, deepest first."""

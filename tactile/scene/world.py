@@ -39,10 +39,11 @@ from tactile.errors import TactileInputError, check_finite
 from tactile.scene import motion
 from tactile.scene.schema import Scene
 
-__all__ = ["World", "ObstacleState", "WhiskerBase", "OBSTACLE_CATEGORY"]
+__all__ = ["World", "ObstacleState", "WhiskerBase"]
 
-#: pymunk collision category of obstacle shapes; the broad phase queries only these.
-OBSTACLE_CATEGORY = 0b1
+#: The broad phase's query filter: none, since the space holds only the obstacles' disks
+#: (a category per shape would cost a pymunk attribute write per obstacle at build time).
+_EVERY_SHAPE = pymunk.ShapeFilter()
 
 #: Relative padding of the pymunk query radius; the exact test follows it.
 _QUERY_PAD = 1e-6
@@ -127,7 +128,6 @@ class World:
         self._radii = np.array([o.radius for o in scene.obstacles], dtype=float)
         self._centres = motion.obstacle_centres(scene.obstacles, 0.0).reshape(-1, 2)
         self._velocities = np.zeros_like(self._centres)
-        self._filter = pymunk.ShapeFilter(mask=OBSTACLE_CATEGORY)
         self._time = math.nan
         self._whisk: list[Array] = [np.zeros(len(scene.whiskers))] * 2
         self._table: dict[float, int] = {}
@@ -147,24 +147,20 @@ class World:
         """
         space = pymunk.Space()
         base_body = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
-        space.add(base_body)
         static = space.static_body
-        category = pymunk.ShapeFilter(categories=OBSTACLE_CATEGORY)
         bodies: list[pymunk.Body] = []
         shapes: list[pymunk.Circle] = []
         for obstacle in scene.obstacles:
             if obstacle.kinematic:
                 body = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
                 shape = pymunk.Circle(body, obstacle.radius)
-                shape.filter = category
-                space.add(body, shape)
             else:
                 body = static
                 shape = pymunk.Circle(body, obstacle.radius, obstacle.centre)
-                shape.filter = category
-                space.add(shape)
             bodies.append(body)
             shapes.append(shape)
+        # One call for all: the space holds only the bodies and the obstacles' disks.
+        space.add(base_body, *{id(b): b for b in bodies if b is not static}.values(), *shapes)
         world = cls(scene, space, base_body, tuple(bodies), tuple(shapes))
         world.advance_to(0.0)
         return world
@@ -345,7 +341,7 @@ class World:
             Sorted obstacle indices with ``|c - point| - R <= reach``.
         """
         hits = self._space.point_query(
-            (float(point[0]), float(point[1])), reach * (1.0 + _QUERY_PAD), self._filter
+            (float(point[0]), float(point[1])), reach * (1.0 + _QUERY_PAD), _EVERY_SHAPE
         )
         if not hits:
             return np.empty(0, dtype=np.intp)

@@ -21,7 +21,8 @@ ROW_KEYS = {
     "key", "label", "case", "value", "versus", "versus_value", "unit", "ratio", "goal",
     "target", "target_of", "measured", "met",
 }  # fmt: skip
-ROWS = [*GOALS, "skip_broad_phase", "skip_shapes", "skip_recording", "skip_imports"]
+ROWS = ["free_frame", "long_sweep", "many_obstacles", "world_build", "recording",
+        "skip_broad_phase", "skip_shapes", "skip_recording", "skip_imports"]  # fmt: skip
 
 
 @pytest.fixture(scope="module")
