@@ -18,6 +18,11 @@ The whisker of ``scenes/single_post_whisk.toml`` (nitinol, 80 mm, ``EI = 2.3e-4 
 * *many obstacles*: the whisking post plus such a field, 10 or 10 000 obstacles in all
   (the post is the only one ever in reach).
 
+In *free* and *many obstacles* the base also backs away from the post at 1 mm/s, so that
+every frame has its own base point and makes its own pymunk query (the sweep queries a
+base whisking in place only once: nothing in a static world changes between its frames).
+*Whisking* whisks in place.
+
 Rows
 ----
 ``free_frame``
@@ -164,9 +169,11 @@ GOALS = {
 
 _RATE = 1000.0  # Hz: frames per second of every benchmark scene
 _POST = {"centre": [0.05, 0.015], "radius": 0.0025, "mu": 0.3}
+_DRIFT = 1e-3  # m/s: the base's creep in the free and many-obstacle scenes
 
 
-def whisk_scene(frames: int, *, post: bool = True, field: int = 0, seed: int = 2020) -> Any:
+def whisk_scene(frames: int, *, post: bool = True, field: int = 0, seed: int = 2020,
+                drift: float = 0.0) -> Any:  # fmt: skip
     """The benchmark's whisking scene (see the module docstring).
 
     Parameters
@@ -179,6 +186,10 @@ def whisk_scene(frames: int, *, post: bool = True, field: int = 0, seed: int = 2
         Posts out of reach (``x`` in [0.2, 2.2] m, ``y`` in [-1, 1] m), after the post.
     seed : int
         Seed of the field.
+    drift : float
+        Speed (m/s) at which the base backs away from the post (``-x``) while whisking:
+        every frame then has its own base point and its own broad-phase query (a base
+        whisking in place is queried once).
 
     Returns
     -------
@@ -188,7 +199,8 @@ def whisk_scene(frames: int, *, post: bool = True, field: int = 0, seed: int = 2
 
     data: dict[str, Any] = {
         "name": f"bench whisk ({int(post) + field} obstacles)",
-        "base": {"motion": [{"kind": "whisk", "frequency": 1.0, "amplitude": 0.5}]},
+        "base": {"motion": [{"kind": "translation", "velocity": [-drift, 0.0]},
+                            {"kind": "whisk", "frequency": 1.0, "amplitude": 0.5}]},
         "whiskers": [{"name": "C1", "length": 0.08, "youngs_modulus": 75e9,
                       "section_radius": 0.25e-3, "mu": 0.2}],
         "obstacles": [_POST] if post else [],
@@ -258,9 +270,9 @@ def _free_rows(config: SweepConfig) -> list[dict[str, Any]]:
     from tactile.simulate import sweep_scene
 
     free = whisk_scene(config.free_frames, post=False, field=config.free_obstacles,
-                       seed=config.seed)  # fmt: skip
+                       seed=config.seed, drift=_DRIFT)  # fmt: skip
     forced_scene = whisk_scene(config.forced_frames, post=False, field=config.free_obstacles,
-                               seed=config.seed)  # fmt: skip
+                               seed=config.seed, drift=_DRIFT)  # fmt: skip
     normal = _interleaved({"free": lambda: sweep_scene(free)}, config.repeats)["free"][0]
     with _without_broad_phase() as calls:
         forced = _interleaved({"forced": lambda: sweep_scene(forced_scene)}, config.repeats)
@@ -316,7 +328,8 @@ def _many_rows(config: SweepConfig) -> list[dict[str, Any]]:
 
     few, many = config.many_obstacles
     scenes = {
-        n: whisk_scene(config.many_frames, field=n - 1, seed=config.seed) for n in (few, many)
+        n: whisk_scene(config.many_frames, field=n - 1, seed=config.seed, drift=_DRIFT)
+        for n in (few, many)
     }
     out = _interleaved({str(n): (lambda s=s: sweep_scene(s)) for n, s in scenes.items()},
                        config.repeats)  # fmt: skip

@@ -536,13 +536,13 @@ def _tip_slip_rate(
 _POLISH_TOL = 1e-14
 
 
-def _between(phase, xa, xb, tau: float, drive: Drive):  # type: ignore[no-untyped-def]
+def _between(phase, xa, xb, tau: float, drive: Drive, guess=None):  # type: ignore[no-untyped-def]
     """The branch point at path parameter ``tau`` between traced points ``xa`` and ``xb``.
 
-    First Newton at fixed ``tau`` from the chord's interpolant (one correction in the
-    common case); where that fails or lands off the chord, pseudo-arclength correction on
-    the hyperplanes orthogonal to the chord, with Brent on the chord's parameter: robust
-    next to a fold, where Newton at fixed ``tau`` is not.
+    First Newton at fixed ``tau`` from ``guess`` (default: the chord's interpolant; one
+    correction in the common case); where that fails or lands off the chord,
+    pseudo-arclength correction on the hyperplanes orthogonal to the chord, with Brent on
+    the chord's parameter: robust next to a fold, where Newton at fixed ``tau`` is not.
 
     Returns
     -------
@@ -567,7 +567,9 @@ def _between(phase, xa, xb, tau: float, drive: Drive):  # type: ignore[no-untype
         # only if it lands where the interpolant says along the chord (the same piece of
         # branch); folds are traced points, so a chord does not straddle one.
         g = lo / (lo - hi)
-        guess = xa + g * chord
+        if guess is None:
+            guess = xa + g * chord
+        guess = np.array(guess, dtype=float)
         guess[-1] = tau
         # Converged to the rounding floor, as the slow path's final polish is (Newton is
         # quadratic there), so the state does not depend on which path found it.
@@ -596,6 +598,21 @@ def _between(phase, xa, xb, tau: float, drive: Drive):  # type: ignore[no-untype
     if fixed:
         return x_fixed, True
     return x, bool(ok and abs(float(x[-1]) - tau) <= 1e-10)
+
+
+def _extrapolate(points: list[NDArray[np.float64]], tau: float) -> NDArray[np.float64] | None:
+    """The polynomial through the last (up to three) solved ``points`` of a branch, at
+    path parameter ``tau`` (their last coordinate): a start for Newton at the next
+    requested control that is a frame away, far closer than the interpolant of a chord
+    spanning many frames. ``None`` with fewer than two points."""
+    taus = [float(p[-1]) for p in points]
+    if len(set(taus)) < max(len(taus), 2):  # too few, or a control requested twice
+        return None
+    out = np.zeros_like(points[0])
+    for i, (ti, p) in enumerate(zip(taus, points, strict=True)):
+        w = math.prod((tau - tj) / (ti - tj) for j, tj in enumerate(taus) if j != i)
+        out += w * p
+    return out
 
 
 def _after_kink(problem: ContactProblem, phase: object, x: NDArray[np.float64]):  # type: ignore[no-untyped-def]
@@ -1016,12 +1033,17 @@ def _insert_targets(problem, rows, runs, targets):  # type: ignore[no-untyped-de
     left = {k: xa for run in runs for (_, xa), (k, _) in zip(run, run[1:], strict=False)}
     extra: dict[int, list[tuple[StatePoint, NDArray[np.float64], object]]] = {}
     missed: list[float] = []
+    solved: list[NDArray[np.float64]] = []  # the last targets solved in phase ``current``
+    current = None
     for j, tau in keep_old:
         if tau is not None:
             _, x_right, phase = rows[j]
-            x, ok = _between(phase, left[j], x_right, tau, drive)
+            if phase is not current:
+                solved, current = [], phase
+            x, ok = _between(phase, left[j], x_right, tau, drive, _extrapolate(solved, tau))
             if not ok:
                 missed.append(drive.control(tau)[0])
+            solved = [*solved[-2:], x] if ok else []
             extra.setdefault(j, []).append((_row(phase, x, drive, None), x, phase))
     new_rows, old_to_new = [], {}
     inserted: dict[int, list[int]] = {}
