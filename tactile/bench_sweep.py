@@ -41,6 +41,11 @@ Rows
     :func:`tactile.recording.write_recording` of the long sweep's detailed signals,
     divided by its frames (rerun already imported; its import is in ``skip_imports``).
     Goal <= 20 us/frame.
+``profile_taper``, ``profile_curved``
+    :func:`profile_scene` with the rat preset (taper 15) and with a uniform whisker of the
+    same length and base stiffness curved at 20/m, both solved frame by frame by
+    shooting (:mod:`tactile.mechanics.multicontact`), against the uniform straight
+    whisker on the closed-form core: time per frame in contact.
 ``skip_broad_phase``
     The free scene with the broad phase bypassed (``World.near`` and
     ``World.candidates`` replaced for the duration by one that returns every obstacle,
@@ -94,7 +99,15 @@ import numpy as np
 
 from tactile.bench import _col, _document, _finished, _heading, _progress, _table, _timed
 
-__all__ = ["SweepConfig", "FULL", "QUICK", "whisk_scene", "sweep_benchmark", "format_report"]
+__all__ = [
+    "SweepConfig",
+    "FULL",
+    "QUICK",
+    "whisk_scene",
+    "profile_scene",
+    "sweep_benchmark",
+    "format_report",
+]
 
 
 @dataclass(frozen=True)
@@ -116,6 +129,8 @@ class SweepConfig:
         Frames of the many-obstacles comparison.
     many_obstacles : tuple of int
         Obstacle counts compared (the post plus a field).
+    profile_frames : int
+        Frames of the tapered, curved and uniform whiskers turned into a post.
     repeats : int
         Timing repeats (medians are quoted).
     startup_repeats : int
@@ -130,6 +145,7 @@ class SweepConfig:
     long_frames: int
     many_frames: int
     many_obstacles: tuple[int, int]
+    profile_frames: int
     repeats: int
     startup_repeats: int
     seed: int = 2020
@@ -143,6 +159,7 @@ FULL = SweepConfig(
     long_frames=10_000,
     many_frames=2000,
     many_obstacles=(10, 10_000),
+    profile_frames=60,
     repeats=3,
     startup_repeats=5,
 )
@@ -155,6 +172,7 @@ QUICK = SweepConfig(
     long_frames=200,
     many_frames=50,
     many_obstacles=(10, 100),
+    profile_frames=12,
     repeats=1,
     startup_repeats=1,
 )
@@ -322,6 +340,56 @@ def _long_rows(config: SweepConfig) -> list[dict[str, Any]]:
     ]  # fmt: skip
 
 
+def profile_scene(frames: int, whisker: dict[str, Any]) -> Any:
+    """A whisker turned at 2 rad/s into a post 15 mm out (3 mm to its left, radius 1 mm),
+    200 frames a second: the scene of the ``profile_*`` rows.
+
+    Parameters
+    ----------
+    frames : int
+        Frames at 200 Hz.
+    whisker : dict
+        The whisker's scene keys besides ``name`` and ``mu`` (e.g. ``{"preset": "rat"}``).
+
+    Returns
+    -------
+    tactile.scene.Scene
+    """
+    from tactile.scene import Scene
+
+    return Scene.from_dict({
+        "name": "bench whisker profile",
+        "base": {"motion": [{"kind": "rotation", "rate": 2.0}]},
+        "whiskers": [{"name": "C2", "mu": 0.2, **whisker}],
+        "obstacles": [{"centre": [0.015, 0.003], "radius": 0.001}],
+        "sensor": {"rate": 200.0, "frames": frames},
+    })  # fmt: skip
+
+
+def _profile_rows(config: SweepConfig) -> list[dict[str, Any]]:
+    """Frame-wise solver (tapered, curved) against the closed-form core (uniform)."""
+    from tactile.simulate import sweep_scene
+    from tactile.units import Whisker
+
+    rat = Whisker.preset("rat")
+    uniform = {"length": rat.length, "EI": rat.EI}
+    whiskers = {"taper": {"preset": "rat"}, "uniform": uniform,
+                "curved": {**uniform, "rest_curvature": 20.0}}  # fmt: skip
+    scenes = {k: profile_scene(config.profile_frames, w) for k, w in whiskers.items()}
+    out = _interleaved({k: (lambda s=s: sweep_scene(s)) for k, s in scenes.items()},
+                       config.repeats)  # fmt: skip
+    ms = {k: 1e3 * t / max(int(np.sum(sig.contact)), 1) for k, (t, sig) in out.items()}
+    case = "ms per contact frame, {} frames"
+    return [
+        _row("profile_taper", "tapered whisker (frame-wise)",
+             f"rat preset, taper 15; {case.format(config.profile_frames)}", ms["taper"],
+             "ms/frame", "uniform (closed-form core)", ms["uniform"]),
+        _row("profile_curved", "curved whisker (frame-wise)",
+             f"kappa0 = 20/m; {case.format(config.profile_frames)}", ms["curved"],
+             "ms/frame", "uniform (closed-form core)", ms["uniform"]),
+    ]  # fmt: skip
+
+
 def _many_rows(config: SweepConfig) -> list[dict[str, Any]]:
     from tactile.scene import World
     from tactile.simulate import sweep_scene
@@ -407,8 +475,9 @@ def sweep_benchmark(config: SweepConfig | None = None, *, quick: bool = False) -
     doc = _document("sweep", config, quick)
     _warm_up()
     rows = [*_free_rows(config), *_long_rows(config), *_many_rows(config),
-            *_startup_rows(config)]  # fmt: skip
+            *_profile_rows(config), *_startup_rows(config)]  # fmt: skip
     order = ["free_frame", "long_sweep", "many_obstacles", "world_build", "recording",
+             "profile_taper", "profile_curved",
              "skip_broad_phase", "skip_shapes", "skip_recording", "skip_imports"]  # fmt: skip
     doc["rows"] = sorted(rows, key=lambda r: order.index(r["key"]))
     return _finished(doc)
