@@ -631,14 +631,19 @@ def _slip_off(current: MultiState, pose, disks):  # type: ignore[no-untyped-def]
     Without a quasi-static equilibrium near the last state (the branch folds, or no
     friction mode is consistent: a tip that can neither stick nor slide), the contact
     that lets go is the one whose removal settles (outermost tried first); the whisker
-    snaps to that state, possibly onto the other side of the same disk.
+    snaps to that state, possibly onto the other side of the same disk. A tangent contact
+    within :data:`_PULL_OFF` of the tip lets go by pulling off: it reached the tip and no
+    tip contact holds there (the closed-form core's "no admissible tip contact after
+    pull-off"), reported as ``tip`` then ``release``.
     ``(state, events, nfev)`` or None.
     """
     for c in current.contacts[::-1]:
         rest = replace(current, contacts=tuple(k for k in current.contacts if k is not c))
         out = _settle(rest, pose, disks)
         if isinstance(out, tuple):
-            return out[0], (f"slip-off {c.disk}", *out[1]), out[2]
+            pulled = c.kind == "tangent" and c.arc_length > 1.0 - _PULL_OFF
+            lost = (f"tip {c.disk}", f"release {c.disk}") if pulled else (f"slip-off {c.disk}",)
+            return out[0], (*lost, *out[1]), out[2]
     return None
 
 

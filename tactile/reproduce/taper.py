@@ -32,9 +32,15 @@ from tactile.mechanics.profile import Profile
 __all__ = ["Detachment", "detach", "run", "FRACTIONS", "WHISKERS"]
 
 #: Contact distances ``d / L_w`` of the study.
-FRACTIONS = (0.45, 0.55, 0.65, 0.75, 0.85)
-#: The whiskers compared: uniform, and a rat-like linear taper (base/tip radius 15).
-WHISKERS = {"uniform": Profile(), "taper 15": Profile.conical(15.0)}
+FRACTIONS = (0.3, 0.4, 0.5, 0.55, 0.6, 0.65, 0.75, 0.85, 0.95)
+#: The whiskers compared: uniform, and linear tapers of base/tip radius 2, 5 and 15
+#: (rat-like).
+WHISKERS = {
+    "uniform": Profile(),
+    "taper 2": Profile.conical(2.0),
+    "taper 5": Profile.conical(5.0),
+    "taper 15": Profile.conical(15.0),
+}
 M, MU = 0.1, 0.2
 
 
@@ -87,6 +93,15 @@ def _core(fraction: float) -> tuple[str, float]:
     return res.detachment.kind, float(res.detachment.control or math.nan)
 
 
+def _transition(rows: list[dict]) -> str:
+    """Where one whisker's detachment turns from slip-off to pull-off, as text."""
+    pulls = [r["fraction"] for r in rows if r["kind"] == "pull-off"]
+    if not pulls:
+        return f"none up to d/L_w = {max(FRACTIONS):g}"
+    below = [r["fraction"] for r in rows if r["kind"] == "slip-off" and r["fraction"] < min(pulls)]
+    return f"d/L_w in ({max(below, default=0.0):g}, {min(pulls):g}]"
+
+
 def run(out: str | pathlib.Path = "docs/figures", *, step: float = 0.02) -> list[dict]:
     """Run the study and write its CSV, figure and markdown table into ``out``."""
     from tactile.figures import line_plot
@@ -103,7 +118,7 @@ def run(out: str | pathlib.Path = "docs/figures", *, step: float = 0.02) -> list
                          "core_kind": core[0], "core_angle": core[1]})  # fmt: skip
     write_csv(out / "taper.csv", {k: [r[k] for r in rows] for k in rows[0]})
     series = []
-    for name, fmt in zip(WHISKERS, ("o-", "s--"), strict=True):
+    for name, fmt in zip(WHISKERS, ("o-", "s--", "^-.", "v:"), strict=True):
         sel = [r for r in rows if r["whisker"] == name]
         series.append({"x": [r["fraction"] for r in sel], "y": [r["angle"] for r in sel],
                        "label": name, "fmt": fmt})  # fmt: skip
@@ -116,6 +131,9 @@ def run(out: str | pathlib.Path = "docs/figures", *, step: float = 0.02) -> list
         core = f"{r['core_kind']} at {r['core_angle']:.4f}" if r["core_kind"] else "-"
         lines.append(f"| {r['whisker']} | {r['fraction']:g} | {r['kind']} | "
                      f"({r['angle'] - step:.2f}, {r['angle']:.2f}] | {core} |")  # fmt: skip
+    lines += ["", "| whisker | transition length (first pull-off) |", "|---|---|"]
+    lines += [f"| {name} | {_transition([r for r in rows if r['whisker'] == name])} |"
+              for name in WHISKERS]  # fmt: skip
     write_text(out / "taper.md", "\n".join(lines) + "\n")
     return rows
 

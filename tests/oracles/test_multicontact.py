@@ -148,11 +148,14 @@ def _near_detachment(lw, m, mu, before):
 
 
 @pytest.mark.parametrize(("lw", "kind", "event"), [(3.0, "slip-off", "slip-off 0"),
-                                                   (4 / 3, "pull-off", "tip 0")])  # fmt: skip
+                                                   (4 / 3, "pull-off", "tip 0"),
+                                                   (1 / 0.55, "pull-off", "tip 0")])  # fmt: skip
 def test_detachment_is_found_in_the_step_where_the_core_has_it(lw, kind, event):
     """Started from the core's state just before it detaches, the frame-wise solver sees
     the same detachment (slip-off: equilibrium lost; pull-off: the contact reaches the
-    tip) in the step that holds the core's detachment control."""
+    tip) in the step that holds the core's detachment control. At ``d = 0.55 L_w`` no tip
+    contact holds after pull-off (the whisker springs free at once): the equilibrium is
+    lost right at the tip, which is a pull-off, not a slip-off."""
     m, mu = 0.1, 0.2
     core, state = _near_detachment(lw, m, mu, 0.03)
     assert core.detachment.kind == kind

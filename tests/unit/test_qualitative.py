@@ -158,3 +158,17 @@ def test_large_disk_blocks_translation():
     assert det.kind == "blocked", det
     assert det.message
     assert 0.0 < det.control <= 2.0 - 3.0**0.5 + 1e-9
+
+
+def test_a_tapered_whisker_slips_off_where_a_uniform_one_pulls_off():
+    """Hires et al. (eLife 2013): taper changes how a contact ends. Turned into a post
+    first touched at 0.75 L_w, the uniform whisker's contact slides off its tip (pull-off)
+    near 1.73 rad, the rat-like cone's (base/tip radius 15) branch folds (slip-off)
+    at less than half that angle."""
+    from tactile.mechanics.profile import Profile
+    from tactile.reproduce.taper import detach
+
+    uniform = detach(Profile(), 0.75)
+    cone = detach(Profile.conical(15.0), 0.75)
+    assert uniform.kind == "pull-off" and cone.kind == "slip-off"
+    assert cone.angle < 0.5 * uniform.angle
