@@ -161,6 +161,13 @@ class _EpisodeMethod:
     name = ""
 
     def __init__(self, setup: Setup, config: MethodConfig | None = None) -> None:
+        for i, w in enumerate(setup.whiskers):
+            if not w.uniform:
+                raise TactileInputError(
+                    f"whiskers[{i}]: the built-in estimators model uniform, straight "
+                    f"whiskers only, got taper {w.taper:g} and rest curvature "
+                    f"{w.rest_curvature:g} 1/m"
+                )
         self.setup = setup
         self.config = MethodConfig() if config is None else config
         seg = Segmenter(setup.noise, threshold=self.config.threshold, max_gap=self.config.max_gap)
