@@ -77,6 +77,7 @@ Times are in the units their keys name (``_us``: microseconds, ``_ms``: millisec
 
 from __future__ import annotations
 
+import gc
 import json
 import math
 import os
@@ -223,10 +224,13 @@ def _progress(message: str) -> None:
 
 
 def _clear_caches() -> None:
-    """Forget the fast path's memoised evaluations, so a timed repeat starts cold."""
+    """Forget the fast path's memoised evaluations, so a timed repeat starts cold, and
+    collect the garbage of what ran before, so a repeat does not pay for it (the cyclic
+    collector's passes grow with every object still alive from earlier rows)."""
     from tactile.mechanics.contact import clear_cache
 
     clear_cache()
+    gc.collect()
 
 
 def _timed(fn: Callable[[], Any], repeats: int) -> tuple[float, Any]:
