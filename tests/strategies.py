@@ -8,6 +8,8 @@ log-uniform. Everything else is nondimensional (``EI = 1``, ``L = 1``).
 
 from __future__ import annotations
 
+import copy
+import datetime
 import math
 
 from hypothesis import strategies as st
@@ -30,6 +32,8 @@ __all__ = [
     "radii",
     "frictions",
     "lengths",
+    "narrow_radii",
+    "narrow_lengths",
     "controls",
     "fractions",
     "stiffnesses",
@@ -58,6 +62,17 @@ def radii() -> st.SearchStrategy[float]:
 def frictions() -> st.SearchStrategy[float]:
     """Friction coefficient in ``[0, 2]``, frictionless ``0`` included."""
     return st.one_of(st.just(0.0), st.floats(*MU_RANGE))
+
+
+def narrow_radii() -> st.SearchStrategy[float]:
+    """``m`` in ``[0, 1]``: the property tests' box, where every sweep runs to its end in
+    a fraction of a second."""
+    return st.floats(0.0, 1.0)
+
+
+def narrow_lengths() -> st.SearchStrategy[float]:
+    """``L_w/L`` in ``[1.2, 6]``: the property tests' box (see :func:`narrow_radii`)."""
+    return st.floats(1.2, 6.0)
 
 
 def lengths() -> st.SearchStrategy[float]:
@@ -211,3 +226,96 @@ def filter_stress(draw: st.DrawFn) -> dict[str, object]:
         "sigma_points": draw(st.sampled_from(("julier", "simplex"))),
         "seed": draw(st.integers(0, 2**32 - 1)),
     }
+
+
+# -- scene files (tests/scene/test_fuzz.py) ----------------------------------------------
+
+__all__ += ["toml_values", "scene_mutations", "text_edits"]
+
+#: Values tomllib can produce.
+_SCALARS = st.one_of(
+    st.integers(min_value=-(2**63), max_value=2**63 - 1),
+    st.integers(min_value=-3, max_value=20),
+    st.floats(allow_nan=True, allow_infinity=True),
+    st.floats(min_value=-1.0, max_value=1.0),
+    st.booleans(),
+    st.text(max_size=6),
+    st.sampled_from(["C1", "whisk", "path", "translation", "rotation", "A", "spin"]),
+    st.datetimes(min_value=datetime.datetime(1970, 1, 1)),
+    st.dates(),
+    st.times(),
+)
+toml_values = st.recursive(
+    _SCALARS,
+    lambda inner: (
+        st.lists(inner, max_size=4) | st.dictionaries(st.text(max_size=4), inner, max_size=3)
+    ),
+    max_leaves=8,
+)
+#: Keys of the scene schema, one misspelt, for added entries.
+_SCENE_KEYS = st.sampled_from(
+    ["name", "length", "EI", "mu", "radius", "centre", "velocity", "path", "kind", "rate",
+     "frames", "duration", "seed", "count", "x", "y", "noise", "fx", "m", "whiskers",
+     "waypoints", "offset", "angle", "frequency", "amplitude", "lenght", "motion", "base"]
+)  # fmt: skip
+
+
+def _containers(node: object, out: list) -> list:  # type: ignore[type-arg]
+    """Every (container, key) pair in a parsed document."""
+    if isinstance(node, dict):
+        for k, v in node.items():
+            out.append((node, k))
+            _containers(v, out)
+    elif isinstance(node, list):
+        for i, v in enumerate(node):
+            out.append((node, i))
+            _containers(v, out)
+    return out
+
+
+def scene_mutations(data: dict) -> st.SearchStrategy[dict]:  # type: ignore[type-arg]
+    """Copies of a parsed scene ``data`` with one to three entries replaced by any TOML
+    value, deleted, added (a schema key or a misspelt one) or duplicated."""
+
+    @st.composite
+    def mutate(draw: st.DrawFn) -> dict:  # type: ignore[type-arg]
+        doc = copy.deepcopy(data)
+        for _ in range(draw(st.integers(1, 3))):
+            places = _containers(doc, [])
+            if not places:
+                break
+            parent, key = draw(st.sampled_from(places))
+            action = draw(st.sampled_from(["replace", "delete", "add", "duplicate"]))
+            if action == "replace":
+                parent[key] = draw(toml_values)
+            elif action == "delete":
+                del parent[key]
+            elif action == "add" and isinstance(parent, dict):
+                parent[draw(_SCENE_KEYS)] = draw(toml_values)
+            elif action == "duplicate" and isinstance(parent, list):
+                parent.append(copy.deepcopy(parent[key]))
+        return doc
+
+    return mutate()
+
+
+def text_edits(text: str) -> st.SearchStrategy[str]:
+    """``text`` with one to four characters runs deleted, inserted or overwritten, the
+    pieces drawn from TOML's punctuation, digits and a few letters."""
+
+    @st.composite
+    def edit(draw: st.DrawFn) -> str:
+        chars = list(text)
+        for _ in range(draw(st.integers(1, 4))):
+            i = draw(st.integers(0, len(chars)))
+            kind = draw(st.sampled_from(["delete", "insert", "replace"]))
+            piece = draw(st.text(alphabet="0123456789.-+e[]{}=,\"' \nabcinfa_#", max_size=4))
+            if kind == "delete":
+                del chars[i : i + draw(st.integers(1, 8))]
+            elif kind == "insert":
+                chars[i:i] = piece
+            else:
+                chars[i : i + len(piece)] = piece
+        return "".join(chars)
+
+    return edit()

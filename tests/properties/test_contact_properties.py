@@ -12,13 +12,21 @@ from hypothesis import strategies as st
 from tactile.mechanics.drive import MODES, PosePath
 from tactile.mechanics.quasistatic import ContactProblem, sweep
 from tactile.units import Whisker, contact_history
-from tests.strategies import contact_distances, controls, frictions, modes, stiffnesses
+from tests.strategies import (
+    contact_distances,
+    controls,
+    frictions,
+    modes,
+    narrow_lengths,
+    narrow_radii,
+    stiffnesses,
+)
 
 PROPERTY = settings(max_examples=12, deadline=None,
                     suppress_health_check=[HealthCheck.too_slow])  # fmt: skip
 
-radii = st.floats(0.0, 1.0)
-lengths = st.floats(1.2, 6.0)
+radii = narrow_radii()
+lengths = narrow_lengths()
 
 
 def _sweep(mode, m, lw, mu, **kw):

@@ -1,11 +1,9 @@
 """Fuzzing: any mutation of a valid scene file loads or raises SceneError, nothing else.
 
-The hypothesis strategies live here for now (tests/strategies.py is shared elsewhere).
-Runs are derandomised, so they are reproducible.
+The strategies are in tests/strategies.py (one file). Runs are derandomised, so they are
+reproducible.
 """
 
-import copy
-import datetime
 import pathlib
 import tomllib
 
@@ -13,6 +11,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from tactile.scene import DEFAULT_SCENE_TOML, Scene, SceneError, loads_scene
+from tests.strategies import scene_mutations, text_edits
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 SMALL_FIELD = """
@@ -53,96 +52,11 @@ SETTINGS = settings(
     suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large],
 )
 
-# Values tomllib can produce.
-scalars = st.one_of(
-    st.integers(min_value=-(2**63), max_value=2**63 - 1),
-    st.integers(min_value=-3, max_value=20),
-    st.floats(allow_nan=True, allow_infinity=True),
-    st.floats(min_value=-1.0, max_value=1.0),
-    st.booleans(),
-    st.text(max_size=6),
-    st.sampled_from(["C1", "whisk", "path", "translation", "rotation", "A", "spin"]),
-    st.datetimes(min_value=datetime.datetime(1970, 1, 1)),
-    st.dates(),
-    st.times(),
-)
-toml_values = st.recursive(
-    scalars,
-    lambda inner: (
-        st.lists(inner, max_size=4) | st.dictionaries(st.text(max_size=4), inner, max_size=3)
-    ),
-    max_leaves=8,
-)
-keys = st.sampled_from(
-    [
-        "name",
-        "length",
-        "EI",
-        "mu",
-        "radius",
-        "centre",
-        "velocity",
-        "path",
-        "kind",
-        "rate",
-        "frames",
-        "duration",
-        "seed",
-        "count",
-        "x",
-        "y",
-        "noise",
-        "fx",
-        "m",
-        "whiskers",
-        "waypoints",
-        "offset",
-        "angle",
-        "frequency",
-        "amplitude",
-        "lenght",
-        "motion",
-        "base",
-    ]
-)
-
-
-def containers(node, out):
-    """Every (container, key) pair in a parsed document."""
-    if isinstance(node, dict):
-        for k, v in node.items():
-            out.append((node, k))
-            containers(v, out)
-    elif isinstance(node, list):
-        for i, v in enumerate(node):
-            out.append((node, i))
-            containers(v, out)
-    return out
-
-
-def mutate(data, draw):
-    doc = copy.deepcopy(data)
-    for _ in range(draw(st.integers(1, 3))):
-        places = containers(doc, [])
-        if not places:
-            break
-        parent, key = draw(st.sampled_from(places))
-        action = draw(st.sampled_from(["replace", "delete", "add", "duplicate"]))
-        if action == "replace":
-            parent[key] = draw(toml_values)
-        elif action == "delete":
-            del parent[key]
-        elif action == "add" and isinstance(parent, dict):
-            parent[draw(keys)] = draw(toml_values)
-        elif action == "duplicate" and isinstance(parent, list):
-            parent.append(copy.deepcopy(parent[key]))
-    return doc
-
 
 @SETTINGS
 @given(st.sampled_from(TEXTS), st.data())
 def test_mutated_scene_tables_load_or_raise_scene_error(text, data):
-    doc = mutate(tomllib.loads(text), data.draw)
+    doc = data.draw(scene_mutations(tomllib.loads(text)))
     try:
         Scene.from_dict(doc)
     except SceneError as err:
@@ -152,18 +66,8 @@ def test_mutated_scene_tables_load_or_raise_scene_error(text, data):
 @SETTINGS
 @given(st.sampled_from(TEXTS), st.data())
 def test_mutated_scene_text_loads_or_raises_scene_error(text, data):
-    chars = list(text)
-    for _ in range(data.draw(st.integers(1, 4))):
-        i = data.draw(st.integers(0, len(chars)))
-        edit = data.draw(st.sampled_from(["delete", "insert", "replace"]))
-        piece = data.draw(st.text(alphabet="0123456789.-+e[]{}=,\"' \nabcinfa_#", max_size=4))
-        if edit == "delete":
-            del chars[i : i + data.draw(st.integers(1, 8))]
-        elif edit == "insert":
-            chars[i:i] = piece
-        else:
-            chars[i : i + len(piece)] = piece
+    edited = data.draw(text_edits(text))
     try:
-        loads_scene("".join(chars))
+        loads_scene(edited)
     except SceneError as err:
         assert "\n" not in str(err) and str(err)
