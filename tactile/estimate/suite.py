@@ -29,10 +29,9 @@ releases). Its families:
     than 4 mm), or whose sweep reports a solver failure, or has fewer than two posts in
     its truth, is drawn again.
 
-Tapered whiskers are not in the suite yet: the scene simulator sweeps them, but by
-shooting at every contact frame (about 20 s for a 250-frame whisk on this machine, where
-a uniform whisker's takes 0.3 s), and the built-in lookup methods model uniform whiskers
-only. The family comes with a new :data:`SUITE_VERSION`.
+Tapered whiskers are not in the suite yet: the scene simulator sweeps them (by shooting
+at every contact frame), but the built-in methods model uniform straight whiskers only
+and refuse others. The family comes with a new :data:`SUITE_VERSION`.
 
 Every sweep uses the 80 mm robot whisker :data:`BENCH_WHISKER` and tells the estimators
 its friction coefficient. Its loads are clean; :meth:`Sweep.noisy` adds Gaussian noise of
