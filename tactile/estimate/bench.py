@@ -10,7 +10,9 @@ Runs
 ----
 A *run* is one estimator on one sweep at one noise level and draw. Its time is that of
 feeding the frames and asking for the final estimates (the factory call is not
-included), divided by the frames, free frames included. Before the suite each estimator
+included), divided by the frames, free frames included; the garbage of earlier runs is
+collected before it starts (the cyclic collector's passes would otherwise grow with all
+that the benchmark holds). Before the suite each estimator
 has one untimed, unscored *warm-up* run on the first sweep of each family, so one-time
 costs (loading or building each motion's lookup tables) are not charged to a sweep;
 their time is recorded.
@@ -95,6 +97,7 @@ its :meth:`~tactile.estimate.protocol.Estimator.estimates` sampled about
 from __future__ import annotations
 
 import contextlib
+import gc
 import importlib
 import math
 import os
@@ -436,6 +439,7 @@ def run_estimator(
     feed = [frames.frame(k) for k in range(len(frames))]
     beliefs: list[tuple[float, tuple[Any, ...]]] = []
     done, stage = 0, 0  # stage: 0 the factory, 1 the frames, 2 the final estimates
+    gc.collect()  # the earlier runs' garbage is theirs to pay for, not this run's
     deadline = time.perf_counter() + timeout
     try:
         with _alarm(timeout):
