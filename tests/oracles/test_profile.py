@@ -96,7 +96,9 @@ def test_frictionless_work_equals_strain_energy_for_a_tapered_curved_whisker():
     work = simpson(moments, x=angles)
     s = np.linspace(0.0, 1.0, 2001)
     energy = simpson(mc.shape_at(state, s)[:, 3] ** 2 / (2 * profile.ei(s)), x=s)
-    assert work == pytest.approx(energy, rel=1e-5)
+    # 6e-11 measured: both quadratures are of smooth integrands (the moment starts at 0 at
+    # the first touch, and the shape's integrand is smooth along the whisker).
+    assert work == pytest.approx(energy, rel=1e-9)
 
 
 def test_bad_profiles_are_named_errors():
