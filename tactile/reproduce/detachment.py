@@ -14,15 +14,14 @@ the branch at a prescribed ``s_c`` are refined by Newton's method on the same sl
 residual (:class:`tactile.mechanics.contact.Slide`), so the critical controls are exact to
 the solver tolerance, not interpolated.
 
-Very long whiskers in translation. The library sweep cannot follow the translation branch
-past ``d`` of about 325 to 375 (``s_c`` about 440 to 525): the continuation's small-matrix
-solver declares the bordered Jacobian singular there: its load column grows like ``s_c^3``
-(about 1e7 at ``s_c = 500``) while the others stay of order one, and the test
-``|det| > 1e-14 max|a_ij|^3`` is not scale-invariant. The branch itself is regular, so
-past ``d = 10`` it is continued here in the scale-invariant variables
-``(ln P, ln s_c, ln d)`` with the residual divided by ``s_c`` (the same slide residual,
-only rescaled), up to ``d = 10^6``. Pull-off controls there are checked against the library
-sweep where both exist.
+Very long whiskers in translation. Past ``d = 10`` the branch is continued here in the
+scale-invariant variables ``(ln P, ln s_c, ln d)`` with the residual divided by ``s_c``
+(the same slide residual, only rescaled), up to ``d = 10^6``, far beyond what a library
+sweep is run to. Pull-off controls there are checked against the library sweep (whose
+continuation steps grow with the loaded length, docs/mechanics.md) at
+:data:`LONG_LENGTHS`. (The library sweep once stopped near ``d = 325-375``; since its
+steps are measured in units that grow with the loaded length it follows the branch to
+pull-off there.)
 
 Units: lengths and displacements in ``L``, angles in rad, forces in ``EI/L^2``.
 Cantilever buckling load (Figs. 12-13): ``P_cr = pi^2 EI / (4 l^2)``.
@@ -956,8 +955,9 @@ def _translation_claim(results: list[dict[str, Any]]) -> list[Claim]:
             ours,
             holds,
             "stronger than the paper: at large d the solution is self-similar (s_c/d -> "
-            "const), so no fold can appear; the library sweep stops near d = 325-375 "
-            "(solver scaling limit), past it the branch is continued scale-invariantly",
+            "const), so no fold can appear; past d = 10 the branch is continued "
+            "scale-invariantly to d = 1e6, checked against library sweeps of "
+            "L_w = 30-1000 L, which reach the same pull-off (fig10_translation_long.csv)",
         )
     ]
 
