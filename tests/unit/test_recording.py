@@ -169,6 +169,39 @@ def test_moving_obstacles_are_recorded_per_frame(tmp_path):
     assert "/world/obstacles/fixed" not in got
 
 
+def test_a_tapered_whisker_is_recorded_with_its_shapes_and_contacts(tmp_path):
+    """Issue 7's "through every path": a rat-preset (taper 15) whisker turned into a post,
+    solved frame by frame, records its deformed shapes (whisker length along each strip)
+    and contact points (on the post) like a uniform one."""
+    from tactile.recording import write_recording
+    from tactile.scene import Scene
+
+    scene = Scene.from_dict({
+        "name": "rat whisker against a post",
+        "base": {"motion": [{"kind": "rotation", "rate": 2.0}]},
+        "whiskers": [{"name": "C2", "preset": "rat", "mu": 0.2}],
+        "obstacles": [{"centre": [0.015, 0.003], "radius": 0.001}],
+        "sensor": {"rate": 200.0, "frames": 24},
+    })  # fmt: skip
+    sig = sweep_scene(scene, detail=True)
+    assert np.count_nonzero(sig.contact) >= 5
+    got = _read(write_recording(tmp_path / "rat.rrd", scene, sig))
+    _, strips = got["/world/whiskers/0/shape"]["LineStrips2D:strips"]
+    k = sig.shapes.shape[1]
+    points = strips.flatten().flatten().flatten().to_numpy().reshape(-1, k, 2)
+    assert np.array_equal(points, sig.shapes.astype(np.float32))
+    arc = np.sum(np.hypot(*np.diff(sig.shapes, axis=1).transpose(2, 0, 1)), axis=1)
+    assert np.allclose(arc, scene.whiskers[0].whisker.length, rtol=1e-3)
+    _, positions = got["/world/whiskers/0/contacts"]["Points2D:positions"]
+    ct = sig.contacts
+    _, xy = _points(positions)
+    assert np.array_equal(xy, np.stack([ct.x, ct.y], axis=1).astype(np.float32))
+    post = scene.obstacles[0]
+    gap = np.hypot(ct.x - post.centre[0], ct.y - post.centre[1]) - post.radius
+    # On the post to the frame-wise solver's tolerance (1e-10 in units of L_w).
+    assert np.all(np.abs(gap) <= 1e-10 * scene.whiskers[0].whisker.length)
+
+
 def test_each_whisker_of_an_array_gets_its_own_rows(tmp_path):
     from tactile.recording import write_recording
 
