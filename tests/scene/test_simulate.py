@@ -178,15 +178,9 @@ def test_pose_path_target_closer_to_onset_than_the_first_step_is_landed_exactly(
 
 
 def _whisked_post(whisker: dict, frames: int = 60):
-    from tactile.scene.schema import Scene
+    from tactile.bench_sweep import profile_scene
 
-    return Scene.from_dict({
-        "name": "rat whisker",
-        "base": {"motion": [{"kind": "rotation", "rate": 2.0}]},
-        "whiskers": [{"name": "C2", "mu": 0.2, **whisker}],
-        "obstacles": [{"centre": [0.015, 0.003], "radius": 0.001}],
-        "sensor": {"rate": 200.0, "frames": frames},
-    })  # fmt: skip
+    return profile_scene(frames, whisker)
 
 
 def test_tapered_rat_whisker_sweeps_by_shooting_and_differs_from_a_uniform_one():
