@@ -119,6 +119,12 @@ LOADS_TOL = 1e-9
 SHOOT_TOL = GEOMETRY_TOL
 #: SI results against the nondimensional ones scaled (relative).
 SI_TOL = 1e-10
+#: Work: the quadrature's error control, relative to the sweep's largest ``|W|``
+#: (:func:`tactile.mechanics.quasistatic.sweep`; docs/mechanics.md, "Energies").
+WORK_QUADRATURE = 1e-9
+#: Controls on the way back from a reversal, relative to the end control: a few ulps of
+#: the path parameter they are computed from (their states' values scale with them).
+RETURN_ROUNDING = 1e-15
 #: Linear small-deflection moment ``M = -3 control`` at tiny controls (relative).
 LINEAR_TOL = 1e-6
 #: Controls up to which the linear-beam check applies.
@@ -915,12 +921,19 @@ def _check_si(
     if not si.success:
         return
     force, moment = EI / L**2, EI / L
+    # The work is an integral: it is accurate to its quadrature's control (1e-9 of max |W|
+    # per interval), not relative to each state's own, tiny early on. A control on the way
+    # back from a reversal is 2 x - tau, known to the path parameter's rounding, and so is
+    # every value of that state relative to the control (they vanish with it).
+    work_floor = WORK_QUADRATURE / SI_TOL * float(np.max(np.abs(nd.work), initial=0.0))
     for k, p in enumerate(nd.points):
         if abs(p.control - end) <= SI_FOLD_GAP * end or p.event == "onset":
             continue
         ld = p.loads
         f = math.hypot(ld.Fx, ld.Fy)
         th_b = _base(run.case.mode, p.control)[2]
+        returning = p.path > p.control
+        stretch = 1.0 + (RETURN_ROUNDING / SI_TOL * end / abs(p.control) if returning else 0.0)
         pairs = [
             ("control", si.control[k] / unit, p.control, abs(p.control)),
             ("Fx", si.Fx[k] / force, ld.Fx, f),
@@ -930,10 +943,10 @@ def _check_si(
             ("M", si.M[k] / moment, ld.M, f * ld.contact_arc_length),
             ("s_c", si.contact_arc_length[k] / L, ld.contact_arc_length, ld.contact_arc_length),
             ("contact_angle", si.contact_angle[k], ld.contact_angle, abs(ld.contact_angle) + th_b),
-            ("work", si.work[k] / moment, nd.work[k], abs(nd.work[k]) + abs(ld.strain_energy)),
+            ("work", si.work[k] / moment, nd.work[k], abs(nd.work[k]) + work_floor),
         ]
         for name, got, want, scale in pairs:
-            if abs(got - want) > SI_TOL * scale:
+            if abs(got - want) > SI_TOL * scale * stretch:
                 run.note(
                     "bad-state",
                     f"{label}: state {k} {name}: SI/scale={got!r} vs nondimensional {want!r}",

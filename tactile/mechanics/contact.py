@@ -438,6 +438,16 @@ class Tip:
         _, t, (nx, ny) = self._terms(float(x[0]), float(x[1]), float(x[2]), drive)
         return math.cos(t.theta) * nx + math.sin(t.theta) * ny
 
+    def push(self, x: NDArray[np.float64], drive: Drive) -> float:
+        """``n_disk . f``: the direction of the force on the tip along the disk's outward
+        normal. The friction residual holds for ``f`` and ``-f`` alike; ``> 0`` is the disk
+        pushing (``N > 0`` for ``P > 0``). On a continuous branch it cannot reach 0 while
+        ``P > 0`` (``N = 0`` would make ``T = mu N = 0`` and the force vanish)."""
+        z, chi, tau = (float(v) for v in x)
+        _, t, (nx, ny) = self._terms(z, chi, tau, drive)
+        gamma = t.theta - chi
+        return -(nx * math.cos(gamma) + ny * math.sin(gamma))
+
     def clearance(self, x: NDArray[np.float64], drive: Drive) -> Clearance:
         """:func:`clearance` of the state at ``x`` (the whole whisker is loaded)."""
         z, chi, tau = (float(v) for v in x)

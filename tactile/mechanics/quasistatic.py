@@ -14,7 +14,8 @@ Event vocabulary (``StatePoint.event``):
 the base), ``lock`` (force beyond ``force_limit``: friction lock), ``wrap`` (the whisker
 meets the obstacle a second time away from the contact: a two-point contact, not
 modelled), ``tip-wrap`` (the whisker would cut into the disk behind its tip),
-``tip-stick`` (the tip's slip would reverse), ``breakpoint``, ``end``.
+``tip-stick`` (the tip's slip would reverse), ``tip-pull`` (the force on the tip would pull:
+the branch was lost, a failure), ``breakpoint``, ``end``.
 """
 
 from __future__ import annotations
@@ -334,6 +335,13 @@ def sweep(
             else:
                 outcome = Detachment("blocked", lam, loads.contact_arc_length, message)
             break
+        if ev == "tip-pull":
+            status = 2
+            message = (
+                f"tip phase: the force on the tip turned to pull (N < 0) at control "
+                f"{lam:.10g} without passing through zero: the continuation left the branch"
+            )
+            break
         if ev in ("tip-wrap", "tip-stick") and len(res.points) <= 2:
             # The tip branch is inadmissible from its first point: no quasi-static tip
             # contact exists, so the whisker springs free at pull-off.
@@ -413,22 +421,24 @@ def _stop(drive: Drive, tau_end: float, tau0: float, kinks: bool) -> tuple[str, 
 
 
 def _onto_stop(point: Point, stop: tuple[str, float] | None) -> Point:
-    """An event located within rounding before the trace's stop is at the stop.
+    """An event located within rounding of the trace's stop is at the stop.
 
     Event functions jump at a kink of the drive (a slip rate changes sign as the motion
     reverses), so Brent brackets such an event at the kink and returns a point a few
-    ulps short of it, where the drive still moves the old way: the next phase would
-    start heading backwards (a stick begun there, say, sees the protraction instead of
-    the retraction). The state is moved onto the stop (a change far below tolerance).
+    ulps to either side of it. Short of it the drive still moves the old way, and the
+    next phase would start heading backwards (a stick begun there, say, sees the
+    protraction instead of the retraction); past it the point's power would be the
+    reversed motion's, not the left limit that ends the work's run. The state is moved
+    onto the stop (a change far below tolerance).
     """
-    if stop is None or not 0.0 < stop[1] - float(point.x[-1]) <= _KINK_SNAP:
+    if stop is None or not abs(stop[1] - float(point.x[-1])) <= _KINK_SNAP:
         return point
     x = np.array(point.x, dtype=float)
     x[-1] = stop[1]
     return point._replace(x=x)
 
 
-#: How far before a trace's stop an event counts as at it (path parameter).
+#: How near a trace's stop an event counts as at it (path parameter).
 _KINK_SNAP = 1e-12
 
 
@@ -473,6 +483,7 @@ def _events(problem: ContactProblem, phase: object) -> list[Event]:
     evs.append(Event("wrap", lambda x, t: _wrap_margin(phase.clearance(x, drive))))
     if isinstance(phase, Tip):
         evs.append(Event("tip-wrap", lambda x, t: -phase.penetration(x, drive)))
+        evs.append(Event("tip-pull", lambda x, t: phase.push(x, drive)))
         if problem.mu > 0:
             evs.append(Event("tip-stick", lambda x, t: _tip_slip_rate(phase, x, t, drive)))
         return evs
@@ -1004,6 +1015,10 @@ def _stencil_work(
     return ((coef[:, :, 0] @ value) * (coef[:, :, 1] @ slope)) @ w
 
 
+#: Relative rounding within which a requested control counts as equal to a traced one.
+_CONTROL_ROUNDING = 1e-14
+
+
 def _insert_targets(problem, rows, runs, targets):  # type: ignore[no-untyped-def]
     """Add exact states at the requested controls, matched in order along the path.
 
@@ -1014,17 +1029,24 @@ def _insert_targets(problem, rows, runs, targets):  # type: ignore[no-untyped-de
     """
     drive = problem.drive
     keep_old: list[tuple[int, float | None]] = []  # (right node, tau to solve or None)
-    j = 1
+    j, before = 1, -math.inf  # the interval searched from, and the last target's tau
     for a in targets:
         while j < len(rows):
             c0, c1 = rows[j - 1][0].control, rows[j][0].control
-            if c0 != c1 and (c0 - a) * (c1 - a) <= 0:
-                break
+            t0, t1 = rows[j - 1][0].path, rows[j][0].path
+            # A control requested at a traced one but rounded past it (the peak of a
+            # reversal given in other units, say) is that control, not beyond the path.
+            slack = _CONTROL_ROUNDING * max(abs(c0), abs(c1))
+            if c0 != c1 and min(c0, c1) - slack <= a <= max(c0, c1) + slack:
+                tau = min(max(drive.path_in(a, t0, t1), t0), t1)
+                # Not behind the previous target: after a reversal the same control
+                # comes again, on the way back.
+                if tau >= before - 1e-12:
+                    break
             j += 1
         if j >= len(rows):
             break
-        t0, t1 = rows[j - 1][0].path, rows[j][0].path
-        tau = drive.path_in(a, t0, t1)
+        before = tau
         if abs(tau - t1) < 1e-12 or abs(tau - t0) < 1e-12:
             keep_old.append((j if abs(tau - t1) < 1e-12 else j - 1, None))
         else:
