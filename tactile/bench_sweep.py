@@ -47,9 +47,9 @@ Rows
     shooting (:mod:`tactile.mechanics.multicontact`), against the uniform straight
     whisker on the closed-form core: time per frame in contact.
 ``skip_broad_phase``
-    The free scene with the broad phase bypassed (``World.near`` and
-    ``World.candidates`` replaced for the duration by one that returns every obstacle,
-    so each frame checks each obstacle's clearance) against the normal sweep, per frame.
+    The free scene with the broad phase bypassed (``World.near``, the sweep's query,
+    replaced for the duration by one that returns every obstacle, so each frame checks
+    each obstacle's clearance) against the normal sweep, per frame.
 ``skip_shapes``
     The long sweep with shapes and contact tables (``detail=True``) against loads only.
 ``skip_recording``
@@ -248,24 +248,23 @@ def _interleaved(jobs: dict[str, Callable[[], Any]], repeats: int) -> dict[str, 
 def _without_broad_phase() -> Iterator[list[int]]:
     """Make the broad phase answer "every obstacle" for the duration; yields a call count.
 
-    Both of :class:`tactile.scene.world.World`'s broad-phase queries are replaced:
-    ``near`` (at a given base point) and ``candidates`` (at the world's current pose). A
-    count of 0 afterwards means the sweep asks neither, and the comparison is void.
+    :meth:`tactile.scene.world.World.near`, the sweep's broad-phase query, is replaced. A
+    count of 0 afterwards means the sweep did not ask it, and the comparison is void.
     """
     from tactile.scene.world import World
 
-    originals = World.near, World.candidates
+    original = World.near
     calls = [0]
 
     def every_obstacle(self: Any, *args: Any, **kwargs: Any) -> Any:
         calls[0] += 1
         return np.arange(len(self.scene.obstacles), dtype=np.intp)
 
-    World.near = World.candidates = every_obstacle  # type: ignore[method-assign]
+    World.near = every_obstacle  # type: ignore[method-assign]
     try:
         yield calls
     finally:
-        World.near, World.candidates = originals  # type: ignore[method-assign]
+        World.near = original  # type: ignore[method-assign]
 
 
 def _row(key: str, label: str, case: str, value: float, unit: str, versus: str | None = None,
