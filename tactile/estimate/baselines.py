@@ -1,21 +1,35 @@
 """Baseline estimators' mathematics: the classic radial distance and the per-frame inversion.
 
+SI at the interface (m, N, N·m, N·m²); inside, lengths are in units of the whisker length
+``L_w``, stiffnesses in the base stiffness ``EI_0``, forces in ``EI_0 / L_w^2`` and moments
+in ``EI_0 / L_w``. ``EI(s)`` and ``kappa0(s)`` are the whisker's
+:attr:`tactile.units.Whisker.profile`.
+
 Classic (Solomon & Hartmann, Nature 2006; small-deflection cantilever)
-    A cantilever pushed sideways by ``delta`` at distance ``r`` carries the base moment
-    ``M = 3 EI delta / r^2``. Turned about its base by ``theta`` against a point,
-    ``delta = r theta``, so ``dM/dtheta = 3 EI / r`` and ``r = 3 EI / |dM/dtheta|`` at
-    onset; translated across the whisker by ``d``, ``dM/dd = 3 EI / r^2``. The slope comes
-    from a straight line fitted to the first contact frames, whose zero gives the onset,
-    and the point is ``r`` along the whisker at onset. Position only.
+    A force ``F`` at distance ``d`` deflects a cantilever there by ``w = F C(d)``, with
+    the compliance ``C(d) = int_0^d (d - s)^2 / EI(s) ds``. Turned about its base by
+    ``theta`` against a point, ``w = d theta`` and ``M = F d``, so
+    ``dM/dtheta = d^2 / C(d)``; translated across the whisker by ``u``, ``w = u`` and
+    ``dM/du = d / C(d)``. For the linear taper ``EI(s) = EI_0 (1 - a s / L_w)^4``,
+    ``a = 1 - 1/taper``, the integral is ``C(d) = d^3 / (3 EI_0 (1 - a d / L_w))``, so
+
+    * rotation: ``dM/dtheta = 3 EI_0 (1 - a d / L_w) / d``;
+    * translation: ``dM/du = 3 EI_0 (1 - a d / L_w) / d^2``
+
+    (uniform, ``a = 0``: ``3 EI / d`` and ``3 EI / d^2``; a cone to a point, ``a = 1``:
+    ``3 EI_0 (L_w - d) / (L_w d)`` in rotation). The slope comes from a straight line
+    fitted to the first contact frames, whose zero gives the onset; inverting the
+    stiffness for ``d`` (in closed form, :func:`onset_distance`) gives the point ``d``
+    along the whisker at onset. Position only, and straight whiskers only.
 
 Per-frame exact inversion
     The measured base loads fix the elastica completely: integrating
-    ``EI theta'' = fx sin(theta) - fy cos(theta)`` (base frame, ``theta(0) = 0``,
-    ``EI theta'(0) = M``; docs/mechanics.md, "The elastica") from the base out to where
-    the bending moment vanishes gives the contact point ``p`` and the tangent there.
-    The obstacle's centre lies one radius along the contact normal, ``c = p + R n``,
-    for every frame: a linear least-squares problem in ``(c_x, c_y, R)`` over the
-    frames (a circle fitted to the contact normals).
+    ``theta' = kappa0(s) + m / EI(s)``, ``m' = fx sin(theta) - fy cos(theta)`` (base
+    frame, ``theta(0) = 0``, ``m(0) = M``; docs/mechanics.md, "The elastica") from the
+    base out to where the bending moment ``m`` vanishes gives the contact point ``p`` and
+    the tangent there. The obstacle's centre lies one radius along the contact normal,
+    ``c = p + R n``, for every frame: a linear least-squares problem in
+    ``(c_x, c_y, R)`` over the frames (a circle fitted to the contact normals).
 
 The integration is classical fourth-order Runge-Kutta on a fixed grid of the whisker's
 arc length, vectorised over frames, with the moment's zero located by cubic Hermite
@@ -30,6 +44,7 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
+from tactile.errors import TactileInputError
 from tactile.units import Whisker
 
 __all__ = [
@@ -38,6 +53,7 @@ __all__ = [
     "circle_from_normals",
     "world_normals",
     "onset_line",
+    "onset_distance",
     "classic_point",
 ]
 
@@ -66,23 +82,64 @@ class ContactPoints(NamedTuple):
     ok: NDArray[np.bool_]
 
 
-def _rhs(state: Array, fx: Array, fy: Array) -> Array:
-    x, y, th, k = state
-    s, c = np.sin(th), np.cos(th)
-    return np.stack([c, s, k, fx * s - fy * c])
+def _rhs(state: Array, fx: Array, fy: Array, bending: Array | None) -> Array:
+    """Elastica rates ``(x', y', theta', m')``, shape (4, n), at one arc length.
+
+    ``bending`` is ``(kappa0, EI_0/EI)`` there (1/L_w, dimensionless), or ``None`` for the
+    uniform, straight whisker (``theta' = m``, without the arithmetic).
+    """
+    x, y, theta, m = state
+    sin, cos = np.sin(theta), np.cos(theta)
+    bend = m if bending is None else bending[0] + bending[1] * m
+    return np.stack([cos, sin, bend, fx * sin - fy * cos])
+
+
+def _bending(whisker: Whisker, steps: int) -> tuple[int, Array | None]:
+    """Runge-Kutta steps to take, and the profile at their stages.
+
+    Parameters
+    ----------
+    whisker : Whisker
+        Its :attr:`~tactile.units.Whisker.profile` is evaluated unless it is uniform.
+    steps : int
+        Steps of ``h = 1/steps`` (L_w) over the whisker's length.
+
+    Returns
+    -------
+    taken : int
+        ``steps``, or ``steps - 1`` when the stiffness vanishes at the tip (a cone to a
+        point): the last step's end stage would need ``EI_0/EI(1)``.
+    bending : ndarray, shape (2, 2 taken + 1), or None
+        ``kappa0(s)`` (1/L_w) and ``EI_0/EI(s)`` at the stages ``s = j h / 2`` (L_w);
+        ``None`` for the uniform, straight whisker.
+    """
+    if whisker.uniform:
+        return steps, None
+    profile = whisker.profile
+    taken = steps if profile.ei(np.array(1.0)) > 0.0 else steps - 1
+    s = np.arange(2 * taken + 1) * (0.5 / steps)
+    return taken, np.stack([profile.kappa0(s), 1.0 / profile.ei(s)])
 
 
 def contact_points(loads: Array, whisker: Whisker, *, steps: int = 1000) -> ContactPoints:
     """Integrate the elastica from measured base loads to the moment's zero.
+
+    With ``s`` in units of ``L_w``, forces in ``EI_0/L_w^2`` and moments in ``EI_0/L_w``,
+    the state ``(x, y, theta, m)`` obeys ``x' = cos(theta)``, ``y' = sin(theta)``,
+    ``theta' = kappa0(s) + m / EI(s)``, ``m' = fx sin(theta) - fy cos(theta)`` from
+    ``(0, 0, 0, M)``; the contact is the first zero of ``m``.
 
     Parameters
     ----------
     loads : ndarray, shape (n, 3)
         ``(fx, fy, m)`` in the base frame: N, N, N·m.
     whisker : Whisker
-        Length (m) and ``EI`` (N·m²).
+        Length (m), base ``EI`` (N·m²), taper and rest curvature (1/m).
     steps : int
-        Runge-Kutta steps over the whisker's length.
+        Runge-Kutta steps over the whisker's length. For a cone to a point
+        (``taper = inf``, ``EI(L_w) = 0``) the stiffness is never evaluated at the tip:
+        the last step is not taken, and a moment still nonzero ``L_w / steps`` before the
+        tip counts as no contact (``ok`` false).
 
     Returns
     -------
@@ -95,20 +152,25 @@ def contact_points(loads: Array, whisker: Whisker, *, steps: int = 1000) -> Cont
     state = np.zeros((4, n))
     state[3] = y[:, 2] * L / EI
     h = 1.0 / steps
+    taken, bending = _bending(whisker, steps)
+
+    def rates(at: Array, stage: int) -> Array:
+        return _rhs(at, fx, fy, None if bending is None else bending[:, stage])
+
     found = np.zeros(n, dtype=bool)
     point = np.full((n, 2), np.nan)
     angle = np.full(n, np.nan)
     arc = np.full(n, np.nan)
     zero = state[3] == 0.0
     point[zero], angle[zero], arc[zero], found[zero] = 0.0, 0.0, 0.0, True
-    d0 = _rhs(state, fx, fy)
-    for i in range(steps):
+    d0 = rates(state, 0)
+    for i in range(taken):
         k1 = d0
-        k2 = _rhs(state + 0.5 * h * k1, fx, fy)
-        k3 = _rhs(state + 0.5 * h * k2, fx, fy)
-        k4 = _rhs(state + h * k3, fx, fy)
+        k2 = rates(state + 0.5 * h * k1, 2 * i + 1)
+        k3 = rates(state + 0.5 * h * k2, 2 * i + 1)
+        k4 = rates(state + h * k3, 2 * i + 2)
         new = state + (h / 6.0) * (k1 + 2 * k2 + 2 * k3 + k4)
-        d1 = _rhs(new, fx, fy)
+        d1 = rates(new, 2 * i + 2)
         cross = ~found & (state[3] * new[3] <= 0.0)
         if np.any(cross):
             u = _hermite_root(state[3, cross], d0[3, cross], new[3, cross], d1[3, cross], h)
@@ -270,10 +332,91 @@ def onset_line(kind: str, base: Array, moment: Array) -> tuple[float, float, Arr
     return float(-icpt / slope), float(slope), g @ cov_coef @ g.T
 
 
+def _check_straight(whisker: Whisker) -> None:
+    """Refuse a curved whisker: the classic stiffness is a straight cantilever's."""
+    if whisker.rest_curvature != 0.0:
+        raise TactileInputError(
+            "whisker.rest_curvature: the classic estimate assumes a straight whisker, "
+            f"got {whisker.rest_curvature!r} 1/m"
+        )
+
+
+def onset_distance(
+    kind: str, slope: float, var_slope: float, whisker: Whisker
+) -> tuple[float, float] | None:
+    """Contact distance of a small-deflection onset slope, and its variance.
+
+    The slope ``k`` is inverted through the small-deflection stiffness of the linear
+    taper (module docstring), ``a = 1 - 1/taper``. With the uniform whisker's distance
+    ``d_0`` (Solomon & Hartmann):
+
+    * rotation, ``k = 3 EI_0 (1 - a d / L_w) / d``: ``d_0 = 3 EI_0 / |k|`` and
+      ``d = d_0 / (1 + a d_0 / L_w)``;
+    * translation, ``k = 3 EI_0 (1 - a d / L_w) / d^2``: ``d_0 = sqrt(3 EI_0 / |k|)``
+      and ``d = d_0 / (b + sqrt(1 + b^2))`` with ``b = a d_0 / (2 L_w)`` (the positive
+      root of ``|k| d^2 + 3 EI_0 a d / L_w - 3 EI_0 = 0``, without cancellation).
+
+    For the uniform whisker (``a = 0``) both are exactly ``d = d_0``. The variance is the
+    slope's through ``dd/dk``: ``var_d = (dd/dd_0)^2 var_d0`` with
+    ``var_d0 = (d_0 / k)^2 var_k`` (rotation) or ``(d_0 / (2 k))^2 var_k`` (translation),
+    and ``dd/dd_0 = (d / d_0)^2`` (rotation) or ``(d / d_0)^2 / sqrt(1 + b^2)``
+    (translation).
+
+    Parameters
+    ----------
+    kind : {"rotation", "translation"}
+        The control: the base angle, or the base's displacement across the whisker.
+    slope : float
+        ``k = dM/dtheta`` (N·m/rad) or ``dM/du`` (N), nonzero (either sign).
+    var_slope : float
+        Its variance, (N·m/rad)² or N².
+    whisker : Whisker
+        Length (m), base ``EI`` (N·m²) and taper; straight (``rest_curvature = 0``).
+
+    Returns
+    -------
+    (distance, variance) or None
+        ``d`` (m) and its variance (m²); ``None`` for a tapered whisker whose slope is at
+        most the stiffness of a contact at the tip (``3 EI_0 / (taper L_w)`` in rotation,
+        ``3 EI_0 / (taper L_w^2)`` in translation), where ``d >= L_w``: beyond the tip.
+        The uniform whisker's ``d`` is returned as Solomon & Hartmann's formula gives it,
+        beyond the tip too.
+
+    Raises
+    ------
+    TactileInputError
+        For another ``kind``, or a whisker with a rest curvature.
+    """
+    _check_straight(whisker)
+    EI, L = whisker.EI, whisker.length
+    a = 1.0 - 1.0 / whisker.taper  # EI(s) = EI_0 (1 - a s / L_w)^4
+    if kind == "rotation":
+        r0 = 3.0 * EI / abs(slope)
+        var_r0 = r0 * r0 * var_slope / slope**2
+        r = r0 / (1.0 + a * r0 / L)
+        dr_dr0 = (r / r0) ** 2
+    elif kind == "translation":
+        r0 = math.sqrt(3.0 * EI / abs(slope))
+        var_r0 = 0.25 * r0 * r0 * var_slope / slope**2
+        b = 0.5 * a * r0 / L
+        root = math.sqrt(1.0 + b * b)
+        r = r0 / (b + root)
+        dr_dr0 = (r / r0) ** 2 / root
+    else:
+        raise TactileInputError(f"kind: must be 'rotation' or 'translation', got {kind!r}")
+    if a > 0.0 and r >= L:
+        return None
+    return r, dr_dr0 * dr_dr0 * var_r0
+
+
 def classic_point(
     kind: str, base: Array, moment: Array, whisker: Whisker
 ) -> tuple[Array, Array] | None:
     """Solomon & Hartmann's contact point from the first contact frames.
+
+    The line of :func:`onset_line` gives the onset and the slope, the slope the distance
+    ``d`` (:func:`onset_distance`, a uniform or linearly tapered straight whisker), and
+    the point is ``d`` along the whisker at onset.
 
     Parameters
     ----------
@@ -284,30 +427,36 @@ def classic_point(
     moment : ndarray, shape (n,)
         Measured base moments, N·m.
     whisker : Whisker
-        ``EI`` (N·m²).
+        Length (m), base ``EI`` (N·m²) and taper; straight (``rest_curvature = 0``).
 
     Returns
     -------
     (point, covariance) or None
         The point (m, world) and its covariance from the line fit's uncertainty; ``None``
-        where :func:`onset_line` has no line.
+        where :func:`onset_line` has no line or :func:`onset_distance` no distance (a
+        tapered whisker's point beyond its tip).
+
+    Raises
+    ------
+    TactileInputError
+        For a whisker with a rest curvature.
     """
+    _check_straight(whisker)
     line = onset_line(kind, base, moment)
     if line is None:
         return None
     onset, slope, cov_line = line
-    var_onset, var_slope = cov_line[0, 0], cov_line[1, 1]
-    EI = whisker.EI
+    distance = onset_distance(kind, slope, cov_line[1, 1], whisker)
+    if distance is None:
+        return None
+    r, var_r = distance
+    var_onset = cov_line[0, 0]
     if kind == "rotation":
-        r = 3.0 * EI / abs(slope)
-        var_r = r * r * var_slope / slope**2
         angle = onset
         origin = base[0, :2]
         across_var = r * r * var_onset
     else:
         angle = float(base[0, 2])
-        r = math.sqrt(3.0 * EI / abs(slope))
-        var_r = 0.25 * r * r * var_slope / slope**2
         nu = np.array([-math.sin(angle), math.cos(angle)])
         control0 = float(nu @ base[0, :2])
         origin = base[0, :2] + (onset - control0) * nu

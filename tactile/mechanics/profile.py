@@ -41,11 +41,16 @@ class Profile:
         ``kappa0(s)`` in ``1/L_w``; ``None``: straight (0).
     label : str
         What the profile is, for messages and tables.
+    cone : (float, float) or None
+        ``(a, kappa0)`` when the profile is a linear taper ``EI = (1 - a s)^4`` with a
+        constant rest curvature (:meth:`conical`), which
+        :mod:`tactile.mechanics.conical` integrates in closed-form coordinates.
     """
 
     stiffness: Function | None = None
     rest_curvature: Function | None = None
     label: str = "uniform, straight"
+    cone: tuple[float, float] | None = None
 
     @property
     def uniform(self) -> bool:
@@ -72,7 +77,7 @@ class Profile:
         stiffness = None if slope == 0.0 else (lambda s: (1.0 - slope * np.asarray(s)) ** 4)
         curvature = None if k0 == 0.0 else (lambda s: np.full(np.shape(s), k0))
         label = "uniform" if slope == 0.0 else f"taper {r:g}"
-        return cls(stiffness, curvature, label + (f", kappa0 {k0:g}" if k0 else ""))
+        return cls(stiffness, curvature, label + (f", kappa0 {k0:g}" if k0 else ""), (slope, k0))
 
     @classmethod
     def samples(cls, s: ArrayLike, stiffness: ArrayLike | None = None,

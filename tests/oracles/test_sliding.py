@@ -1,0 +1,105 @@
+"""The batched sliding solver of profiled whiskers and its log-radius integrator, against
+the closed-form batch (uniform whisker), collocation, and the reference shooting path."""
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+from tactile.mechanics import collocation, conical
+from tactile.mechanics.batch import solve_batch
+from tactile.mechanics.drive import OFFSETS
+from tactile.mechanics.profile import Profile
+from tactile.mechanics.reference import solve_tangent_contact
+from tactile.mechanics.sliding import solve_sliding
+
+
+def _assert_close(got, want, tol):
+    """``|got - want| <= tol (1 + |want|)`` everywhere (a mixed absolute/relative bound)."""
+    err = np.max(np.abs(got - want) / (1.0 + np.abs(want)))
+    assert err <= tol, f"error {err:.2e} > {tol:.0e}"
+
+
+def _straight(mode, d, m, mu, profile, controls):
+    """solve_sliding for straight whiskers first touched at d (L_w) by disks m = R/L."""
+
+    def centre(lam, rows):
+        (dx, dy), _ = OFFSETS[mode](np.full(len(rows), lam), m[rows])
+        return d[rows] * np.stack([1.0 + dx, m[rows] + dy])
+
+    onset = np.stack([d, np.zeros_like(d)], axis=1)
+    return solve_sliding(profile, centre, m * d, mu, onset, controls)
+
+
+@pytest.mark.parametrize("mode", ["rotation", "translation"])
+def test_uniform_profile_reproduces_the_closed_form_batch(mode):
+    rng = np.random.default_rng(3)
+    n = 60
+    d, m, mu = rng.uniform(0.1, 0.95, n), rng.uniform(0.0, 1.0, n), rng.uniform(0.0, 1.0, n)
+    controls = np.linspace(0.0, 2.0, 21)
+    res = _straight(mode, d, m, mu, Profile.conical(1.0), controls)
+    ref = solve_batch(mode, m, mu, 1.0 / d, controls)
+    np.testing.assert_array_equal(res.status, ref.status)
+    assert np.count_nonzero(ref.status == 2)  # pull-offs (and, in rotation, slip-offs)
+    assert mode == "translation" or np.count_nonzero(ref.status == 1)
+    th = controls[None, :] if mode == "rotation" else np.zeros((1, len(controls)))
+    fx = np.cos(th) * ref.Fx + np.sin(th) * ref.Fy  # world -> base frame
+    fy = -np.sin(th) * ref.Fx + np.cos(th) * ref.Fy
+    d2 = d[:, None]
+    for mine, theirs in ((res.Fx * d2**2, fx), (res.Fy * d2**2, fy), (res.M * d2, ref.M),
+                         (res.contact_arc_length / d2, ref.contact_arc_length)):  # fmt: skip
+        ok = ref.status == 0
+        _assert_close(mine[ok], theirs[ok], 1e-9)
+
+
+@pytest.mark.parametrize(
+    ("ratio", "kappa0"), [(15.0, 0.0), (math.inf, 0.0), (5.0, 3.0), (1.0, -2.0)]
+)
+def test_log_radius_integration_matches_collocation(ratio, kappa0):
+    profile = Profile.conical(ratio, kappa0)
+    rng = np.random.default_rng(4)
+    b = 200
+    s_c = rng.uniform(0.05, 0.95, b)
+    # Loads of the order a contact at s_c sees: its force scales with the stiffness there.
+    n = rng.uniform(0.1, 1.0, b) * profile.ei(s_c) / s_c**2
+    th = rng.uniform(0.0, 1.2, b)
+    y0 = np.stack([s_c, np.zeros(b), th, np.zeros(b)])
+    g = np.stack([n * np.sin(th), -n * np.cos(th)])
+    want = collocation.integrate(y0, s_c, -s_c, g, dataclasses.replace(profile, cone=None))
+    got = conical.integrate(y0, s_c, np.zeros(b), g, *profile.cone)
+    assert np.all(np.isfinite(want))
+    _assert_close(got, want, 1e-9)
+
+
+@pytest.mark.parametrize(("ratio", "mode"), [(15.0, "rotation"), (math.inf, "translation")])
+def test_tapered_states_match_the_reference_shooting(ratio, mode):
+    profile = Profile.conical(ratio)
+    d, m, mu = np.array([0.3, 0.7]), np.array([0.2, 0.05]), np.array([0.3, 0.0])
+    controls = np.array([0.0, 0.1, 0.2])
+    res = _straight(mode, d, m, mu, profile, controls)
+    assert np.all(res.status == 0)
+    ei, _ = profile.scalar()
+    for i in range(2):
+        (dx, dy), _ = OFFSETS[mode](0.2, m[i])
+        centre = (d[i] * (1 + dx), d[i] * (m[i] + dy))
+        guess = (res.M[i, -1], res.Fx[i, -1], res.Fy[i, -1], res.contact_arc_length[i, -1])
+        ref = solve_tangent_contact((0.0, 0.0, 0.0), centre, m[i] * d[i], 1.0, guess,
+                                    mu_eff=float(mu[i]), stiffness=ei, rtol=1e-12)  # fmt: skip
+        assert ref.success, ref.message
+        assert res.M[i, -1] == pytest.approx(ref.M, rel=1e-9)
+        assert res.Fx[i, -1] == pytest.approx(ref.Fx, rel=1e-9, abs=1e-12)
+        assert res.Fy[i, -1] == pytest.approx(ref.Fy, rel=1e-9)
+        assert res.contact_arc_length[i, -1] == pytest.approx(ref.contact_arc_length, rel=1e-9)
+
+
+def test_a_steep_taper_slips_off_sooner_and_is_flagged_past_its_fold():
+    """Past slip-off the states are flagged (status 1), never returned; the rat-like
+    taper slips off before the uniform whisker does (Hires et al.)."""
+    d, m, mu = np.array([0.8]), np.array([0.1]), np.array([0.2])
+    controls = np.linspace(0.0, 2.0, 41)
+    tapered = _straight("rotation", d, m, mu, Profile.conical(15.0), controls)
+    uniform = _straight("rotation", d, m, mu, Profile.conical(1.0), controls)
+    last = [int(np.flatnonzero(r.status[0] == 0)[-1]) for r in (tapered, uniform)]
+    assert tapered.status[0, -1] == 1 and last[0] < last[1]
+    assert np.all(np.isnan(tapered.M[0, last[0] + 1 :]))
