@@ -563,20 +563,20 @@ def fit_episode(
 
 def _onset_start(obs: Observation, anchor: Anchor) -> tuple[float, float]:
     """``L`` (m) and the onset coordinate of a lookup episode's small-deflection line."""
-    from tactile.estimate.baselines import onset_line
+    from tactile.estimate.baselines import onset_distance, onset_line
 
-    scale, EI = obs.whisker.length, obs.whisker.EI
+    scale = obs.whisker.length
     kind = obs.motion.kind
     moment = np.abs(obs.loads[:, 2])
     small = moment <= 0.2 * moment.max()
     n_line = max(3, int(np.argmin(small)) if not small.all() else len(small))
     line = onset_line(kind, obs.base[:n_line], obs.loads[:n_line, 2])
     c0 = _control(kind, obs.base[:1])[0]
-    if line is None:
+    distance = None if line is None else onset_distance(kind, line[1], 0.0, obs.whisker)
+    if distance is None:
         L0, onset = _lever(obs), c0
     else:
-        onset, slope = line[0], line[1]
-        L0 = 3.0 * EI / abs(slope) if kind == "rotation" else math.sqrt(3 * EI / abs(slope))
+        onset, L0 = line[0], distance[0]  # type: ignore[index]
     if kind == "translation":
         onset = (onset - c0) / scale
     return min(max(L0, 1e-3 * scale), 0.999 * scale), onset

@@ -29,7 +29,7 @@ import hashlib
 import os
 import pathlib
 from dataclasses import asdict, dataclass, replace
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -60,7 +60,8 @@ _LONG = 1e4
 POLISH_TOL = 1e-12
 
 #: The solver modules whose source enters the cache key.
-_SOLVER_SOURCES = ("contact.py", "elastica.py", "batch.py", "drive.py")
+_SOLVER_SOURCES = ("contact.py", "elastica.py", "batch.py", "drive.py", "sliding.py",
+                   "conical.py", "collocation.py", "profile.py")  # fmt: skip
 
 Array = NDArray[np.float64]
 
@@ -85,6 +86,16 @@ class TableSpec:
         Largest control since first contact (rad for rotation, ``L`` for translation).
     control_nodes : int
         Nodes along the control (``>= 4``).
+    taper : float
+        Base/tip radius ratio of the whisker's linear taper (``>= 1``, ``inf``: a cone
+        to a point; :meth:`tactile.mechanics.profile.Profile.conical`). ``1``: the
+        uniform whisker, whose table does not depend on the first-touch distance. A
+        tapered whisker's table has a fourth axis, ``L/L_w``.
+    distance_max : float
+        Largest first-touch distance ``L/L_w`` of a tapered table (``< 1``); the grid
+        runs from 0, where the taper is not felt over ``L`` (the uniform solution).
+    distance_nodes : int
+        Nodes along ``L/L_w`` (``>= 4``; tapered tables only).
     """
 
     mode: str
@@ -94,32 +105,54 @@ class TableSpec:
     mu_nodes: int = 26
     control_max: float = 2.0
     control_nodes: int = 201
+    taper: float = 1.0
+    distance_max: float = 0.95
+    distance_nodes: int = 20
 
     def __post_init__(self) -> None:
         if self.mode not in ("rotation", "translation"):
             raise TactileInputError(f"mode: must be 'rotation' or 'translation', got {self.mode!r}")
-        for name in ("radius_max", "mu_max", "control_max"):
+        for name in ("radius_max", "mu_max", "control_max", "distance_max"):
             v = getattr(self, name)
             if not (np.isfinite(v) and v > 0):
                 raise TactileInputError(f"{name}: must be finite and > 0, got {v!r}")
-        for name in ("radius_nodes", "mu_nodes", "control_nodes"):
+        if self.distance_max >= 1.0:
+            raise TactileInputError(f"distance_max: must be < 1, got {self.distance_max!r}")
+        if not self.taper >= 1.0:
+            raise TactileInputError(f"taper: must be >= 1 (or inf), got {self.taper!r}")
+        for name in ("radius_nodes", "mu_nodes", "control_nodes", "distance_nodes"):
             v = getattr(self, name)
             if not (isinstance(v, int) and 4 <= v <= 100_000):
                 raise TactileInputError(f"{name}: must be an integer in [4, 100000], got {v!r}")
 
+    @classmethod
+    def tapered(cls, mode: str, taper: float) -> TableSpec:
+        """The standard grid of a tapered whisker's table: 13 ``m``, 7 ``mu``, 51 control
+        and 20 distance nodes (a quarter of the uniform grid's resolution along its
+        three axes: about 9e4 sliding states, solved by shooting)."""
+        return cls(mode, radius_nodes=13, mu_nodes=7, control_nodes=51, taper=float(taper))
+
     @property
-    def axes(self) -> tuple[Array, Array, Array]:
-        """The grid nodes ``(m, mu, control)``."""
-        return (
+    def is_tapered(self) -> bool:
+        """Whether the table has the distance axis (``taper > 1``)."""
+        return self.taper != 1.0
+
+    @property
+    def axes(self) -> tuple[Array, ...]:
+        """The grid nodes ``(m, mu, control)``, and ``L/L_w`` if tapered."""
+        axes = (
             np.linspace(0.0, self.radius_max, self.radius_nodes),
             np.linspace(0.0, self.mu_max, self.mu_nodes),
             np.linspace(0.0, self.control_max, self.control_nodes),
         )
+        if self.is_tapered:
+            axes += (np.linspace(0.0, self.distance_max, self.distance_nodes),)
+        return axes
 
     @property
-    def shape(self) -> tuple[int, int, int, int]:
+    def shape(self) -> tuple[int, ...]:
         """Shape of :attr:`Table.values`."""
-        return (self.radius_nodes, self.mu_nodes, self.control_nodes, 4)
+        return (*(len(a) for a in self.axes), 4)
 
 
 #: Least and largest resolution of :func:`scaled_spec` the estimators accept
@@ -128,9 +161,10 @@ class TableSpec:
 RESOLUTIONS = (0.125, 4.0)
 
 
-def scaled_spec(mode: str, resolution: float) -> TableSpec:
-    """The standard grid of ``mode`` (``TableSpec(mode)``) with ``resolution`` times as
-    many intervals along every axis (rounded), over the same ranges.
+def scaled_spec(mode: str, resolution: float, taper: float = 1.0) -> TableSpec:
+    """The standard grid of ``mode`` (``TableSpec(mode)``, or
+    :meth:`TableSpec.tapered`) with ``resolution`` times as many intervals along every
+    axis (rounded), over the same ranges.
 
     The interpolation error falls as the fourth power of the node spacing (third-order
     stencils): about 16 times per doubling. Resolution 1 is the standard grid itself.
@@ -140,20 +174,23 @@ def scaled_spec(mode: str, resolution: float) -> TableSpec:
     mode : {"rotation", "translation"}
     resolution : float
         ``> 0``; :class:`TableSpec` rejects an axis left with fewer than 4 nodes.
+    taper : float
+        The whisker's base/tip radius ratio (``1``: uniform).
 
     Returns
     -------
     TableSpec
     """
     check_positive("resolution", resolution)
-    standard = TableSpec(mode)
+    standard = TableSpec(mode) if taper == 1.0 else TableSpec.tapered(mode, taper)
 
     def nodes(n: int) -> int:
         return round((n - 1) * resolution) + 1
 
     return replace(standard, radius_nodes=nodes(standard.radius_nodes),
                    mu_nodes=nodes(standard.mu_nodes),
-                   control_nodes=nodes(standard.control_nodes))  # fmt: skip
+                   control_nodes=nodes(standard.control_nodes),
+                   distance_nodes=nodes(standard.distance_nodes))  # fmt: skip
 
 
 class NondimLoads(NamedTuple):
@@ -193,13 +230,15 @@ class Table:
     spec: TableSpec
     values: Array
 
-    def interpolate(self, m: ArrayLike, mu: ArrayLike, control: ArrayLike) -> Array:
+    def interpolate(self, *coords: ArrayLike) -> Array:
         """Third-order interpolation of the node values.
 
         Parameters
         ----------
-        m, mu, control : array_like, shape (k,)
-            ``R/L``, friction and control since first contact (rad or ``L``).
+        *coords : array_like, shape (k,)
+            One per axis of :attr:`spec` (:attr:`TableSpec.axes`): ``R/L``, friction and
+            control since first contact (rad or ``L``), and for a :class:`TaperSpec` the
+            first-touch distance ``L/L_w``.
 
         Returns
         -------
@@ -207,133 +246,119 @@ class Table:
             ``(fx, fy, M, s_c)``; NaN outside the grid or next to a NaN node.
         """
         x = np.stack(np.broadcast_arrays(*(np.atleast_1d(np.asarray(a, dtype=float))
-                                           for a in (m, mu, control))), axis=1)  # fmt: skip
+                                           for a in coords)), axis=1)  # fmt: skip
         return self.interpolate_points(x)
 
     def interpolate_points(self, x: Array) -> Array:
-        """:meth:`interpolate` of query points stacked as ``x``, shape (k, 3).
+        """:meth:`interpolate` of query points stacked as ``x``, shape (k, d).
 
         Per axis the four nodes around the query carry the cubic Lagrange weights; the
-        tensor product of the three is contracted with the 64 nodes' values in one
-        batched matrix product (the hot path of the filter: every sigma point of a batch
-        of frames in one call). When every query has the same ``mu`` (a known friction
-        coefficient), the table is first interpolated along ``mu`` once (memoised) and
-        the queries use the 16 nodes of that slice: the same numbers (the interpolation
-        is separable), four times fewer reads.
+        tensor product of the ``d`` axes is contracted with the ``4^d`` nodes' values in
+        one batched matrix product (the hot path of the filter: every sigma point of a
+        batch of frames in one call). When every query has the same ``mu`` (a known
+        friction coefficient), the table is first interpolated along ``mu`` once
+        (memoised) and the queries use the ``4^(d-1)`` nodes of that slice: the same
+        numbers (the interpolation is separable), four times fewer reads.
         """
         return self._interpolate(x, gradient=False)[0]
 
     def gradient_points(self, x: Array) -> tuple[Array, Array]:
-        """Values and derivatives of the interpolant at ``x`` (k, 3).
+        """Values and derivatives of the interpolant at ``x`` (k, d).
 
         Returns
         -------
         values : ndarray, shape (k, 4)
             As :meth:`interpolate_points`.
-        gradient : ndarray, shape (k, 3, 4)
-            ``d values / d (m, mu, control)`` of the interpolating polynomial (the
-            derivative weights of the same stencils); NaN where the values are.
+        gradient : ndarray, shape (k, d, 4)
+            ``d values / d x`` of the interpolating polynomial (the derivative weights of
+            the same stencils); NaN where the values are.
         """
         return self._interpolate(x, gradient=True)  # type: ignore[return-value]
 
     def _interpolate(self, x: Array, *, gradient: bool) -> tuple[Array, Array | None]:
-        hi, n, inv_step, strides, offsets, flat, plane_offsets = self._layout()
+        hi, n, inv_step, strides, offsets, flat, rest = self._layout()
         inside = ((x >= 0.0) & (x <= hi)).all(axis=1)
         everywhere = bool(inside.all())
         # outside: masked below
         u = (x if everywhere else np.where(inside[:, None], x, 0.0)) * inv_step
         i = np.minimum(np.maximum(u.astype(np.int64) - 1, 0), n - 4)
         t = u - i
-        w = _weights(t)  # (k, 3, 4)
+        w = _weights(t)  # (k, d, 4)
+        dw = _derivative_weights(t) * inv_step[None, :, None] if gradient else None
         mu = x[:, 1]
-        k = len(x)
-        if k and everywhere and bool((mu == mu[0]).all()):
-            plane = self._slice(float(mu[0]), int(i[0, 1]), w[0, 1])
-            index = (i[:, 0] * n[2] + i[:, 2])[:, None] + plane_offsets
-            block = np.take(plane, index, axis=0)  # (k, 16, 4)
-            weight = (w[:, 0, :, None] * w[:, 2, None, :]).reshape(k, 1, 16)
-            values = np.matmul(weight, block)[:, 0, :]
-            if not gradient:
+        if len(x) and everywhere and bool((mu == mu[0]).all()):
+            plane, plane_strides, plane_offsets = self._slice(float(mu[0]), int(i[0, 1]), w[0, 1])
+            index = (i[:, rest] @ plane_strides)[:, None] + plane_offsets
+            block = np.take(plane, index, axis=0)
+            values, grad = _contract(block, w[:, rest], None if dw is None else dw[:, rest])
+            if grad is None:
                 return values, None
-            dw = _derivative_weights(t) * inv_step[None, :, None]
-            sets = np.stack([dw[:, 0, :, None] * w[:, 2, None, :],
-                             w[:, 0, :, None] * dw[:, 2, None, :]], axis=1)  # fmt: skip
-            dm, dc = np.moveaxis(np.matmul(sets.reshape(k, 2, 16), block), 1, 0)
-            dplane = self._slice(float(mu[0]), int(i[0, 1]), dw[0, 1], derivative=True)
-            dmu = np.matmul(weight, np.take(dplane, index, axis=0))[:, 0, :]
-            return values, np.stack([dm, dmu, dc], axis=1)
-        block = np.take(flat, (i @ strides)[:, None] + offsets, axis=0)  # (k, 64, 4)
-        weight = w[:, 0, :, None, None] * w[:, 1, None, :, None] * w[:, 2, None, None, :]
-        values = np.matmul(weight.reshape(k, 1, 64), block)[:, 0, :]
+            dplane = self._slice(float(mu[0]), int(i[0, 1]), dw[0, 1], derivative=True)[0]
+            dmu = _contract(np.take(dplane, index, axis=0), w[:, rest], None)[0]
+            return values, np.concatenate([grad[:, :1], dmu[:, None], grad[:, 1:]], axis=1)
+        block = np.take(flat, (i @ strides)[:, None] + offsets, axis=0)  # (k, 4^d, 4)
+        values, grad = _contract(block, w, dw)
         values[~inside] = np.nan
-        if not gradient:
-            return values, None
-        dw = _derivative_weights(t) * inv_step[None, :, None]
-        sets = np.stack([dw[:, 0, :, None, None] * w[:, 1, None, :, None] * w[:, 2, None, None, :],
-                         w[:, 0, :, None, None] * dw[:, 1, None, :, None] * w[:, 2, None, None, :],
-                         w[:, 0, :, None, None] * w[:, 1, None, :, None] * dw[:, 2, None, None, :]],
-                        axis=1)  # fmt: skip
-        grad = np.matmul(sets.reshape(k, 3, 64), block)
-        grad[~inside] = np.nan
+        if grad is not None:
+            grad[~inside] = np.nan
         return values, grad
 
-    def _slice(self, mu: float, j: int, weights: Array, *, derivative: bool = False) -> Array:
+    def _slice(self, mu: float, j: int, weights: Array, *, derivative: bool = False):  # type: ignore[no-untyped-def]
         """The node values interpolated along ``mu`` (stencil start ``j``, the four
-        weights; or their derivative along ``mu``): shape
-        (radius_nodes * control_nodes, 4), memoised for a few ``mu``."""
+        weights; or their derivative along ``mu``), flattened to (nodes, 4), with the
+        slice's strides and stencil offsets; memoised for a few ``mu``."""
         memo = self.__dict__.setdefault("_slice_memo", {})
         key = (mu, derivative)
-        plane = memo.get(key)
-        if plane is None:
-            v = self.values[:, j : j + 4]  # (nm, 4, nc, 4)
-            plane = np.ascontiguousarray(np.einsum("j,mjcf->mcf", weights, v)).reshape(-1, 4)
+        hit = memo.get(key)
+        if hit is None:
+            v = np.tensordot(weights, self.values[:, j : j + 4], axes=([0], [1]))
+            shape = v.shape[:-1]
+            hit = (np.ascontiguousarray(v).reshape(-1, 4), *_grid_strides(shape))
             if len(memo) >= 8:
                 memo.pop(next(iter(memo)))
-            memo[key] = plane
-        return plane
+            memo[key] = hit
+        return hit
 
     def _layout(self):  # type: ignore[no-untyped-def]
         """Grid bounds, node counts, inverse steps, strides, stencil offsets, the flat
-        node values and the stencil offsets in a ``mu`` slice (memoised)."""
+        node values and the axes other than ``mu`` (memoised)."""
         memo = self.__dict__.get("_layout_memo")
         if memo is None:
-            spec = self.spec
-            n = np.array([spec.radius_nodes, spec.mu_nodes, spec.control_nodes])
-            hi = np.array([spec.radius_max, spec.mu_max, spec.control_max])
-            strides = np.array([n[1] * n[2], n[2], 1])
-            a = np.arange(4)
-            offsets = (a[:, None, None] * strides[0] + a[None, :, None] * strides[1]
-                       + a[None, None, :] * strides[2]).ravel()  # fmt: skip
+            axes = self.spec.axes
+            n = np.array([len(a) for a in axes])
+            hi = np.array([a[-1] for a in axes])
+            strides, offsets = _grid_strides(tuple(n))
             flat = np.ascontiguousarray(self.values).reshape(-1, 4)
-            plane_offsets = (a[:, None] * n[2] + a[None, :]).ravel()
-            memo = (hi, n, (n - 1) / hi, strides, offsets, flat, plane_offsets)
+            rest = np.array([0, *range(2, len(n))])  # the axes but mu's
+            memo = (hi, n, (n - 1) / hi, strides, offsets, flat, rest)
             object.__setattr__(self, "_layout_memo", memo)
         return memo
 
-    def evaluate(
-        self, m: ArrayLike, mu: ArrayLike, control: ArrayLike, *, polish: bool = True
-    ) -> NondimLoads:
-        """The sliding state at ``(m, mu, control)``: interpolated, then polished.
+    def evaluate(self, *coords: ArrayLike, polish: bool = True) -> NondimLoads:
+        """The sliding state at ``(m, mu, control[, L/L_w])``: interpolated, then polished.
 
         Parameters
         ----------
-        m, mu, control : array_like, shape (k,)
+        *coords : array_like, shape (k,)
             As :meth:`interpolate`; ``control > 0``.
         polish : bool
-            Refine with Newton steps on the exact residual (to :data:`POLISH_TOL`), so the
-            result is the solver's to rounding; without it the interpolation error is
-            about ``1e-6`` relative (BENCHMARKS.md).
+            Refine with Newton steps on the exact residual, so the result is the
+            solver's to its tolerance: the closed-form residual to :data:`POLISH_TOL`
+            (uniform whisker), or the shooting residual of
+            :func:`tactile.mechanics.sliding.refine` (tapered). Without it the
+            interpolation error is about ``1e-6`` relative at the uniform standard grid
+            (BENCHMARKS.md).
 
         Returns
         -------
         NondimLoads
         """
-        q = np.broadcast_arrays(
-            *(np.atleast_1d(np.asarray(a, dtype=float)) for a in (m, mu, control))
-        )
+        q = np.broadcast_arrays(*(np.atleast_1d(np.asarray(a, dtype=float)) for a in coords))
         guess = self.interpolate(*q)
         if not polish:
             return NondimLoads(guess[:, 0], guess[:, 1], guess[:, 2], guess[:, 3])
+        if self.spec.is_tapered:
+            return _polish_tapered(self.spec, *q, guess)
         return _polish(self.spec.mode, q[0], q[1], q[2], guess)
 
 
@@ -359,6 +384,41 @@ def _derivative_weights(t: Array) -> Array:
     w[..., 2] = -(t1 * t3 + t * t3 + t * t1) * 0.5
     w[..., 3] = (t1 * t2 + t * t2 + t * t1) / 6.0
     return w
+
+
+def _grid_strides(shape: tuple[int, ...]) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
+    """Strides (d,) of a C-ordered grid of ``shape`` and the flat offsets (4^d,) of a
+    4-node stencil in every axis, in the order of :func:`_outer`."""
+    strides = np.cumprod((*shape[1:], 1)[::-1])[::-1].astype(np.int64)
+    corners = np.indices((4,) * len(shape)).reshape(len(shape), -1)
+    return strides, strides @ corners
+
+
+def _outer(w: Array) -> Array:
+    """Tensor product of per-axis weights ``w`` (k, d, 4): shape (k, 4^d), C order."""
+    k, d = w.shape[:2]
+    if d == 2:
+        return (w[:, 0, :, None] * w[:, 1, None, :]).reshape(k, 16)
+    out = w[:, 0]
+    for a in range(1, d):
+        out = (out[:, :, None] * w[:, a, None, :]).reshape(k, -1)
+    return out
+
+
+def _contract(block: Array, w: Array, dw: Array | None) -> tuple[Array, Array | None]:
+    """Values (k, 4) of stencils ``block`` (k, 4^d, 4) with weights ``w`` (k, d, 4), and
+    with derivative weights ``dw`` the gradient (k, d, 4) (one axis's weights replaced by
+    its derivative's in turn)."""
+    k, d = w.shape[:2]
+    values = np.matmul(_outer(w)[:, None, :], block)[:, 0, :]
+    if dw is None:
+        return values, None
+    sets = np.empty((k, d, block.shape[1]))
+    for a in range(d):
+        mixed = w.copy()
+        mixed[:, a] = dw[:, a]
+        sets[:, a] = _outer(mixed)
+    return values, np.matmul(sets, block)
 
 
 def _polish(mode: str, m: Array, mu: Array, control: Array, guess: Array) -> NondimLoads:
@@ -402,20 +462,68 @@ def _polish(mode: str, m: Array, mu: Array, control: Array, guess: Array) -> Non
     return NondimLoads(-P * np.cos(gamma) * nan, -P * np.sin(gamma) * nan, t.moment * nan, s * nan)
 
 
-def build_table(spec: TableSpec) -> Table:
-    """Solve every node of the grid with :func:`tactile.mechanics.batch.solve_batch`.
+def _centres(mode: str, distance: Array, m: Array, control: Array | float) -> Array:
+    """Disk centres (2, k) in the base frame, units of ``L_w``, of straight whiskers first
+    touched at ``distance`` (``L/L_w``) by disks ``m = R/L`` on their left, at
+    ``control`` since first touch: ``(L/L_w) ((1, m) + delta)`` with the drive's centre
+    deviation ``delta`` (:data:`tactile.mechanics.drive.OFFSETS`)."""
+    from tactile.mechanics.drive import OFFSETS
+
+    (dx, dy), _ = OFFSETS[mode](np.broadcast_to(control, m.shape).astype(float), m)
+    return distance * np.stack([1.0 + dx, m + dy])
+
+
+def _polish_tapered(spec: TableSpec, m: Array, mu: Array, control: Array, distance: Array,
+                    guess: Array) -> NondimLoads:  # fmt: skip
+    """Newton on the shooting residual from the interpolated states of a tapered table.
+
+    The unknowns of :func:`tactile.mechanics.sliding.refine` follow from the guess: the
+    force ``F = N (-nu + mu t)`` makes the angle ``atan(mu) - pi/2`` with the contact
+    tangent and has the magnitude ``N sqrt(1 + mu^2)``. Units: ``L`` here, ``L_w`` there.
+    Entries that do not converge are NaN.
+    """
+    from tactile.mechanics.profile import Profile
+    from tactile.mechanics.sliding import refine
+
+    d = distance
+    fx, fy = guess[:, 0] / d**2, guess[:, 1] / d**2
+    with np.errstate(all="ignore"):
+        u = np.stack([np.hypot(fx, fy) / np.sqrt(1.0 + mu * mu), guess[:, 3] * d,
+                      np.arctan2(fy, fx) + 0.5 * np.pi - np.arctan(mu)])  # fmt: skip
+        good = np.isfinite(u).all(axis=0) & (d > 0)
+        out = np.full((4, len(m)), np.nan)
+        if good.any():
+            g = good
+            Fx, Fy, M, s_c, _ = refine(Profile.conical(spec.taper), u[:, g],
+                                       _centres(spec.mode, d[g], m[g], control[g]),
+                                       m[g] * d[g], mu[g])  # fmt: skip
+            out[:, g] = Fx * d[g] ** 2, Fy * d[g] ** 2, M * d[g], s_c / d[g]
+    return NondimLoads(*out)
+
+
+def build_table(spec: TableSpec, progress: Any = None) -> Table:
+    """Solve every node of the grid.
+
+    The uniform whisker's nodes come from :func:`tactile.mechanics.batch.solve_batch`; a
+    tapered whisker's from :func:`tactile.mechanics.sliding.solve_sliding` (the slice
+    ``L/L_w = 0`` is the uniform solution, the limit in which the taper is not felt over
+    ``L``).
 
     Parameters
     ----------
     spec : TableSpec
         The grid.
+    progress : tactile.progress.Progress, optional
+        Advanced per control node of a tapered table (its ``total`` is set here).
 
     Returns
     -------
     Table
-        Nodes past slip-off (status not 0) are NaN; controls at 0 are the unloaded
-        onset (zero loads, ``s_c = 1``).
+        Nodes past slip-off or pull-off are NaN; controls at 0 are the unloaded onset
+        (zero loads, ``s_c = 1``).
     """
+    if spec.is_tapered:
+        return Table(spec, _tapered_values(spec, progress))
     from tactile.mechanics.batch import solve_batch
 
     m_axis, mu_axis, c_axis = spec.axes
@@ -429,6 +537,32 @@ def build_table(spec: TableSpec) -> Table:
     values = np.stack([fx, fy, res.M, res.contact_arc_length], axis=-1)
     values[res.status != 0] = np.nan
     return Table(spec, values.reshape(spec.shape))
+
+
+def _tapered_values(spec: TableSpec, progress: Any) -> Array:
+    """Node values of a tapered table (:func:`build_table`), shape ``spec.shape``."""
+    from tactile.mechanics.profile import Profile
+    from tactile.mechanics.sliding import solve_sliding
+
+    m_axis, mu_axis, c_axis, d_axis = spec.axes
+    values = np.empty(spec.shape)
+    values[..., 0, :] = build_table(replace(spec, taper=1.0)).values
+    mm, uu, dd = (a.ravel() for a in np.meshgrid(m_axis, mu_axis, d_axis[1:], indexing="ij"))
+    if progress is not None:
+        progress.total = len(c_axis)
+    res = solve_sliding(Profile.conical(spec.taper),
+                        lambda lam, rows: _centres(spec.mode, dd[rows], mm[rows], lam),
+                        mm * dd, uu, np.stack([dd, np.zeros_like(dd)], axis=1), c_axis,
+                        progress=progress)  # fmt: skip
+    d = dd[:, None]
+    fields = np.stack([res.Fx * d**2, res.Fy * d**2, res.M * d, res.contact_arc_length / d],
+                      axis=-1)  # fmt: skip
+    fields[res.status != 0] = np.nan
+    shape = (len(m_axis), len(mu_axis), len(d_axis) - 1, len(c_axis), 4)
+    values[..., 1:, :] = np.moveaxis(fields.reshape(shape), 3, 2)
+    if progress is not None:
+        progress.close()
+    return values
 
 
 def _solver_hash() -> str:
@@ -497,7 +631,10 @@ def load_table(spec: TableSpec, *, directory: str | os.PathLike[str] | None = No
         if values is not None and values.shape != spec.shape:
             values = None
     if values is None:
-        table = build_table(spec)
+        from tactile.progress import Progress
+
+        label = f"lookup table ({spec.mode}, taper {spec.taper:g})"
+        table = build_table(spec, Progress(label, 0) if spec.is_tapered else None)
         folder.mkdir(parents=True, exist_ok=True)
         with atomic_path(path) as tmp:
             with open(tmp, "wb") as f:

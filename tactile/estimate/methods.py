@@ -110,7 +110,9 @@ class MethodConfig:
         (:func:`tactile.estimate.lookup.scaled_spec`), within
         :data:`tactile.estimate.lookup.RESOLUTIONS`. The interpolation error falls as
         the fourth power of the spacing; a table not yet cached is built on first use
-        (on a 2-core machine about 3 s per mode at 1, 15-20 s at 2).
+        (on a 2-core machine about 3 s per mode at 1, 15-20 s at 2). A tapered
+        whisker's tables (one per mode and taper, :meth:`tactile.estimate.lookup.
+        TableSpec.tapered`) take about 25 s per mode at 1.
     inverse_steps : int
         Runge-Kutta steps over the whisker's length of the ``inverse`` method's
         integration (:func:`tactile.estimate.baselines.contact_points`; ``>= 1``): its
@@ -152,7 +154,8 @@ class MethodConfig:
         :attr:`table_resolution`, cached in :attr:`cache_dir`)."""
         specs = {mode: scaled_spec(mode, self.table_resolution)
                  for mode in ("rotation", "translation")}  # fmt: skip
-        return LookupModel(polish=polish, directory=self.cache_dir, specs=specs)
+        return LookupModel(polish=polish, directory=self.cache_dir, specs=specs,
+                           resolution=self.table_resolution)  # fmt: skip
 
 
 class _EpisodeMethod:
@@ -162,11 +165,10 @@ class _EpisodeMethod:
 
     def __init__(self, setup: Setup, config: MethodConfig | None = None) -> None:
         for i, w in enumerate(setup.whiskers):
-            if not w.uniform:
+            if w.rest_curvature != 0.0:
                 raise TactileInputError(
-                    f"whiskers[{i}]: the built-in estimators model uniform, straight "
-                    f"whiskers only, got taper {w.taper:g} and rest curvature "
-                    f"{w.rest_curvature:g} 1/m"
+                    f"whiskers[{i}].rest_curvature: the built-in estimators model straight "
+                    f"whiskers (uniform or tapered) only, got {w.rest_curvature:g} 1/m"
                 )
         self.setup = setup
         self.config = MethodConfig() if config is None else config

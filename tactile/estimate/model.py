@@ -39,7 +39,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from tactile.errors import TactileInputError
-from tactile.estimate.lookup import Table, TableSpec, load_table
+from tactile.estimate.lookup import Table, TableSpec, load_table, scaled_spec
 from tactile.units import Whisker
 
 __all__ = [
@@ -178,37 +178,65 @@ def onset_geometry(
 class LookupModel:
     """The lookup measurement model (module docstring) for rotation and translation.
 
+    A tapered whisker (``Whisker.taper > 1``) has its own table, built for its taper and
+    cached (:meth:`tactile.estimate.lookup.TableSpec.tapered`): its state depends on the
+    first-touch distance ``L/L_w`` too, which the model passes as the table's fourth
+    coordinate. Curved whiskers (a rest curvature) are not modelled: their first touch
+    is not that of a straight whisker.
+
     Parameters
     ----------
     polish : bool
         Newton-polish the table's interpolation on the exact residual
-        (:meth:`tactile.estimate.lookup.Table.evaluate`): exact to rounding, about 4x
-        slower.
+        (:meth:`tactile.estimate.lookup.Table.evaluate`): exact to the solver's
+        tolerance, about 4x slower (uniform whisker).
     directory : path-like, optional
         Table cache directory (default :func:`tactile.estimate.lookup.cache_dir`).
     specs : dict of str to TableSpec, optional
-        The table of each mode (default ``TableSpec(mode)``, the standard grids); a
-        coarser grid builds faster (tests) and interpolates less accurately.
+        The uniform whisker's table of each mode (default ``TableSpec(mode)``, the
+        standard grids); a coarser grid builds faster (tests) and interpolates less
+        accurately.
+    resolution : float
+        The tapered tables' resolution relative to their standard grid
+        (:func:`tactile.estimate.lookup.scaled_spec`).
 
     Notes
     -----
-    Tables are loaded (or built and cached) on first use of each mode; the model holds
-    no other state.
+    Tables are loaded (or built and cached) on first use of each mode and taper; the
+    model holds no other state.
     """
 
     def __init__(self, *, polish: bool = False, directory=None,  # type: ignore[no-untyped-def]
-                 specs: dict[str, TableSpec] | None = None) -> None:  # fmt: skip
+                 specs: dict[str, TableSpec] | None = None,
+                 resolution: float = 1.0) -> None:  # fmt: skip
         self.polish = polish
         self._directory = directory
         self._specs = dict(specs or {})
-        self._tables: dict[str, Table] = {}
+        self._resolution = resolution
+        self._tables: dict[tuple[str, float], Table] = {}
 
-    def table(self, mode: str) -> Table:
-        """The table of ``mode`` (loaded on first use)."""
-        t = self._tables.get(mode)
+    def table(self, mode: str, whisker: Whisker | None = None) -> Table:
+        """The table of ``mode`` for ``whisker`` (default: a uniform one), loaded on
+        first use.
+
+        Raises
+        ------
+        TactileInputError
+            For a whisker with a rest curvature.
+        """
+        taper = 1.0 if whisker is None else whisker.taper
+        if whisker is not None and whisker.rest_curvature != 0.0:
+            raise TactileInputError(
+                f"whisker.rest_curvature: the lookup models straight whiskers, got "
+                f"{whisker.rest_curvature!r} 1/m"
+            )
+        t = self._tables.get((mode, taper))
         if t is None:
-            spec = self._specs.get(mode) or TableSpec(mode)
-            t = self._tables[mode] = load_table(spec, directory=self._directory)
+            if taper == 1.0:
+                spec = self._specs.get(mode) or TableSpec(mode)
+            else:
+                spec = scaled_spec(mode, self._resolution, taper)
+            t = self._tables[mode, taper] = load_table(spec, directory=self._directory)
         return t
 
     def loads(
@@ -314,15 +342,18 @@ class LookupModel:
                whisker: Whisker, *, gradient: bool) -> tuple[Array, Array | None]:  # fmt: skip
         # Arrays are filled in place rather than stacked: this is the filter's hot path.
         touching = control > 0
-        table = self.table(motion.kind)
+        table = self.table(motion.kind, whisker)
+        tapered = table.spec.is_tapered
         k = len(L)
-        q = np.empty((k, 3))
+        q = np.empty((k, 4 if tapered else 3))
         q[:, 0], q[:, 1], q[:, 2] = m, mu, np.where(touching, control, 0.0)
+        if tapered:
+            q[:, 3] = L / whisker.length
         grad = None
         if gradient:
             values, grad = table.gradient_points(q)
         if self.polish:
-            values = np.stack(table.evaluate(m, mu, q[:, 2], polish=True), axis=1)
+            values = np.stack(table.evaluate(*q.T, polish=True), axis=1)
         elif not gradient:
             values = table.interpolate_points(q)
         moment = whisker.EI / L
@@ -338,7 +369,9 @@ class LookupModel:
             return out, None
         d = np.empty((k, 4, 3))
         d[:, 0] = out * _SCALING  # EI / L^2 and EI / L
-        d[:, 1:] = grad[:, :, :3] * scale[:, None, :]
+        if tapered:  # and through L / L_w
+            d[:, 0] += q[:, 3, None] * grad[:, 3, :3] * scale
+        d[:, 1:] = grad[:, :3, :3] * scale[:, None, :]
         d[~touching] = 0.0
         d[invalid] = np.nan
         return out, d
@@ -392,7 +425,8 @@ def exact_loads(
     rows = b[first:]
     waypoints = [[float(k), *map(float, pose)] for k, pose in enumerate(rows)]
     doc = {
-        "whiskers": [{"name": "w", "length": whisker.length, "EI": whisker.EI, "mu": mu}],
+        "whiskers": [{"name": "w", "length": whisker.length, "EI": whisker.EI, "mu": mu,
+                      "taper": whisker.taper, "rest_curvature": whisker.rest_curvature}],
         "obstacles": [{"centre": [float(v) for v in np.asarray(centre)], "radius": radius}],
         "base": {"motion": [{"kind": "path", "waypoints": waypoints}]},
         "sensor": {"rate": 1.0, "frames": len(rows)},

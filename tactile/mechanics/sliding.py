@@ -33,6 +33,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -41,7 +42,7 @@ from tactile.mechanics import conical
 from tactile.mechanics.collocation import integrate
 from tactile.mechanics.profile import Profile
 
-__all__ = ["SlidingResult", "solve_sliding", "TOL"]
+__all__ = ["SlidingResult", "solve_sliding", "refine", "TOL"]
 
 Array = NDArray[np.float64]
 
@@ -191,6 +192,33 @@ def _newton(u, centre, radius, mu, profile, tol):  # type: ignore[no-untyped-def
     return u, moment, res, ok
 
 
+def refine(profile: Profile, guess: Array, centre: Array, radius: Array, mu: Array,
+           tol: float = TOL) -> tuple[Array, Array, Array, Array, NDArray[np.bool_]]:  # fmt: skip
+    """Newton from approximate sliding states to the solver's tolerance (a table's polish).
+
+    Parameters
+    ----------
+    profile : Profile
+    guess : ndarray, shape (3, B)
+        ``(N, s_c, theta_c)`` near the solutions (``EI_0/L_w^2``, ``L_w``, rad).
+    centre : ndarray, shape (2, B)
+        Disk centres, base frame (``L_w``).
+    radius, mu : ndarray, shape (B,)
+    tol : float
+
+    Returns
+    -------
+    Fx, Fy, M, s_c : ndarray, shape (B,)
+        As :class:`SlidingResult`; NaN where ``ok`` is false.
+    ok : ndarray of bool
+        Whether the residual met ``tol``.
+    """
+    u, moment, _, ok = _newton(np.asarray(guess, dtype=float), centre, radius, mu, profile, tol)
+    keep = np.where(ok, 1.0, np.nan)
+    force = _force(u, mu) * keep
+    return force[0], force[1], moment * keep, u[1] * keep, ok
+
+
 def solve_sliding(
     profile: Profile,
     centre: Callable[[float, Array], Array],
@@ -201,6 +229,7 @@ def solve_sliding(
     *,
     step: float = 0.05,
     tol: float = TOL,
+    progress: Any = None,
 ) -> SlidingResult:
     """Trace the monotonic sliding state of many configurations over their controls.
 
@@ -222,6 +251,8 @@ def solve_sliding(
         Largest control increment between solves (substeps are inserted).
     tol : float
         Residual tolerance (max norm).
+    progress : tactile.progress.Progress, optional
+        Advanced by one per control.
 
     Returns
     -------
@@ -258,6 +289,8 @@ def solve_sliding(
                             ("contact_angle", u[2, rows])):  # fmt: skip
             fields[name][rows, j] = value
         fields["residual"][rows, j] = state.residual[rows]
+        if progress is not None:
+            progress.advance(1)
     return SlidingResult(**fields, status=status)
 
 

@@ -297,16 +297,16 @@ def test_a_progressive_update_adds_up_to_the_kalman_update_of_a_linear_measureme
     assert np.allclose(filt.covariance, P0 - K @ P0, rtol=1e-6, atol=1e-14)
 
 
-@pytest.mark.parametrize("whisker", [{"taper": 15.0}, {"rest_curvature": 20.0}])
-def test_built_in_methods_refuse_tapered_and_curved_whiskers(whisker):
-    """Their models are those of the uniform straight whisker: estimating from a
-    tapered or curved one would be silently wrong, so each says so instead."""
+def test_built_in_methods_refuse_curved_whiskers():
+    """Their models are those of straight whiskers (uniform or tapered): estimating from
+    a curved one would be silently wrong, so each says so instead."""
     from tactile.estimate.methods import METHODS
     from tactile.estimate.protocol import Setup
     from tactile.estimate.signals import Noise
     from tactile.units import Whisker
 
-    setup = Setup(whiskers=(Whisker(0.08, 2.3e-4, **whisker),), noise=Noise((1e-4, 1e-4, 1e-6)))
+    curved = Whisker(0.08, 2.3e-4, rest_curvature=20.0)
+    setup = Setup(whiskers=(curved,), noise=Noise((1e-4, 1e-4, 1e-6)))
     for factory in METHODS.values():
-        with pytest.raises(TactileInputError, match=r"whiskers\[0\]: the built-in estimators"):
+        with pytest.raises(TactileInputError, match=r"whiskers\[0\]\.rest_curvature: the built-in"):
             factory(setup)
