@@ -424,9 +424,10 @@ def exact_loads(
         return np.full((n, 3), np.nan)
     rows = b[first:]
     waypoints = [[float(k), *map(float, pose)] for k, pose in enumerate(rows)]
+    entry = {"name": "w", "length": whisker.length, "EI": whisker.EI, "mu": mu,
+             "taper": whisker.taper, "rest_curvature": whisker.rest_curvature}  # fmt: skip
     doc = {
-        "whiskers": [{"name": "w", "length": whisker.length, "EI": whisker.EI, "mu": mu,
-                      "taper": whisker.taper, "rest_curvature": whisker.rest_curvature}],
+        "whiskers": [entry],
         "obstacles": [{"centre": [float(v) for v in np.asarray(centre)], "radius": radius}],
         "base": {"motion": [{"kind": "path", "waypoints": waypoints}]},
         "sensor": {"rate": 1.0, "frames": len(rows)},
