@@ -46,6 +46,12 @@ Rows
     same length and base stiffness curved at 20/m, both solved frame by frame by
     shooting (:mod:`tactile.mechanics.multicontact`), against the uniform straight
     whisker on the closed-form core: time per frame in contact.
+``profile_table``
+    The tapered lookup table's solver (:func:`tactile.mechanics.sliding.solve_sliding`)
+    on ``table_configs`` seeded configurations of the rat preset (``L`` in
+    ``[0.1, 0.9] L_w``, ``m`` and ``mu`` in ``[0, 1]``) whisked over 21 controls to 1 rad:
+    the log-radius integration it uses against the same solver with collocation, time
+    per sliding state solved.
 ``skip_broad_phase``
     The free scene with the broad phase bypassed (``World.near``, the sweep's query,
     replaced for the duration by one that returns every obstacle, so each frame checks
@@ -131,6 +137,8 @@ class SweepConfig:
         Obstacle counts compared (the post plus a field).
     profile_frames : int
         Frames of the tapered, curved and uniform whiskers turned into a post.
+    table_configs : int
+        Configurations of the ``profile_table`` row.
     repeats : int
         Timing repeats (medians are quoted).
     startup_repeats : int
@@ -146,6 +154,7 @@ class SweepConfig:
     many_frames: int
     many_obstacles: tuple[int, int]
     profile_frames: int
+    table_configs: int
     repeats: int
     startup_repeats: int
     seed: int = 2020
@@ -160,6 +169,7 @@ FULL = SweepConfig(
     many_frames=2000,
     many_obstacles=(10, 10_000),
     profile_frames=60,
+    table_configs=100,
     repeats=3,
     startup_repeats=5,
 )
@@ -173,6 +183,7 @@ QUICK = SweepConfig(
     many_frames=50,
     many_obstacles=(10, 100),
     profile_frames=12,
+    table_configs=4,
     repeats=1,
     startup_repeats=1,
 )
@@ -389,6 +400,36 @@ def _profile_rows(config: SweepConfig) -> list[dict[str, Any]]:
     ]  # fmt: skip
 
 
+def _table_rows(config: SweepConfig) -> list[dict[str, Any]]:
+    """The tapered table's sliding solver: log-radius DOP853 against collocation."""
+    from dataclasses import replace
+
+    from tactile.estimate.lookup import straight_centres
+    from tactile.mechanics.profile import Profile
+    from tactile.mechanics.sliding import solve_sliding
+
+    rng = np.random.default_rng(config.seed)
+    n = config.table_configs
+    d, m, mu = rng.uniform(0.1, 0.9, n), rng.uniform(0.0, 1.0, n), rng.uniform(0.0, 1.0, n)
+    controls = np.linspace(0.0, 1.0, 21)
+    rat = Profile.conical(15.0)
+
+    def solve(profile: Profile) -> Any:
+        return solve_sliding(profile, lambda lam, rows: straight_centres("rotation", d[rows],
+                             m[rows], lam), m * d, mu, np.stack([d, 0.0 * d], axis=1),
+                             controls)  # fmt: skip
+
+    out = _interleaved({"log-radius": lambda: solve(rat),
+                        "collocation": lambda: solve(replace(rat, cone=None))},
+                       config.repeats)  # fmt: skip
+    ms = {k: 1e3 * t / max(int(np.sum(res.status == 0)), 1) for k, (t, res) in out.items()}
+    return [
+        _row("profile_table", "tapered table states (batched)",
+             f"rat preset, {n} configurations x 21 controls; log-radius DOP853",
+             ms["log-radius"], "ms/state", "collocation", ms["collocation"]),
+    ]  # fmt: skip
+
+
 def _many_rows(config: SweepConfig) -> list[dict[str, Any]]:
     from tactile.scene import World
     from tactile.simulate import sweep_scene
@@ -474,9 +515,9 @@ def sweep_benchmark(config: SweepConfig | None = None, *, quick: bool = False) -
     doc = _document("sweep", config, quick)
     _warm_up()
     rows = [*_free_rows(config), *_long_rows(config), *_many_rows(config),
-            *_profile_rows(config), *_startup_rows(config)]  # fmt: skip
+            *_profile_rows(config), *_table_rows(config), *_startup_rows(config)]  # fmt: skip
     order = ["free_frame", "long_sweep", "many_obstacles", "world_build", "recording",
-             "profile_taper", "profile_curved",
+             "profile_taper", "profile_curved", "profile_table",
              "skip_broad_phase", "skip_shapes", "skip_recording", "skip_imports"]  # fmt: skip
     doc["rows"] = sorted(rows, key=lambda r: order.index(r["key"]))
     return _finished(doc)

@@ -24,7 +24,15 @@ resolution for ``ukf`` and ``lookup``, the Runge-Kutta steps for ``inverse``) is
 each of the knob's values as well as at its default, a :class:`Variant` each, on the
 same frames; each gives its own rows, so a family's table reads, per noise level, as
 the run time against the error of every method and setting. The goals read the rows at
-the defaults (``default``); the recording runs the defaults only.
+the defaults (``default``); the recording runs the defaults only. The knobs are swept on
+the uniform whisker's families; the tapered whisks (``taper``) run the defaults only (a
+tapered table at twice the resolution has 16 times the sliding states, minutes to build).
+
+Goals
+-----
+Issue 5's goals (:data:`GOALS`) are checked on the ``ukf`` rows of the whisked posts
+(``whisk``), and again, as issue 7 asks, on those of the tapered whisks (``taper``):
+each goal entry names its family.
 
 A run **fails**, and is reported so while the benchmark carries on, when the estimator
 
@@ -72,7 +80,7 @@ JSON document (``--json``), stable keys
                "us_per_frame", "centre_median_pct", "centre_p95_pct",
                "radius_median_pct", "radius_p95_pct", "rms_over_crlb", "obstacles",
                "missed", "spurious"}],
-     "goals": [{"key", "goal", "target", "measured", "met"}],
+     "goals": [{"family", "key", "goal", "target", "measured", "met"}],
      "runs": [{"method", "knob", "default", "sweep", "family", "noise", "draw", "status",
                "message", "frames", "us_per_frame", "estimates", "missed", "spurious",
                "matched": [{"obstacle", "estimate", "centre_error", "centre_error_pct",
@@ -559,8 +567,8 @@ def _row(family: str, level: float, variant: Variant, runs: list[dict[str, Any]]
     }  # fmt: skip
 
 
-#: Issue 5's goals, checked on the ``ukf`` rows of the whisked posts: (key, goal, target,
-#: "max" if the value must not exceed it).
+#: Issue 5's goals, checked on the ``ukf`` rows of each family of :data:`GOAL_FAMILIES`:
+#: (key, goal, target, "max" if the value must not exceed it).
 GOALS = (
     ("centre_1pct", "median centre error at 1% noise, % of L", 1.0, "max"),
     ("centre_01pct", "median centre error at 0.1% noise, % of L", 0.1, "max"),
@@ -573,9 +581,14 @@ GOALS = (
 )  # fmt: skip
 
 
-def _goals(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
+#: The families the goals are checked on: the whisked posts of the uniform whisker and of
+#: the tapered one.
+GOAL_FAMILIES = ("whisk", "taper")
+
+
+def _goals(rows: list[dict[str, Any]], family: str) -> list[dict[str, Any]]:
     def get(method: str, level: float | None, key: str) -> list[float | None]:
-        return [r[key] for r in rows if r["family"] == "whisk" and r["method"] == method
+        return [r[key] for r in rows if r["family"] == family and r["method"] == method
                 and r["default"]
                 and (level is None or math.isclose(r["noise"], level))]  # fmt: skip
 
@@ -602,7 +615,8 @@ def _goals(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
     for key, goal, target, kind in GOALS:
         v = measured[key]
         met = None if v is None else bool(v <= target if kind == "max" else v >= target)
-        out.append({"key": key, "goal": goal, "target": target, "measured": v, "met": met})
+        out.append({"family": family, "key": key, "goal": goal, "target": target,
+                    "measured": v, "met": met})  # fmt: skip
     return out
 
 
@@ -710,6 +724,8 @@ def estimator_benchmark(
     for v in rows_of:
         t1 = time.perf_counter()
         for first in firsts.values():
+            if v not in _swept(rows_of, first):
+                continue
             run_estimator(v.factory, _setup(first, spec.levels[0]),
                           first.noisy(spec.levels[0], 0), timeout=timeout)  # fmt: skip
         doc["warmup"].append({**v.key, "label": v.label, "seconds": time.perf_counter() - t1})
@@ -720,7 +736,7 @@ def estimator_benchmark(
             setup = _setup(sweep, level)
             for draw in range(spec.draws):
                 frames = sweep.noisy(level, draw)
-                for v in rows_of:
+                for v in _swept(rows_of, sweep):
                     out = run_estimator(v.factory, setup, frames, timeout=timeout)
                     runs.append({
                         **v.key, "sweep": sweep.name, "family": sweep.family,
@@ -745,11 +761,16 @@ def estimator_benchmark(
                 if mine:
                     rows.append(_row(family, level, v, mine, bounds))
     doc["rows"] = rows
-    doc["goals"] = _goals(rows)
+    doc["goals"] = [g for family in GOAL_FAMILIES for g in _goals(rows, family)]
     doc["runs"] = runs
     if rrd is not None:
         _record(rrd, sweeps, spec.levels[len(spec.levels) // 2], entries, timeout)
     return _clean(_finished(doc))
+
+
+def _swept(rows_of: Sequence[Variant], sweep: Sweep) -> list[Variant]:
+    """The variants run on ``sweep``: all, or the defaults on a tapered whisk."""
+    return [v for v in rows_of if v.default or sweep.family != "taper"]
 
 
 def _record(path: Any, sweeps: Sequence[Sweep], level: float, entries: Mapping[str, Factory],
@@ -814,7 +835,8 @@ def format_estimator_report(doc: dict[str, Any]) -> str:
     ]
     titles = {"whisk": "Whisked single posts (rotation about the base)",
               "translate": "Translation passes (single posts)",
-              "field": "Post fields (several posts, two whisks)"}  # fmt: skip
+              "field": "Post fields (several posts, two whisks)",
+              "taper": "Tapered whisker (rat preset), whisked single posts"}  # fmt: skip
     for family in FAMILIES:
         rows = [r for r in doc["rows"] if r["family"] == family]
         if rows:
@@ -837,9 +859,12 @@ def format_estimator_report(doc: dict[str, Any]) -> str:
                      "included): " + ", ".join(f"{w['method']} {w['label']} "
                                                f"{w['seconds']:.1f} s" for w in warm))  # fmt: skip
     parts.append("\n".join(notes) + "\n")
-    goals = [g for g in doc["goals"] if g["measured"] is not None]
-    if goals:
-        parts.append(_table("Goals (issue 5), ukf on the whisked posts", [
+    where = {"whisk": "the whisked posts", "taper": "the tapered whisker's whisked posts"}
+    for family in GOAL_FAMILIES:
+        goals = [g for g in doc["goals"] if g["measured"] is not None and g["family"] == family]
+        if not goals:
+            continue
+        parts.append(_table(f"Goals (issue 5), ukf on {where[family]}", [
             _col("goal", "goal"),
             ("target", lambda g: ("<= " if g["key"] != "versus_classic" else ">= ")
              + f"{g['target']:g}", ""),

@@ -364,11 +364,28 @@ class Residuals:
 
     def solve(self, starts: list[Array], max_nfev: int, tol: float = 1e-10) -> Any:
         """The best of trust-region least-squares runs from ``starts`` (scipy's result;
-        ``tol`` is its ``xtol``, ``ftol`` and ``gtol``)."""
-        from scipy.optimize import least_squares
+        ``tol`` is its ``xtol``, ``ftol`` and ``gtol``).
 
+        With a polishing model the runs first use the model's interpolation alone
+        (:meth:`tactile.estimate.model.LookupModel.unpolished`), and one polished run
+        then starts from the best of them: the polish (a Newton solve per frame, by
+        shooting for a tapered whisker) is paid for only near the optimum.
+        """
         if not starts:
             raise TactileInputError("guesses: need at least one starting point, got none")
+        polished = self.model
+        if not getattr(polished, "polish", False):
+            return self._solve(starts, max_nfev, tol)
+        try:
+            self.model = polished.unpolished()
+            rough = self._solve(starts, max_nfev, tol)
+        finally:
+            self.model = polished
+        return self._solve([rough.x], max_nfev, tol)
+
+    def _solve(self, starts: list[Array], max_nfev: int, tol: float) -> Any:
+        from scipy.optimize import least_squares
+
         n = self.size
         lo, hi = _LOWER[:n], _UPPER[:n]
         memo: dict[bytes, Array] = {}

@@ -12,10 +12,19 @@ of :func:`tactile.mechanics.batch.solve_batch` with a whisker long enough never 
 off: the base loads in the *base frame* ``(fx, fy, M)`` (the obstacle on the whisker's
 left) and the contact arc length ``s_c``. Nodes past slip-off (the branch's fold) are
 NaN. :meth:`Table.evaluate` interpolates with tensor-product 4-point Lagrange stencils
-(third order; no prefilter, so a NaN node marks exactly the queries it would spoil) and,
-by default, polishes the result with Newton steps on the exact contact residual
+(third order; no prefilter, so a NaN node marks the queries it would spoil) and, by
+default, polishes the result with Newton steps on the exact contact residual
 (:func:`tactile.mechanics.contact.tangent_terms`), which makes the lookup exact to the
-solver's tolerance: the table is then only the initial guess.
+solver's tolerance: the table is then only the initial guess. A stencil that meets a
+NaN node moves back along the control by up to two nodes, so that the states up to
+one step past the last solved node before a fold (where the fold lies) are still
+interpolated, or extrapolated by less than a step, and a sweep up to near slip-off
+keeps its last frames. Past that a query is NaN.
+
+A tapered whisker (:attr:`TableSpec.taper`) has a table of its own with a fourth axis,
+the first-touch distance ``L/L_w`` (the taper breaks the scaling), solved by shooting
+(:func:`tactile.mechanics.sliding.solve_sliding`) and polished by Newton on the shooting
+residual (:func:`tactile.mechanics.sliding.refine`).
 
 Tables are cached on disk (:func:`cache_dir`: ``$TACTILE_CACHE_DIR``, else
 ``$XDG_CACHE_HOME/tactile/lookup``, else ``~/.cache/tactile/lookup``) as uncompressed
@@ -29,6 +38,7 @@ import hashlib
 import os
 import pathlib
 from dataclasses import asdict, dataclass, replace
+from functools import lru_cache
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -47,10 +57,11 @@ __all__ = [
     "load_table",
     "cache_dir",
     "cache_key",
+    "straight_centres",
 ]
 
 #: Version of the table's layout; part of the cache key.
-TABLE_FORMAT = 1
+TABLE_FORMAT = 2
 
 #: Whisker length used to build the table (units of ``L``): long enough that no state
 #: of the grid pulls off; callers check ``s_c < L_w/L`` themselves.
@@ -164,7 +175,7 @@ RESOLUTIONS = (0.125, 4.0)
 def scaled_spec(mode: str, resolution: float, taper: float = 1.0) -> TableSpec:
     """The standard grid of ``mode`` (``TableSpec(mode)``, or
     :meth:`TableSpec.tapered`) with ``resolution`` times as many intervals along every
-    axis (rounded), over the same ranges.
+    axis (rounded, and at least the 4 nodes of a stencil), over the same ranges.
 
     The interpolation error falls as the fourth power of the node spacing (third-order
     stencils): about 16 times per doubling. Resolution 1 is the standard grid itself.
@@ -185,7 +196,7 @@ def scaled_spec(mode: str, resolution: float, taper: float = 1.0) -> TableSpec:
     standard = TableSpec(mode) if taper == 1.0 else TableSpec.tapered(mode, taper)
 
     def nodes(n: int) -> int:
-        return round((n - 1) * resolution) + 1
+        return max(4, round((n - 1) * resolution) + 1)
 
     return replace(standard, radius_nodes=nodes(standard.radius_nodes),
                    mu_nodes=nodes(standard.mu_nodes),
@@ -276,41 +287,68 @@ class Table:
         return self._interpolate(x, gradient=True)  # type: ignore[return-value]
 
     def _interpolate(self, x: Array, *, gradient: bool) -> tuple[Array, Array | None]:
-        hi, n, inv_step, strides, offsets, flat, rest = self._layout()
+        hi, n, inv_step = self._layout()[:3]
         inside = ((x >= 0.0) & (x <= hi)).all(axis=1)
         everywhere = bool(inside.all())
         # outside: masked below
         u = (x if everywhere else np.where(inside[:, None], x, 0.0)) * inv_step
         i = np.minimum(np.maximum(u.astype(np.int64) - 1, 0), n - 4)
         t = u - i
+        same_mu = bool(len(x)) and everywhere and bool((x[:, 1] == x[0, 1]).all())
+        values, grad = self._stencils(i, t, gradient, same_mu)
+        # Next to a NaN node along the control (past a fold) the stencil moves back, by
+        # one node (still interpolating) or two (extrapolating less than one node past
+        # the last solved one): a fold lies somewhere in the step after that node.
+        for shift in (1, 2) if np.isnan(values[:, 0]).any() else ():
+            redo = inside & np.isnan(values[:, 0]) & (i[:, 2] >= shift)
+            if not redo.any():
+                break
+            back = i[redo]
+            back[:, 2] -= shift
+            ahead = t[redo]
+            ahead[:, 2] += shift
+            v, g = self._stencils(back, ahead, gradient, same_mu)
+            values[redo] = v
+            if grad is not None:
+                grad[redo] = g
+        if not everywhere:
+            values[~inside] = np.nan
+            if grad is not None:
+                grad[~inside] = np.nan
+        return values, grad
+
+    def _stencils(self, i: Array, t: Array, gradient: bool,
+                  same_mu: bool) -> tuple[Array, Array | None]:  # fmt: skip
+        """Values (k, 4) and with ``gradient`` derivatives (k, d, 4) of the stencils
+        starting at nodes ``i`` (k, d), at positions ``t`` (k, d) from their first node;
+        ``same_mu``: every query has the same ``mu`` (and stencil along it)."""
+        _, _, inv_step, strides, offsets, flat, rest = self._layout()
         w = _weights(t)  # (k, d, 4)
         dw = _derivative_weights(t) * inv_step[None, :, None] if gradient else None
-        mu = x[:, 1]
-        if len(x) and everywhere and bool((mu == mu[0]).all()):
-            plane, plane_strides, plane_offsets = self._slice(float(mu[0]), int(i[0, 1]), w[0, 1])
+        if same_mu:
+            mu_at = (float(t[0, 1]), int(i[0, 1]))
+            plane, plane_strides, plane_offsets = self._slice(mu_at, w[0, 1])
             index = (i[:, rest] @ plane_strides)[:, None] + plane_offsets
             block = np.take(plane, index, axis=0)
             values, grad = _contract(block, w[:, rest], None if dw is None else dw[:, rest])
             if grad is None:
                 return values, None
-            dplane = self._slice(float(mu[0]), int(i[0, 1]), dw[0, 1], derivative=True)[0]
+            dplane = self._slice(mu_at, dw[0, 1], derivative=True)[0]
             dmu = _contract(np.take(dplane, index, axis=0), w[:, rest], None)[0]
             return values, np.concatenate([grad[:, :1], dmu[:, None], grad[:, 1:]], axis=1)
         block = np.take(flat, (i @ strides)[:, None] + offsets, axis=0)  # (k, 4^d, 4)
-        values, grad = _contract(block, w, dw)
-        values[~inside] = np.nan
-        if grad is not None:
-            grad[~inside] = np.nan
-        return values, grad
+        return _contract(block, w, dw)
 
-    def _slice(self, mu: float, j: int, weights: Array, *, derivative: bool = False):  # type: ignore[no-untyped-def]
-        """The node values interpolated along ``mu`` (stencil start ``j``, the four
-        weights; or their derivative along ``mu``), flattened to (nodes, 4), with the
-        slice's strides and stencil offsets; memoised for a few ``mu``."""
+    def _slice(self, mu_at: tuple[float, int], weights: Array, *, derivative: bool = False):  # type: ignore[no-untyped-def]
+        """The node values interpolated along ``mu`` (``mu_at``: the position in and the
+        start of its stencil, whose four weights are ``weights``; or their derivative
+        along ``mu``), flattened to (nodes, 4), with the slice's strides and stencil
+        offsets; memoised for a few ``mu``."""
         memo = self.__dict__.setdefault("_slice_memo", {})
-        key = (mu, derivative)
+        key = (mu_at, derivative)
         hit = memo.get(key)
         if hit is None:
+            j = mu_at[1]
             v = np.tensordot(weights, self.values[:, j : j + 4], axes=([0], [1]))
             shape = v.shape[:-1]
             hit = (np.ascontiguousarray(v).reshape(-1, 4), *_grid_strides(shape))
@@ -386,6 +424,7 @@ def _derivative_weights(t: Array) -> Array:
     return w
 
 
+@lru_cache(maxsize=32)
 def _grid_strides(shape: tuple[int, ...]) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
     """Strides (d,) of a C-ordered grid of ``shape`` and the flat offsets (4^d,) of a
     4-node stencil in every axis, in the order of :func:`_outer`."""
@@ -462,7 +501,7 @@ def _polish(mode: str, m: Array, mu: Array, control: Array, guess: Array) -> Non
     return NondimLoads(-P * np.cos(gamma) * nan, -P * np.sin(gamma) * nan, t.moment * nan, s * nan)
 
 
-def _centres(mode: str, distance: Array, m: Array, control: Array | float) -> Array:
+def straight_centres(mode: str, distance: Array, m: Array, control: Array | float) -> Array:
     """Disk centres (2, k) in the base frame, units of ``L_w``, of straight whiskers first
     touched at ``distance`` (``L/L_w``) by disks ``m = R/L`` on their left, at
     ``control`` since first touch: ``(L/L_w) ((1, m) + delta)`` with the drive's centre
@@ -488,14 +527,15 @@ def _polish_tapered(spec: TableSpec, m: Array, mu: Array, control: Array, distan
     d = distance
     fx, fy = guess[:, 0] / d**2, guess[:, 1] / d**2
     with np.errstate(all="ignore"):
-        u = np.stack([np.hypot(fx, fy) / np.sqrt(1.0 + mu * mu), guess[:, 3] * d,
-                      np.arctan2(fy, fx) + 0.5 * np.pi - np.arctan(mu)])  # fmt: skip
+        theta = np.arctan2(fy, fx) + 0.5 * np.pi - np.arctan(mu)
+        theta = np.angle(np.exp(1j * theta))  # into (-pi, pi]: the contact turns less
+        u = np.stack([np.hypot(fx, fy) / np.sqrt(1.0 + mu * mu), guess[:, 3] * d, theta])
         good = np.isfinite(u).all(axis=0) & (d > 0)
         out = np.full((4, len(m)), np.nan)
         if good.any():
             g = good
             Fx, Fy, M, s_c, _ = refine(Profile.conical(spec.taper), u[:, g],
-                                       _centres(spec.mode, d[g], m[g], control[g]),
+                                       straight_centres(spec.mode, d[g], m[g], control[g]),
                                        m[g] * d[g], mu[g])  # fmt: skip
             out[:, g] = Fx * d[g] ** 2, Fy * d[g] ** 2, M * d[g], s_c / d[g]
     return NondimLoads(*out)
@@ -551,7 +591,7 @@ def _tapered_values(spec: TableSpec, progress: Any) -> Array:
     if progress is not None:
         progress.total = len(c_axis)
     res = solve_sliding(Profile.conical(spec.taper),
-                        lambda lam, rows: _centres(spec.mode, dd[rows], mm[rows], lam),
+                        lambda lam, rows: straight_centres(spec.mode, dd[rows], mm[rows], lam),
                         mm * dd, uu, np.stack([dd, np.zeros_like(dd)], axis=1), c_axis,
                         progress=progress)  # fmt: skip
     d = dd[:, None]
@@ -566,10 +606,12 @@ def _tapered_values(spec: TableSpec, progress: Any) -> Array:
 
 
 def _solver_hash() -> str:
+    """Hash of the solver modules' source and of this one (which converts the tapered
+    solutions' units)."""
     root = pathlib.Path(__file__).resolve().parents[1] / "mechanics"
     h = hashlib.sha256()
-    for name in _SOLVER_SOURCES:
-        h.update((root / name).read_bytes())
+    for path in (*(root / name for name in _SOLVER_SOURCES), pathlib.Path(__file__)):
+        h.update(path.read_bytes())
     return h.hexdigest()
 
 

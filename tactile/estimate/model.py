@@ -32,6 +32,7 @@ Which model applies follows from the base poses alone (:func:`classify_motion`).
 
 from __future__ import annotations
 
+import copy
 import math
 from dataclasses import dataclass
 
@@ -214,6 +215,12 @@ class LookupModel:
         self._specs = dict(specs or {})
         self._resolution = resolution
         self._tables: dict[tuple[str, float], Table] = {}
+
+    def unpolished(self) -> LookupModel:
+        """The same model without the polish, sharing the loaded tables."""
+        twin = copy.copy(self)
+        twin.polish = False
+        return twin
 
     def table(self, mode: str, whisker: Whisker | None = None) -> Table:
         """The table of ``mode`` for ``whisker`` (default: a uniform one), loaded on

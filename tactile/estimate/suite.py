@@ -29,14 +29,21 @@ releases). Its families:
     than 4 mm), or whose sweep reports a solver failure, or has fewer than two posts in
     its truth, is drawn again.
 
-Tapered whiskers are not in the suite yet: the scene simulator sweeps them (by shooting
-at every contact frame), but the built-in methods model uniform straight whiskers only
-and refuse others. The family comes with a new :data:`SUITE_VERSION`.
+``taper``
+    One post whisked into as in ``whisk``, on the rat-like conical whisker
+    :data:`TAPER_WHISKER` (30 mm, base/tip radius ratio 15): seeded ``L`` in
+    ``[0.3, 0.8] L_w``, ``m`` log-uniform in ``[0.02, 0.5]``, ``mu`` in ``[0, 0.5]``, and
+    the side, angle and base point as in ``whisk``; up to 0.35 rad past first touch or
+    0.9 of the slip-off control (from :func:`tactile.mechanics.sliding.solve_sliding`),
+    whichever is less. The loads come from the scene simulator (frame-wise shooting,
+    :func:`tactile.estimate.model.exact_loads`), independent of the tapered lookup
+    tables the estimators use.
 
-Every sweep uses the 80 mm robot whisker :data:`BENCH_WHISKER` and tells the estimators
-its friction coefficient. Its loads are clean; :meth:`Sweep.noisy` adds Gaussian noise of
-``level`` times each channel's full scale over the sweep (its largest ``|load|``), seeded
-by the sweep, the level and the draw, so any subset of the suite gets the same draws.
+The other sweeps use the 80 mm robot whisker :data:`BENCH_WHISKER`. Every sweep tells
+the estimators its friction coefficient. Its loads are clean; :meth:`Sweep.noisy` adds
+Gaussian noise of ``level`` times each channel's full scale over the sweep (its largest
+``|load|``), seeded by the sweep, the level and the draw, so any subset of the suite gets
+the same draws.
 
 The Cramér-Rao bound of ``(x, y, R)`` (:func:`tactile.estimate.crlb.crlb`) of the
 single-post sweeps' contact frames is part of the suite, computed for noise at the full
@@ -75,6 +82,7 @@ from tactile.units import Whisker
 __all__ = [
     "SUITE_VERSION",
     "BENCH_WHISKER",
+    "TAPER_WHISKER",
     "FAMILIES",
     "SuiteSpec",
     "QUICK",
@@ -91,13 +99,16 @@ __all__ = [
 
 #: Version of the suite's definition (families, sampling, layout); part of the cache key
 #: and of every results document. Change it whenever the same spec would give other data.
-SUITE_VERSION = "1"
+SUITE_VERSION = "2"
 
 #: The suite's robot whisker: 80 mm, EI of a 0.25 mm nitinol wire (N·m²).
 BENCH_WHISKER = Whisker(0.080, 2.3e-4)
 
+#: The ``taper`` family's whisker: the rat preset (Hires et al.; :data:`tactile.units.PRESETS`).
+TAPER_WHISKER = Whisker.preset("rat")
+
 #: The sweep families, in table order.
-FAMILIES = ("whisk", "translate", "field")
+FAMILIES = ("whisk", "translate", "field", "taper")
 
 #: Largest control past first touch: rad (whisking), units of ``L`` (translation).
 _CONTROL_CAP = {"rotation": 0.35, "translation": 0.3}
@@ -155,6 +166,8 @@ class SuiteSpec:
         Translation sweeps.
     fields : int
         Post fields.
+    tapers : int
+        Whisked posts on the tapered whisker.
     levels : tuple of float
         Noise levels: standard deviation as a fraction of each channel's full scale.
     draws : int
@@ -171,6 +184,7 @@ class SuiteSpec:
     mus: tuple[float, ...] = (0.0, 0.25, 0.5)
     translations: int = 9
     fields: int = 6
+    tapers: int = 9
     levels: tuple[float, ...] = (0.001, 0.01, 0.03)
     draws: int = 2
     frames: tuple[int, int] = (100, 300)
@@ -191,6 +205,7 @@ class SuiteSpec:
             raise TactileInputError("levels: need at least one noise level, got none")
         _check_count("translations", self.translations, 0)
         _check_count("fields", self.fields, 0)
+        _check_count("tapers", self.tapers, 0)
         _check_count("draws", self.draws, 1)
         _check_count("seed", self.seed, 0)
         lo_hi = self.frames
@@ -207,10 +222,10 @@ class SuiteSpec:
 
 
 #: CI-sized (about 30 s with the four built-in methods, tables cached): four whisked
-#: posts, one translation, one field; noise 0.1% and 1%, one draw.
+#: posts, one translation, one field, one tapered whisk; noise 0.1% and 1%, one draw.
 QUICK = SuiteSpec(
     "quick", distances=(0.4, 0.8), radii=(0.05, 0.3), mus=(0.2,), translations=1, fields=1,
-    levels=(0.001, 0.01), draws=1, frames=(100, 150),
+    tapers=1, levels=(0.001, 0.01), draws=1, frames=(100, 150),
 )  # fmt: skip
 
 #: The full grid of issue 5: 27 whisked posts (``L`` 0.3, 0.6, 0.9 ``L_w``; ``m`` 0.02,
@@ -320,7 +335,8 @@ def single_post(
     t0: float = 0.0,
     rate: float = 1000.0,
 ) -> tuple[Array, Array, Array, Array, float]:
-    """Frames of a base driven into a post, from the contact core.
+    """Frames of a base driven into a post, from the contact core (uniform whisker) or
+    the scene simulator (:func:`tactile.estimate.model.exact_loads`; tapered or curved).
 
     The post touches the undeformed whisker at distance ``L`` (m) when the base, at
     ``base`` (m), has the angle ``onset`` (rad); ``side = +1`` puts it on the whisker's
@@ -346,19 +362,8 @@ def single_post(
     radius : float
         m.
     """
-    from tactile.mechanics.drive import MODES
-    from tactile.mechanics.quasistatic import ContactProblem, sweep
-
     controls = np.asarray(controls, dtype=float)
-    res = sweep(ContactProblem(MODES[mode](m), whisker.length / L, mu), at=controls)
-    force, moment = whisker.EI / L**2, whisker.EI / L
-    loads = np.full((len(controls), 3), np.nan)
     turns = mode == "rotation"
-    for k, p in enumerate(res.points):
-        lam = controls[k] if turns else 0.0
-        c, s = math.cos(lam), math.sin(lam)  # onset frame -> base frame
-        fx, fy = c * p.loads.Fx + s * p.loads.Fy, -s * p.loads.Fx + c * p.loads.Fy
-        loads[k] = (fx * force, side * fy * force, side * p.loads.M * moment)
     tangent = np.array([math.cos(onset), math.sin(onset)])
     normal = side * np.array([-tangent[1], tangent[0]])
     path = np.concatenate([-np.linspace(0.05, 0.01, free), controls])
@@ -370,10 +375,34 @@ def single_post(
         xy = np.asarray(base, dtype=float) + (L * path)[:, None] * normal
         angles = np.full(n, onset)
     poses = np.column_stack([xy, angles])
-    y = np.vstack([np.zeros((free, 3)), loads])
-    t = t0 + np.arange(n) / rate
     R = m * L
-    return t, poses, y, np.asarray(base) + L * tangent + R * normal, R
+    centre = np.asarray(base) + L * tangent + R * normal
+    if whisker.uniform:
+        loads = _core_loads(mode, L, m, mu, controls, side, whisker)
+        y = np.vstack([np.zeros((free, 3)), loads])
+    else:
+        from tactile.estimate.model import exact_loads
+
+        y = exact_loads(centre, R, mu, poses, whisker)
+    t = t0 + np.arange(n) / rate
+    return t, poses, y, centre, R
+
+
+def _core_loads(mode: str, L: float, m: float, mu: float, controls: Array, side: int,
+                whisker: Whisker) -> Array:  # fmt: skip
+    """Base-frame loads (n, 3), SI, of :func:`single_post` from the contact core."""
+    from tactile.mechanics.drive import MODES
+    from tactile.mechanics.quasistatic import ContactProblem, sweep
+
+    res = sweep(ContactProblem(MODES[mode](m), whisker.length / L, mu), at=controls)
+    force, moment = whisker.EI / L**2, whisker.EI / L
+    loads = np.full((len(controls), 3), np.nan)
+    for k, p in enumerate(res.points):
+        lam = controls[k] if mode == "rotation" else 0.0
+        c, s = math.cos(lam), math.sin(lam)  # onset frame -> base frame
+        fx, fy = c * p.loads.Fx + s * p.loads.Fy, -s * p.loads.Fx + c * p.loads.Fy
+        loads[k] = (fx * force, side * fy * force, side * p.loads.M * moment)
+    return loads
 
 
 def whisked_post(**options: Any) -> tuple[Array, Array, Array, Array, float]:
@@ -381,14 +410,27 @@ def whisked_post(**options: Any) -> tuple[Array, Array, Array, Array, float]:
     return single_post("rotation", **options)
 
 
-def _control_end(mode: str, length_ratio: float, m: float, mu: float) -> float:
-    """Last control of a single-post sweep: the cap, or 0.9 of the detachment control."""
-    from tactile.mechanics.drive import MODES
-    from tactile.mechanics.quasistatic import ContactProblem, sweep
-
+def _control_end(mode: str, distance: float, m: float, mu: float, whisker: Whisker) -> float:
+    """Last control of a single-post sweep: the cap, or 0.9 of the detachment control
+    (from the contact core, or for a tapered whisker the last sliding state of
+    :func:`tactile.mechanics.sliding.solve_sliding` on a grid of 1/40 of the cap / 0.9)."""
     cap = _CONTROL_CAP[mode]
-    res = sweep(ContactProblem(MODES[mode](m), length_ratio, mu), until=cap / 0.9)
-    end = res.detachment.control
+    if whisker.uniform:
+        from tactile.mechanics.drive import MODES
+        from tactile.mechanics.quasistatic import ContactProblem, sweep
+
+        res = sweep(ContactProblem(MODES[mode](m), 1.0 / distance, mu), until=cap / 0.9)
+        end = res.detachment.control
+    else:
+        from tactile.estimate.lookup import straight_centres
+        from tactile.mechanics.sliding import solve_sliding
+
+        d, mm = np.array([distance]), np.array([m])
+        grid = np.linspace(0.0, cap / 0.9, 41)
+        res = solve_sliding(whisker.profile, lambda lam, rows: straight_centres(mode, d, mm, lam),
+                            mm * d, np.array([mu]), np.array([[distance, 0.0]]), grid)  # fmt: skip
+        lost = np.flatnonzero(res.status[0] != 0)
+        end = grid[lost[0] - 1] if lost.size else None
     return cap if end is None or not math.isfinite(end) else min(cap, 0.9 * end)
 
 
@@ -396,25 +438,25 @@ def _single(
     name: str, family: str, seed: int, rng: np.random.Generator, spec: SuiteSpec,
     distance: float, m: float, mu: float,
 ) -> Sweep:  # fmt: skip
-    """A whisked (``family = "whisk"``) or translated single-post sweep."""
+    """A whisked (``family = "whisk"`` or ``"taper"``) or translated single-post sweep."""
     from tactile.estimate.crlb import crlb
     from tactile.estimate.fit import Observation
     from tactile.estimate.model import classify_motion
 
-    w = BENCH_WHISKER
+    w = TAPER_WHISKER if family == "taper" else BENCH_WHISKER
     L = distance * w.length
     n = int(rng.integers(spec.frames[0], spec.frames[1] + 1))
     side = int(rng.choice((-1, 1)))
     base = (float(rng.uniform(-0.02, 0.02)), float(rng.uniform(-0.02, 0.02)))
-    mode = "rotation" if family == "whisk" else "translation"
-    end = _control_end(mode, 1.0 / distance, m, mu)
+    mode = "translation" if family == "translate" else "rotation"
+    end = _control_end(mode, distance, m, mu, w)
     controls = np.linspace(end / n, end, n)
-    spread = 0.3 if family == "whisk" else math.pi
+    spread = math.pi if family == "translate" else 0.3
     onset = float(rng.uniform(-spread, spread))
     t, poses, y, centre, R = single_post(mode, L=L, m=m, mu=mu, controls=controls, onset=onset,
                                          side=side, base=base, whisker=w)  # fmt: skip
     if not np.all(np.isfinite(y)):
-        raise RuntimeError(f"suite: {name}: the contact core lost the contact it traced "
+        raise RuntimeError(f"suite: {name}: the solver lost the contact it traced "
                            f"before slip-off (distance {distance}, m {m}, mu {mu})")  # fmt: skip
     frames = Frames(t, np.zeros(len(t), dtype=np.int64), poses, y)
     contact = slice(_FREE, None)
@@ -516,13 +558,14 @@ def generate_sweeps(spec: SuiteSpec, progress: Any = None) -> tuple[Sweep, ...]:
     Returns
     -------
     tuple of Sweep
-        Whisked posts (grid order), translations, fields. Sweep ``i`` of family ``f``
-        draws from ``numpy.random.default_rng([spec.seed, f, i])``.
+        Whisked posts (grid order), translations, fields, tapered whisks. Sweep ``i`` of
+        family ``f`` draws from ``numpy.random.default_rng([spec.seed, f, i])``.
     """
     plan: list[tuple[str, int, tuple[float, float, float] | None]] = []
     plan += [("whisk", i, g) for i, g in enumerate(spec.grid)]
     plan += [("translate", i, None) for i in range(spec.translations)]
     plan += [("field", i, None) for i in range(spec.fields)]
+    plan += [("taper", i, None) for i in range(spec.tapers)]
     if progress is not None:
         progress.total = len(plan)
     out = []
@@ -535,7 +578,7 @@ def generate_sweeps(spec: SuiteSpec, progress: Any = None) -> tuple[Sweep, ...]:
             out.append(_field(name, seed, rng))
         else:
             if grid is None:
-                grid = (float(rng.uniform(0.3, 0.9)),
+                grid = (float(rng.uniform(0.3, 0.9 if family == "translate" else 0.8)),
                         math.exp(rng.uniform(math.log(0.02), math.log(0.5))),
                         float(rng.uniform(0.0, 0.5)))  # fmt: skip
             out.append(_single(name, family, seed, rng, spec, *grid))

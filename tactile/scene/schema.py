@@ -485,7 +485,9 @@ class MountedWhisker:
             raise SceneError(
                 f"{_key(path, 'EI')}: required key missing (or youngs_modulus and section_radius)"
             )
-        taper = check_real(_key(path, "taper"), table.get("taper", 1.0))
+        raw = table.get("taper", 1.0)
+        # inf (TOML's ``inf``): a cone to a point
+        taper = raw if raw == math.inf else check_real(_key(path, "taper"), raw)
         if not taper >= 1.0:
             raise SceneError(f"{_key(path, 'taper')}: base/tip radius ratio must be >= 1, "
                              f"got {table['taper']!r}")  # fmt: skip

@@ -44,7 +44,7 @@ ROOT = pathlib.Path(__file__).resolve().parents[2]
 EXAMPLE = ROOT / "docs" / "examples" / "toy_estimator.py"
 
 TINY = SuiteSpec("tiny", distances=(0.5,), radii=(0.1,), mus=(0.2,), translations=1, fields=1,
-                 levels=(0.01,), draws=1, frames=(40, 40))  # fmt: skip
+                 tapers=0, levels=(0.01,), draws=1, frames=(40, 40))  # fmt: skip
 
 
 @pytest.fixture(scope="module")
@@ -81,6 +81,21 @@ def test_same_seeds_give_the_same_suite_bit_for_bit(tiny):
     assert not np.array_equal(other[0].frames.loads, again[0].frames.loads)
     s = again[0]
     assert not np.array_equal(s.noisy(0.01, 0).loads, s.noisy(0.01, 1).loads)
+
+
+def test_the_tapered_family_is_made_by_the_simulator_and_repeats_bit_for_bit(tmp_path):
+    """A tapered whisk: the rat preset, loads from the frame-wise simulator (not the
+    tables the estimators use), a finite bound, and the same data when made again."""
+    spec = dataclasses.replace(TINY, name="tiny-taper", distances=(), translations=0,
+                               fields=0, tapers=1)  # fmt: skip
+    (sweep,) = load_suite(spec, directory=tmp_path).sweeps
+    assert sweep.family == "taper" and sweep.whiskers == (suite_module.TAPER_WHISKER,)
+    assert sweep.whiskers[0].taper == 15.0
+    assert np.all(np.isfinite(sweep.frames.loads)) and np.all(np.isfinite(sweep.bound))
+    contact = np.abs(sweep.frames.loads[:, 2]) > 0
+    assert np.count_nonzero(contact) == 40 and not contact[:5].any()
+    (again,) = generate_sweeps(spec)
+    _same(sweep, again)
 
 
 def test_noise_is_the_level_times_the_full_scale(tiny):
@@ -461,7 +476,8 @@ def test_the_quick_suite_through_the_command(capsys, monkeypatch):
     status, err = _cli(capsys, "estimator", "--suite", "quick", "--json")
     assert status == 0, err.err
     doc = json.loads(err.out)
-    assert doc["suite"]["name"] == "quick" and len(doc["rows"]) == 3 * 2 * (4 + 2)
+    # three uniform families with every knob, the tapered whisk at the defaults only
+    assert doc["suite"]["name"] == "quick" and len(doc["rows"]) == 3 * 2 * (4 + 2) + 2 * 4
     assert all(r["failed"] == 0 for r in doc["rows"])
     (ukf,) = [r for r in doc["rows"] if r["family"] == "whisk" and r["method"] == "ukf"
               and r["noise"] == 0.001 and r["default"]]  # fmt: skip

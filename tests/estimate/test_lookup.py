@@ -122,5 +122,6 @@ def test_a_scaled_grid_has_that_many_times_the_intervals_and_1_is_the_standard()
         assert scaled_spec(mode, 2.0).shape[:3] == (101, 51, 401)
     with pytest.raises(ValueError, match="resolution: must be > 0"):
         scaled_spec("rotation", 0.0)
-    with pytest.raises(ValueError, match="_nodes: must be an integer in"):
-        scaled_spec("rotation", 0.05)  # too coarse: fewer than 4 nodes
+    # too coarse for an axis: it keeps the 4 nodes of a stencil
+    assert scaled_spec("rotation", 0.05).shape[:3] == (4, 4, 11)
+    assert scaled_spec("rotation", 0.25, 15.0).shape[:4] == (4, 4, 13, 6)

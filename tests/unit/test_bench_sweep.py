@@ -22,7 +22,7 @@ ROW_KEYS = {
     "target", "target_of", "measured", "met",
 }  # fmt: skip
 ROWS = ["free_frame", "long_sweep", "many_obstacles", "world_build", "recording",
-        "profile_taper", "profile_curved",
+        "profile_taper", "profile_curved", "profile_table",
         "skip_broad_phase", "skip_shapes", "skip_recording", "skip_imports"]  # fmt: skip
 
 
@@ -54,7 +54,7 @@ def test_every_figure_is_a_positive_finite_number(doc: dict) -> None:  # type: i
         if row["versus"] is not None:
             assert _positive(row["versus_value"]) and _positive(row["ratio"]), row
             assert row["ratio"] == pytest.approx(row["value"] / row["versus_value"])
-        assert row["unit"] in {"us/frame", "ms/frame", "s", "ms"}
+        assert row["unit"] in {"us/frame", "ms/frame", "ms/state", "s", "ms"}
 
 
 def test_goal_rows_carry_a_verdict(doc: dict) -> None:  # type: ignore[type-arg]
