@@ -436,7 +436,7 @@ def _grid_strides(shape: tuple[int, ...]) -> tuple[NDArray[np.int64], NDArray[np
 def _outer(w: Array) -> Array:
     """Tensor product of per-axis weights ``w`` (k, d, 4): shape (k, 4^d), C order."""
     k, d = w.shape[:2]
-    if d == 2:
+    if d == 2:  # the filter's hot path (a known mu's slice of a uniform table)
         return (w[:, 0, :, None] * w[:, 1, None, :]).reshape(k, 16)
     out = w[:, 0]
     for a in range(1, d):
