@@ -169,7 +169,7 @@ FULL = SweepConfig(
     many_frames=2000,
     many_obstacles=(10, 10_000),
     profile_frames=60,
-    table_configs=100,
+    table_configs=400,
     repeats=3,
     startup_repeats=5,
 )
