@@ -2,8 +2,9 @@
 
 What the command decides where the user leaves it open:
 
-* **Whiskers**: ``--scene`` gives every whisker's length and ``EI`` (whisker id = the
-  scene's order); ``--length``/``--ei`` give one whisker's, used for every id.
+* **Whiskers**: ``--scene`` gives every whisker's length, ``EI``, taper and rest
+  curvature (whisker id = the scene's order); ``--length``/``--ei`` give one uniform
+  whisker's, used for every id.
 * **Friction**: ``--mu`` fixes it; otherwise (``--fit-mu``, or neither) it is fitted.
   A scene's ``mu`` values are not used: an obstacle's own is what the robot does not
   know, and the whisker's is only the default for obstacles without one.
