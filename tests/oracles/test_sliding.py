@@ -7,6 +7,7 @@ import math
 import numpy as np
 import pytest
 
+from tactile.estimate.lookup import straight_centres
 from tactile.mechanics import collocation, conical
 from tactile.mechanics.batch import solve_batch
 from tactile.mechanics.drive import OFFSETS
@@ -25,8 +26,7 @@ def _straight(mode, d, m, mu, profile, controls):
     """solve_sliding for straight whiskers first touched at d (L_w) by disks m = R/L."""
 
     def centre(lam, rows):
-        (dx, dy), _ = OFFSETS[mode](np.full(len(rows), lam), m[rows])
-        return d[rows] * np.stack([1.0 + dx, m[rows] + dy])
+        return straight_centres(mode, d[rows], m[rows], lam)
 
     onset = np.stack([d, np.zeros_like(d)], axis=1)
     return solve_sliding(profile, centre, m * d, mu, onset, controls)
