@@ -109,8 +109,8 @@ def _relative(got, want):
 # ----------------------------------------------------------------------------------------
 
 
-# A full cone (taper inf) is not here: the scene schema refuses taper = inf, so
-# exact_loads returns NaN for every frame of a cone whisker (reported as a bug).
+# The full cone (taper inf) has its polish checked against the reference below, and its
+# simulation in the regressions; its tables are not built here (two more builds).
 @pytest.mark.parametrize("mode", ["rotation", "translation"])
 @pytest.mark.parametrize("method", ["lookup", "ukf"])
 def test_noise_free_tapered_frames_recover_the_post(rat_post, method, mode):
