@@ -4,9 +4,10 @@ The closed-form batch (:mod:`tactile.mechanics.batch`) serves the uniform, strai
 whisker. For a whisker with a :class:`tactile.mechanics.profile.Profile` the lookup
 tables need the same thing: the monotonic sliding state of many configurations at many
 controls. :func:`solve_sliding` marches every configuration along its own controls at
-once, with vectorised Newton on a shooting residual integrated by Gauss-Legendre
-collocation (:mod:`tactile.mechanics.collocation`), warm started by quadratic
-extrapolation in the control.
+once, with vectorised Newton on a shooting residual, warm started by quadratic
+extrapolation in the control. A linear taper is integrated in its log-radius
+(:mod:`tactile.mechanics.conical`), any other profile by Gauss-Legendre collocation
+(:mod:`tactile.mechanics.collocation`).
 
 Formulation (nondimensional: ``EI_0 = 1``, lengths in units of the whisker length
 ``L_w``, as :mod:`tactile.mechanics.multicontact`). The base is clamped at the origin with
@@ -49,10 +50,12 @@ Array = NDArray[np.float64]
 #: Residual tolerance (max norm, units of ``L_w`` and rad).
 TOL = 1e-11
 _FD = 1e-7
-#: Members per batched integration.
+#: Members per batched collocation (their steps are shared).
 _CHUNK = 256
 _MAX_NEWTON = 8
-#: Bisections of a control step before a configuration counts as past its fold.
+#: Halvings of a failed control step before a configuration counts as past its fold:
+#: one loses 0.8% of the states next to folds against four, at 1/8 of the cost (the
+#: lost nodes are NaN, never wrong; docs/mechanics.md).
 _MAX_HALVINGS = 1
 #: A converged state whose unknowns moved farther than this from the extrapolation
 #: (relative to ``1 + |u|``) jumped to another branch: treated as not converged.
@@ -321,8 +324,8 @@ class _March:
 
     def advance(self, u, moment, hist, alive, lam, lam_new, j):  # type: ignore[no-untyped-def]
         """One control step of the live configurations. One that fails is retried from
-        its last state with 2, 4, ... substeps; what still fails is past its fold (status
-        1), or past the tip (2)."""
+        its last state in 2, ..., 2^:data:`_MAX_HALVINGS` substeps; what still fails is
+        past its fold (status 1), or past the tip (2)."""
         rows = np.flatnonzero(alive)
         u, moment = u.copy(), moment.copy()
         new, m0, ok = self.solve(_extrapolate(hist, lam_new)[:, rows], lam_new, rows,
