@@ -374,7 +374,7 @@ class Residuals:
         if not starts:
             raise TactileInputError("guesses: need at least one starting point, got none")
         polished = self.model
-        if not getattr(polished, "polish", False):
+        if not polished.polish:
             return self._solve(starts, max_nfev, tol)
         try:
             self.model = polished.unpolished()
