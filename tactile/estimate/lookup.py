@@ -16,10 +16,11 @@ NaN. :meth:`Table.evaluate` interpolates with tensor-product 4-point Lagrange st
 default, polishes the result with Newton steps on the exact contact residual
 (:func:`tactile.mechanics.contact.tangent_terms`), which makes the lookup exact to the
 solver's tolerance: the table is then only the initial guess. A stencil that meets a
-NaN node moves back along the control by up to two nodes, so that the states up to
-one step past the last solved node before a fold (where the fold lies) are still
-interpolated, or extrapolated by less than a step, and a sweep up to near slip-off
-keeps its last frames. Past that a query is NaN.
+NaN node moves back, by a node along ``m``, ``L/L_w`` or the control (larger values of
+each fold first) or by two along the control, so that a state whose own branch goes on
+while a neighbouring node's has folded is still interpolated, and one up to a step past
+the last solved node before its fold (where the fold lies) is extrapolated by less than
+a step: a sweep up to near slip-off keeps its last frames. Past that a query is NaN.
 
 A tapered whisker (:attr:`TableSpec.taper`) has a table of its own with a fourth axis,
 the first-touch distance ``L/L_w`` (the taper breaks the scaling), solved by shooting
@@ -39,6 +40,7 @@ import os
 import pathlib
 from dataclasses import asdict, dataclass, replace
 from functools import lru_cache
+from itertools import combinations
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -296,18 +298,15 @@ class Table:
         t = u - i
         same_mu = bool(len(x)) and everywhere and bool((x[:, 1] == x[0, 1]).all())
         values, grad = self._stencils(i, t, gradient, same_mu)
-        # Next to a NaN node along the control (past a fold) the stencil moves back, by
-        # one node (still interpolating) or two (extrapolating less than one node past
-        # the last solved one): a fold lies somewhere in the step after that node.
-        for shift in (1, 2) if np.isnan(values[:, 0]).any() else ():
-            redo = inside & np.isnan(values[:, 0]) & (i[:, 2] >= shift)
+        # Next to a NaN node (past a fold) the stencil moves back: by one node along
+        # ``m`` or ``L/L_w`` (still interpolating), whose larger values fold first, or
+        # by one or two along the control (two: extrapolating less than one node past
+        # the last solved one, where the fold lies), or several of these.
+        for shift in _SHIFTS[len(n)] if np.isnan(values[:, 0]).any() else ():
+            redo = inside & np.isnan(values[:, 0]) & (i >= shift).all(axis=1)
             if not redo.any():
-                break
-            back = i[redo]
-            back[:, 2] -= shift
-            ahead = t[redo]
-            ahead[:, 2] += shift
-            v, g = self._stencils(back, ahead, gradient, same_mu)
+                continue
+            v, g = self._stencils(i[redo] - shift, t[redo] + shift, gradient, same_mu)
             values[redo] = v
             if grad is not None:
                 grad[redo] = g
@@ -422,6 +421,26 @@ def _derivative_weights(t: Array) -> Array:
     w[..., 2] = -(t1 * t3 + t * t3 + t * t1) * 0.5
     w[..., 3] = (t1 * t2 + t * t2 + t * t1) / 6.0
     return w
+
+
+def _shifts(d: int) -> NDArray[np.int64]:
+    """The stencil moves tried next to a NaN node (:meth:`Table._interpolate`), rows
+    (moves, d) of nodes back per axis: first those that still interpolate (one node
+    along the control, ``m`` or ``L/L_w``, then their combinations), then those that
+    extrapolate (two along the control), fewest nodes first; ``mu`` never moves."""
+    axes = [0, 3] if d == 4 else [0]
+    moves = []
+    for control in (0, 1, 2):
+        for count in range(len(axes) + 1):
+            for others in combinations(axes, count):
+                if control or others:
+                    m = np.zeros(d, dtype=np.int64)
+                    m[2], m[list(others)] = control, 1
+                    moves.append(m)
+    return np.array(sorted(moves, key=lambda m: (int(m[2] == 2), int(m.sum()), -int(m[2]))))
+
+
+_SHIFTS = {3: _shifts(3), 4: _shifts(4)}
 
 
 @lru_cache(maxsize=32)
