@@ -23,7 +23,10 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.optimize import brentq
 
-__all__ = ["Options", "Event", "Point", "TraceResult", "correct", "solve_small", "tangent", "trace"]
+__all__ = [
+    "Options", "Event", "Point", "TraceResult", "correct", "extrapolate", "solve_small",
+    "tangent", "trace",
+]  # fmt: skip
 
 #: ``fun(x) -> (r, jac)``: ``x`` a sequence of ``n+1`` floats; ``r`` ``n`` floats and ``jac``
 #: ``n`` rows of ``n+1`` floats (plain sequences: the hot loop avoids numpy overhead).
@@ -398,3 +401,30 @@ def _locate(
         s_root = brentq(g, 0.0, length, xtol=options.event_xtol, rtol=4 * np.finfo(float).eps)
     xs, ts = on_branch(s_root)
     return s_root, xs, ts, count[0]
+
+
+def extrapolate(ts: Sequence[float], values: Sequence[NDArray[np.float64]],
+                t: float) -> NDArray[np.float64]:  # fmt: skip
+    """The polynomial through ``values`` at the distinct parameters ``ts``, at ``t``.
+
+    A Newton start along a branch from its last few solved points (Lagrange form; one
+    point gives a constant, two a secant, three a parabola).
+
+    Parameters
+    ----------
+    ts : sequence of float
+        Distinct path parameters of the points.
+    values : sequence of ndarray
+        The points, all of one shape.
+    t : float
+        Where to evaluate.
+
+    Returns
+    -------
+    ndarray
+        Of the points' shape.
+    """
+    out = np.zeros_like(values[0])
+    for i, (ti, v) in enumerate(zip(ts, values, strict=True)):
+        out += math.prod((t - tj) / (ti - tj) for j, tj in enumerate(ts) if j != i) * v
+    return out

@@ -39,7 +39,15 @@ from tactile.mechanics.contact import (
     friction_chi,
     whisker_shape,
 )
-from tactile.mechanics.continuation import Event, Options, Point, correct, on_chord, trace
+from tactile.mechanics.continuation import (
+    Event,
+    Options,
+    Point,
+    correct,
+    extrapolate,
+    on_chord,
+    trace,
+)
 from tactile.mechanics.drive import Drive, Translation
 
 __all__ = ["ContactProblem", "StatePoint", "Detachment", "SweepResult", "sweep", "shape", "STATUS"]
@@ -619,11 +627,7 @@ def _extrapolate(points: list[NDArray[np.float64]], tau: float) -> NDArray[np.fl
     taus = [float(p[-1]) for p in points]
     if len(set(taus)) < max(len(taus), 2):  # too few, or a control requested twice
         return None
-    out = np.zeros_like(points[0])
-    for i, (ti, p) in enumerate(zip(taus, points, strict=True)):
-        w = math.prod((tau - tj) / (ti - tj) for j, tj in enumerate(taus) if j != i)
-        out += w * p
-    return out
+    return extrapolate(taus, points, tau)
 
 
 def _after_kink(problem: ContactProblem, phase: object, x: NDArray[np.float64]):  # type: ignore[no-untyped-def]

@@ -41,6 +41,7 @@ from numpy.typing import NDArray
 
 from tactile.mechanics import conical
 from tactile.mechanics.collocation import integrate
+from tactile.mechanics.continuation import extrapolate
 from tactile.mechanics.profile import Profile
 
 __all__ = ["SlidingResult", "solve_sliding", "refine", "TOL"]
@@ -354,14 +355,6 @@ class _March:
 
 
 def _extrapolate(hist: list[tuple[float, Array]], lam: float) -> Array:
-    """Lagrange extrapolation of the states (3, n) to ``lam`` through the solved
-    controls of ``hist`` (up to 3)."""
-    ts = [t for t, _ in hist]
-    out = np.zeros_like(hist[-1][1])
-    for i, (ti, ui) in enumerate(hist):
-        w = 1.0
-        for jj, tj in enumerate(ts):
-            if jj != i:
-                w *= (lam - tj) / (ti - tj)
-        out += w * ui
-    return out
+    """The states (3, n) extrapolated to ``lam`` through the solved controls of ``hist``
+    (up to 3)."""
+    return extrapolate([t for t, _ in hist], [u for _, u in hist], lam)
