@@ -553,7 +553,7 @@ def _polish_tapered(spec: TableSpec, m: Array, mu: Array, control: Array, distan
         out = np.full((4, len(m)), np.nan)
         if good.any():
             g = good
-            Fx, Fy, M, s_c, _ = refine(Profile.conical(spec.taper), u[:, g],
+            Fx, Fy, M, s_c = refine(Profile.conical(spec.taper), u[:, g],
                                        straight_centres(spec.mode, d[g], m[g], control[g]),
                                        m[g] * d[g], mu[g])  # fmt: skip
             out[:, g] = Fx * d[g] ** 2, Fy * d[g] ** 2, M * d[g], s_c / d[g]

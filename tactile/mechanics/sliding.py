@@ -197,7 +197,7 @@ def _newton(u, centre, radius, mu, profile, tol):  # type: ignore[no-untyped-def
 
 
 def refine(profile: Profile, guess: Array, centre: Array, radius: Array, mu: Array,
-           tol: float = TOL) -> tuple[Array, Array, Array, Array, NDArray[np.bool_]]:  # fmt: skip
+           tol: float = TOL) -> tuple[Array, Array, Array, Array]:  # fmt: skip
     """Newton from approximate sliding states to the solver's tolerance (a table's polish).
 
     Parameters
@@ -213,14 +213,12 @@ def refine(profile: Profile, guess: Array, centre: Array, radius: Array, mu: Arr
     Returns
     -------
     Fx, Fy, M, s_c : ndarray, shape (B,)
-        As :class:`SlidingResult`; NaN where ``ok`` is false.
-    ok : ndarray of bool
-        Whether the residual met ``tol``.
+        As :class:`SlidingResult`; NaN where the residual did not meet ``tol``.
     """
     u, moment, _, ok = _newton(np.asarray(guess, dtype=float), centre, radius, mu, profile, tol)
     keep = np.where(ok, 1.0, np.nan)
     force = _force(u, mu) * keep
-    return force[0], force[1], moment * keep, u[1] * keep, ok
+    return force[0], force[1], moment * keep, u[1] * keep
 
 
 def solve_sliding(
