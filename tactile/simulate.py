@@ -182,6 +182,7 @@ class _Whisker:
         self.length, self.EI = mounted.length, mounted.EI
         self.uniform = mounted.whisker.uniform
         self.profile = mounted.whisker.profile
+        self.curvature = mounted.whisker.rest_curvature
         # The unloaded shape in the clamp's frame, m (straight unless curved).
         if mounted.whisker.rest_curvature == 0.0:
             s = np.linspace(0.0, self.length, SHAPE_POINTS)
@@ -263,17 +264,23 @@ class _Whisker:
         return found
 
     def _touching(self, i: int, near) -> list[tuple[int, float]]:  # type: ignore[no-untyped-def]
-        """Obstacles of ``near`` the undeformed whisker meets at frame ``i``, deepest first."""
+        """Obstacles of ``near`` the undeformed whisker meets at frame ``i``, deepest first
+        (a curved whisker's rest arc exactly: :func:`tactile.mechanics.touch.rest_gap`;
+        its sampled shape's chords would meet a post on the concave side early)."""
+        from tactile.mechanics.touch import rest_gap
+
         found = []
-        curved = self.rest[-1, 1] != 0.0
-        shape = self._rest_shapes(np.array([i]))[0] if curved else None
+        pose = self.poses[i]
+        c, s = math.cos(pose[2]), math.sin(pose[2])
         for j in near:
             j = int(j)
             state = self.world.obstacle_state(j)
-            if shape is None:
-                gap, _ = _gap(self.poses[i], state.centre, state.radius, self.length)
+            if self.curvature == 0.0:
+                gap, _ = _gap(pose, state.centre, state.radius, self.length)
             else:
-                gap = _clearance(shape, state.centre, state.radius)
+                dx, dy = state.centre[0] - pose[0], state.centre[1] - pose[1]
+                gap = float(rest_gap(c * dx + s * dy, -s * dx + c * dy, state.radius,
+                                     self.length, self.curvature))  # fmt: skip
             if gap < 0:
                 found.append((j, gap))
             else:

@@ -27,6 +27,7 @@ BATCH_STATUS = {
     0: "converged to the residual tolerance",
     1: "not reached: Newton failed (beyond a fold, i.e. after slip-off)",
     2: "not reached: the contact passed the tip (after pull-off)",
+    3: "not reached: the contact's friction mode changed (sliding solver only)",
 }
 
 Array = NDArray[np.float64]

@@ -34,7 +34,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
@@ -76,6 +76,8 @@ class SlidingResult:
         and moment about the base point (``EI_0/L_w``, counter-clockwise positive).
     normal_force : ndarray
         ``N >= 0`` (``EI_0/L_w^2``).
+    friction : ndarray
+        The friction ratio ``f = T/N`` in ``[-mu, mu]`` (``+-mu`` while sliding).
     contact_arc_length, contact_angle : ndarray
         ``s_c`` (``L_w``) and the tangent angle there (rad, base frame).
     residual : ndarray
@@ -88,6 +90,7 @@ class SlidingResult:
     Fy: Array
     M: Array
     normal_force: Array
+    friction: Array
     contact_arc_length: Array
     contact_angle: Array
     residual: Array
@@ -98,55 +101,100 @@ def _normal(theta: Array) -> tuple[Array, Array]:
     return -np.sin(theta), np.cos(theta)
 
 
-def _force(u: Array, mu: Array) -> Array:
-    """``F = N (-nu + mu t)`` of states ``u = (N, s_c, theta_c)`` (3, B): shape (2, B)."""
+class _Law(NamedTuple):
+    """The friction law of each member of a batch (shapes (B,)).
+
+    ``mode`` is ``+1`` or ``-1`` while sliding (``T = mode mu N``: the slip coordinate
+    grows, or shrinks) and ``0`` while sticking at the slip coordinate ``xi0``
+    (``s_c = xi0 + R (theta_c - turn)``, the friction ratio ``f = T/N`` unknown);
+    ``turn`` is the disk's orientation in the base frame at the control solved for
+    (:func:`_slip`).
+    """
+
+    mode: NDArray[np.int64]
+    mu: Array
+    xi0: Array
+    turn: Array
+
+    def take(self, idx: NDArray[np.int64]) -> _Law:
+        return _Law(self.mode[idx], self.mu[idx], self.xi0[idx], self.turn[idx])
+
+
+def _slip(x: Array, radius: Array, turn: Array | float) -> Array:
+    """The slip coordinate ``xi = s_c - R (theta_c - turn)`` of states ``x`` (rows
+    ``s_c``, ``theta_c`` second and third) against a disk turned by ``turn`` in the base
+    frame: ``theta_c - turn`` is the contact's angle on the disk, so ``xi`` changes only
+    while the contact slides (:mod:`tactile.mechanics.multicontact`'s, in the world)."""
+    return x[1] - radius * (x[2] - turn)
+
+
+def _physical(v: Array, law: _Law, radius: Array) -> tuple[Array, Array]:
+    """The states ``u = (N, s_c, theta_c)`` (3, B) and friction ratios ``f = T/N`` (B,)
+    of unknowns ``v``: ``(N, s_c, theta_c)`` while sliding, ``(N, f, theta_c)`` while
+    sticking."""
+    stick = law.mode == 0
+    s_c = np.where(stick, law.xi0 + radius * (v[2] - law.turn), v[1])
+    f = np.where(stick, v[1], law.mode * law.mu)
+    return np.stack([v[0], s_c, v[2]]), f
+
+
+def _unknowns(x: Array, law: _Law) -> Array:
+    """The Newton unknowns of states ``x = (N, s_c, theta_c, f)`` (4, B) under ``law``."""
+    return np.stack([x[0], np.where(law.mode == 0, x[3], x[1]), x[2]])
+
+
+def _force(u: Array, f: Array) -> Array:
+    """``F = N (-nu + f t)`` of states ``u = (N, s_c, theta_c)`` (3, B) with friction
+    ratios ``f``: shape (2, B)."""
     n, _, th = u
     c, s = np.cos(th), np.sin(th)
-    return np.stack([n * (s + mu * c), n * (-c + mu * s)])
+    return np.stack([n * (s + f * c), n * (-c + f * s)])
 
 
-def _shoot(u: Array, centre: Array, radius: Array, mu: Array, profile: Profile) -> Array:
-    """The base state ``(x, y, theta, m)`` (4, B) reached from the contact states ``u``
-    (3, B) by integrating back to ``s = 0``; NaN where the integration failed.
+def _shoot(v: Array, centre: Array, radius: Array, law: _Law, profile: Profile) -> Array:
+    """The base state ``(x, y, theta, m)`` (4, B) reached from the contact by integrating
+    back to ``s = 0``, for unknowns ``v`` (3, B) under ``law``; NaN where the
+    integration failed.
 
     A linear taper (``profile.cone``) is integrated in the log-radius by
     :func:`tactile.mechanics.conical.integrate`, any other profile by collocation, in
     chunks of :data:`_CHUNK` members (consecutive members share the collocation steps,
     and one member that fails fails its chunk only).
     """
+    u, f = _physical(v, law, radius)
     n, s_c, th = u
     nx, ny = _normal(th)
     y0 = np.stack([centre[0] - radius * nx, centre[1] - radius * ny, th, np.zeros_like(th)])
-    g = _force(u, mu)
+    g = _force(u, f)
     out = np.empty_like(y0)
     with np.errstate(all="ignore"):
         if profile.cone is not None:
             return conical.integrate(y0, s_c, np.zeros_like(s_c), g, *profile.cone)
-        for a in range(0, u.shape[1], _CHUNK):
+        for a in range(0, v.shape[1], _CHUNK):
             c = slice(a, a + _CHUNK)
             out[:, c] = integrate(y0[:, c], s_c[c], -s_c[c], g[:, c], profile)
     return out
 
 
 def _jacobian(
-    u: Array, centre: Array, radius: Array, mu: Array, profile: Profile
+    v: Array, centre: Array, radius: Array, law: _Law, profile: Profile
 ) -> tuple[Array, Array]:
-    """Base states at ``u`` (3, B) and the forward-difference Jacobian of the mismatch
+    """Base states at ``v`` (3, B) and the forward-difference Jacobian of the mismatch
     (B, 3, 3); each state's perturbations are integrated beside it (same steps)."""
-    b = u.shape[1]
-    h = _FD * (1.0 + np.abs(u))
-    trial = np.repeat(u[:, :, None], 4, axis=2)  # (3, B, 4): the state, then 3 perturbed
+    b = v.shape[1]
+    h = _FD * (1.0 + np.abs(v))
+    trial = np.repeat(v[:, :, None], 4, axis=2)  # (3, B, 4): the state, then 3 perturbed
     for j in range(3):
         trial[j, :, j + 1] += h[j]
     four = np.repeat(np.arange(b), 4)
-    base = _shoot(trial.reshape(3, -1), centre[:, four], radius[four], mu[four], profile)
+    base = _shoot(trial.reshape(3, -1), centre[:, four], radius[four], law.take(four), profile)
     base = base.reshape(4, b, 4)
     jac = (base[:3, :, 1:] - base[:3, :, :1]) / h.T[None]  # (residual, B, unknown)
     return base[:, :, 0], np.moveaxis(jac, 1, 0)
 
 
-def _newton(u, centre, radius, mu, profile, tol):  # type: ignore[no-untyped-def]
-    """Chord-Newton from ``u`` (3, B) on the base mismatch.
+def _newton(v, centre, radius, law, profile, tol):  # type: ignore[no-untyped-def]
+    """Chord-Newton from unknowns ``v`` (3, B) under ``law`` on the base mismatch.
 
     The Jacobian is taken at the start and again only where an iteration did not cut the
     residual four-fold: from a good extrapolation the chord steps converge about as
@@ -154,8 +202,8 @@ def _newton(u, centre, radius, mu, profile, tol):  # type: ignore[no-untyped-def
 
     Returns
     -------
-    u : ndarray, shape (3, B)
-        The last iterate.
+    x : ndarray, shape (4, B)
+        The last iterate's state ``(N, s_c, theta_c, f)``.
     moment : ndarray, shape (B,)
         The base moment ``m(0)`` at it.
     residual : ndarray, shape (B,)
@@ -163,8 +211,8 @@ def _newton(u, centre, radius, mu, profile, tol):  # type: ignore[no-untyped-def
     ok : ndarray of bool, shape (B,)
         Whether the residual met ``tol`` (with ``N >= 0`` and ``s_c > 0``).
     """
-    u = u.copy()
-    base, jac = _jacobian(u, centre, radius, mu, profile)
+    v = v.copy()
+    base, jac = _jacobian(v, centre, radius, law, profile)
     res = np.max(np.abs(base[:3]), axis=0)
     res[~np.isfinite(res)] = np.inf
     moment = base[3].copy()
@@ -181,19 +229,37 @@ def _newton(u, centre, radius, mu, profile, tol):  # type: ignore[no-untyped-def
         if not idx.size:
             break
         delta = np.linalg.solve(jac[idx], -base[:3, idx].T[..., None])[..., 0]
-        u[:, idx] += delta.T
-        new = _shoot(u[:, idx], centre[:, idx], radius[idx], mu[idx], profile)
+        v[:, idx] += delta.T
+        sub = law.take(idx)
+        new = _shoot(v[:, idx], centre[:, idx], radius[idx], sub, profile)
         new_res = np.max(np.abs(new[:3]), axis=0)
         new_res[~np.isfinite(new_res)] = np.inf
         slow = (new_res > 0.25 * res[idx]) & (new_res > tol) & np.isfinite(new_res)
         base[:, idx], moment[idx], res[idx] = new, new[3], new_res
         if np.any(slow):
             again = idx[slow]
-            base[:, again], jac[again] = _jacobian(u[:, again], centre[:, again],
-                                                   radius[again], mu[again], profile)  # fmt: skip
+            base[:, again], jac[again] = _jacobian(v[:, again], centre[:, again], radius[again],
+                                                   law.take(again), profile)  # fmt: skip
         active[idx] = new_res > tol
+    u, f = _physical(v, law, radius)
     ok = (res <= tol) & (u[0] >= 0) & (u[1] > 0)
-    return u, moment, res, ok
+    return np.concatenate([u, f[None]]), moment, res, ok
+
+
+def _inconsistent(x: Array, before: Array, turned: Array | float, law: _Law,
+                  radius: Array) -> NDArray[np.int64]:  # fmt: skip
+    """The friction mode each solved state ``x`` (4, B) should switch to, from the state
+    ``before`` it (4, B; the disk turned by ``turned`` then), or 2 where its mode holds
+    (the rules of :mod:`tactile.mechanics.multicontact`): a sliding contact whose slip
+    went against its friction sticks (none without friction); a sticking one whose
+    friction left the cone slides along it."""
+    out = np.full(len(law.mode), 2)
+    slipped = _slip(x, radius, law.turn) - _slip(before, radius, turned)
+    back = (law.mode != 0) & (law.mu > 0) & (law.mode * slipped < -TOL)
+    out[back] = 0
+    past = (law.mode == 0) & (np.abs(x[3]) * x[0] > law.mu * x[0] * (1.0 + 1e-9) + TOL)
+    out[past] = np.where(x[3, past] > 0, 1, -1)
+    return out
 
 
 def refine(profile: Profile, guess: Array, centre: Array, radius: Array, mu: Array,
@@ -207,7 +273,10 @@ def refine(profile: Profile, guess: Array, centre: Array, radius: Array, mu: Arr
         ``(N, s_c, theta_c)`` near the solutions (``EI_0/L_w^2``, ``L_w``, rad).
     centre : ndarray, shape (2, B)
         Disk centres, base frame (``L_w``).
-    radius, mu : ndarray, shape (B,)
+    radius : ndarray, shape (B,)
+    mu : ndarray, shape (B,)
+        The friction ratio of the sliding: ``T = mu N``, negative for a contact sliding
+        toward the base.
     tol : float
 
     Returns
@@ -215,25 +284,28 @@ def refine(profile: Profile, guess: Array, centre: Array, radius: Array, mu: Arr
     Fx, Fy, M, s_c : ndarray, shape (B,)
         As :class:`SlidingResult`; NaN where the residual did not meet ``tol``.
     """
-    u, moment, _, ok = _newton(np.asarray(guess, dtype=float), centre, radius, mu, profile, tol)
+    law = _Law(np.ones(len(mu), dtype=np.int64), mu, np.full(len(mu), np.nan), np.zeros(len(mu)))
+    x, moment, _, ok = _newton(np.asarray(guess, dtype=float), centre, radius, law, profile, tol)
     keep = np.where(ok, 1.0, np.nan)
-    force = _force(u, mu) * keep
-    return force[0], force[1], moment * keep, u[1] * keep
+    force = _force(x[:3], x[3]) * keep
+    return force[0], force[1], moment * keep, x[1] * keep
 
 
 def solve_sliding(
     profile: Profile,
-    centre: Callable[[float, Array], Array],
+    centre: Callable[[Any, Array], Array],
     radius: Array,
     mu: Array,
     onset: Array,
     controls: Array,
     *,
+    spin: float = 0.0,
+    fixed: bool = False,
     step: float = 0.05,
     tol: float = TOL,
     progress: Any = None,
 ) -> SlidingResult:
-    """Trace the monotonic sliding state of many configurations over their controls.
+    """Trace the monotonic contact state of many configurations over their controls.
 
     Parameters
     ----------
@@ -241,7 +313,8 @@ def solve_sliding(
         The whisker's ``EI(s)`` and rest curvature (``s`` in ``L_w``).
     centre : callable
         ``centre(lam, rows)`` -> (2, len(rows)): the disk centres (base frame, ``L_w``)
-        of the configurations ``rows`` (int array) at the control ``lam``.
+        of the configurations ``rows`` (int array) at the controls ``lam`` (a float, or
+        one per row).
     radius, mu : ndarray, shape (n,)
         Disk radii (``L_w``) and friction coefficients.
     onset : ndarray, shape (n, 2)
@@ -249,6 +322,15 @@ def solve_sliding(
         control 0, where the disk touches the unloaded whisker).
     controls : ndarray, shape (k,)
         Increasing controls ``>= 0``, the same for every configuration.
+    spin : float
+        The disks' turn in the base frame per unit control (rad): ``-1`` when the base
+        turns by the control (rotation), ``0`` when it moves without turning. It enters
+        the slip coordinate, and so the friction modes.
+    fixed : bool
+        Keep the friction law ``T = mu N`` throughout, unchecked (a negative ``mu``
+        slides toward the base): a branch of one friction mode, followed past where it
+        stops holding. By default the mode is chosen on the first step and checked on
+        every later one (module docstring).
     step : float
         Largest control increment between solves (substeps are inserted).
     tol : float
@@ -262,13 +344,15 @@ def solve_sliding(
         At control 0 the unloaded onset (zero loads).
     """
     n, k = len(radius), len(controls)
-    names = ("Fx", "Fy", "M", "normal_force", "contact_arc_length", "contact_angle", "residual")
+    names = ("Fx", "Fy", "M", "normal_force", "friction", "contact_arc_length",
+             "contact_angle", "residual")  # fmt: skip
     fields = {name: np.full((n, k), np.nan) for name in names}
     status = np.zeros((n, k), dtype=np.int64)
-    state = _March(profile, centre, radius, mu, tol, status)
-    u = np.stack([np.zeros(n), onset[:, 0], onset[:, 1]])
+    law = _Law(np.ones(n, dtype=np.int64), mu, np.full(n, np.nan), np.zeros(n))
+    state = _March(profile, centre, radius, law, spin, fixed, tol, status)
+    x = np.stack([np.zeros(n), onset[:, 0], onset[:, 1], mu.astype(float)])
     moment = np.zeros(n)
-    hist: list[tuple[float, Array]] = [(0.0, u.copy())]
+    hist: list[tuple[float, Array]] = [(0.0, x.copy())]
     alive = np.ones(n, dtype=bool)
     lam = 0.0
     for j, target in enumerate(controls):
@@ -278,17 +362,18 @@ def solve_sliding(
             if not alive.any():
                 break
             lam_new = float(target) if i == substeps else start + gap * i / substeps
-            u, moment, alive = state.advance(u, moment, hist, alive, lam, lam_new, j)
+            x, moment, alive = state.advance(x, moment, hist, alive, lam, lam_new, j)
             lam = lam_new
-            hist = [*hist[-2:], (lam, u.copy())]
-        past = alive & (u[1] >= 1.0)
+            hist = [*hist[-2:], (lam, x.copy())]
+        past = alive & (x[1] >= 1.0)
         status[past, j:] = 2
         alive &= ~past
         rows = np.flatnonzero(alive)
-        force = _force(u[:, rows], mu[rows])
+        force = _force(x[:3, rows], x[3, rows])
         for name, value in (("Fx", force[0]), ("Fy", force[1]), ("M", moment[rows]),
-                            ("normal_force", u[0, rows]), ("contact_arc_length", u[1, rows]),
-                            ("contact_angle", u[2, rows])):  # fmt: skip
+                            ("normal_force", x[0, rows]), ("friction", x[3, rows]),
+                            ("contact_arc_length", x[1, rows]),
+                            ("contact_angle", x[2, rows])):  # fmt: skip
             fields[name][rows, j] = value
         fields["residual"][rows, j] = state.residual[rows]
         if progress is not None:
@@ -298,61 +383,117 @@ def solve_sliding(
 
 @dataclass
 class _March:
-    """The fixed inputs of a march and its per-configuration residuals."""
+    """The fixed inputs of a march, its members' friction laws (chosen on the first
+    step) and their residuals."""
 
     profile: Profile
-    centre: Callable[[float, Array], Array]
+    centre: Callable[[Any, Array], Array]
     radius: Array
-    mu: Array
+    law: _Law
+    spin: float
+    fixed: bool
     tol: float
     status: NDArray[np.int64]
 
     def __post_init__(self) -> None:
         self.residual = np.zeros(len(self.radius))
 
-    def solve(self, guess: Array, lam: float, rows: Array, *, extrapolated: bool):  # type: ignore[no-untyped-def]
-        """Newton for configurations ``rows`` at control ``lam``; from an
-        ``extrapolated`` guess, a solution far from it is a jump to another branch and
-        counts as failed (the first step from the onset has nothing to jump from)."""
-        new, moment, res, ok = _newton(guess, self.centre(lam, rows), self.radius[rows],
-                                       self.mu[rows], self.profile, self.tol)  # fmt: skip
-        if extrapolated:
-            ok &= np.max(np.abs(new - guess) / (1.0 + np.abs(guess)), axis=0) <= _JUMP
-        self.residual[rows[ok]] = res[ok]
-        return new, moment, ok
+    def solve(self, guess: Array, lam: float, rows: Array, before: Array, lam_before: float,  # type: ignore[no-untyped-def]
+              *, first: bool, extrapolated: bool):  # fmt: skip
+        """Newton for configurations ``rows`` at control ``lam`` from ``guess`` (4, r), the
+        states ``before`` (4, r) at the last control solved (``lam_before``).
 
-    def advance(self, u, moment, hist, alive, lam, lam_new, j):  # type: ignore[no-untyped-def]
+        On the ``first`` step from the onset the friction mode is chosen (module
+        docstring): sliding toward the tip, else sticking, else (or where it cannot
+        stick anywhere near: Newton fails) sliding toward the base; a switched state
+        starts from its solution in the old mode (loaded, so that the friction ratio has
+        an effect). On later steps a state whose mode no longer holds has *changed* (the
+        end of its branch). From an ``extrapolated`` guess, a solution far from it is a
+        jump to another branch and counts as failed.
+
+        Returns
+        -------
+        new, moment, ok, changed
+            States (4, r), base moments (r,), which converged in a mode that holds, and
+            which converged in one that does not (later steps only).
+        """
+        new, moment = np.full_like(guess, np.nan), np.full(len(rows), np.nan)
+        ok, changed = np.zeros(len(rows), dtype=bool), np.zeros(len(rows), dtype=bool)
+        todo = np.arange(len(rows))
+        other = np.zeros(len(rows), dtype=np.int64)  # the slide to try if sticking fails
+        for _ in range(3):  # slide toward the tip, stick, slide toward the base
+            r = rows[todo]
+            law = self.law.take(r)._replace(turn=np.full(len(r), self.spin * lam))
+            x, m0, res, good = _newton(_unknowns(guess[:, todo], law), self.centre(lam, r),
+                                       self.radius[r], law, self.profile, self.tol)  # fmt: skip
+            if extrapolated:
+                change = np.abs(x[:3] - guess[:3, todo]) / (1.0 + np.abs(guess[:3, todo]))
+                good &= np.max(change, axis=0) <= _JUMP
+            switch = _inconsistent(x, before[:, todo], self.spin * lam_before, law, self.radius[r])
+            if self.fixed:
+                switch[:] = 2
+            held = good & (switch == 2)
+            new[:, todo[held]], moment[todo[held]], ok[todo[held]] = x[:, held], m0[held], True
+            self.residual[r[held]] = res[held]
+            flip = good & (switch != 2)
+            if not first:
+                changed[todo[flip]] = True
+                break
+            retry = ~good & (other[todo] != 0)
+            if not (flip.any() or retry.any()):
+                break
+            self.law.mode[r[retry]] = other[todo[retry]]
+            self.law.xi0[r[retry]] = np.nan
+            other[todo] = np.where(flip & (switch == 0), -law.mode, 0)
+            self.law.mode[r[flip]] = switch[flip]
+            self.law.xi0[r[flip]] = np.where(switch[flip] == 0, _slip(before[:, todo[flip]],
+                                             self.radius[r[flip]], 0.0), np.nan)  # fmt: skip
+            guess = guess.copy()
+            guess[:, todo[flip]] = x[:, flip]
+            todo = todo[flip | retry]
+        return new, moment, ok, changed
+
+    def advance(self, x, moment, hist, alive, lam, lam_new, j):  # type: ignore[no-untyped-def]
         """One control step of the live configurations. One that fails is retried from
         its last state in 2, ..., 2^:data:`_MAX_HALVINGS` substeps; what still fails is
-        past its fold (status 1), or past the tip (2)."""
+        past its fold (status 1), or past the tip (2); one whose friction mode changed
+        ends its branch (status 3)."""
         rows = np.flatnonzero(alive)
-        u, moment = u.copy(), moment.copy()
-        new, m0, ok = self.solve(_extrapolate(hist, lam_new)[:, rows], lam_new, rows,
-                                 extrapolated=len(hist) > 1)  # fmt: skip
-        u[:, rows[ok]], moment[rows[ok]] = new[:, ok], m0[ok]
-        bad = rows[~ok]
+        x, moment = x.copy(), moment.copy()
+        first = len(hist) == 1
+        new, m0, ok, changed = self.solve(_extrapolate(hist, lam_new)[:, rows], lam_new, rows,
+                                          x[:, rows], lam, first=first,
+                                          extrapolated=not first)  # fmt: skip
+        x[:, rows[ok]], moment[rows[ok]] = new[:, ok], m0[ok]
+        ended = rows[changed]
+        bad = rows[~ok & ~changed]
         for halving in range(1, _MAX_HALVINGS + 1):
             if not bad.size:
                 break
-            cur = prev = u[:, bad].copy()
+            cur = prev = x[:, bad].copy()
             m_cur = moment[bad].copy()
-            good = np.ones(len(bad), dtype=bool)
+            good, turned = np.ones(len(bad), dtype=bool), np.zeros(len(bad), dtype=bool)
             for i in range(1, 2**halving + 1):
                 at = lam + (lam_new - lam) * i / 2**halving
                 guess = 2 * cur - prev if i > 1 else _extrapolate(hist, at)[:, bad]
-                sol, m0, fine = self.solve(guess, at, bad, extrapolated=i > 1 or len(hist) > 1)
+                last = lam + (lam_new - lam) * (i - 1) / 2**halving
+                sol, m0, fine, ch = self.solve(guess, at, bad, cur, last, first=first and i == 1,
+                                               extrapolated=i > 1 or not first)  # fmt: skip
                 good &= fine
+                turned |= ch
                 prev, cur = cur, np.where(fine, sol, cur)
                 m_cur = np.where(fine, m0, m_cur)
-            u[:, bad[good]], moment[bad[good]] = cur[:, good], m_cur[good]
-            bad = bad[~good]
+            x[:, bad[good]], moment[bad[good]] = cur[:, good], m_cur[good]
+            ended = np.concatenate([ended, bad[turned & ~good]])
+            bad = bad[~good & ~turned]
         alive = alive.copy()
-        alive[bad] = False
-        self.status[bad, j:] = np.where(u[1, bad] >= 1.0, 2, 1)[:, None]
-        return u, moment, alive
+        alive[bad] = alive[ended] = False
+        self.status[bad, j:] = np.where(x[1, bad] >= 1.0, 2, 1)[:, None]
+        self.status[ended, j:] = 3
+        return x, moment, alive
 
 
 def _extrapolate(hist: list[tuple[float, Array]], lam: float) -> Array:
-    """The states (3, n) extrapolated to ``lam`` through the solved controls of ``hist``
+    """The states (4, n) extrapolated to ``lam`` through the solved controls of ``hist``
     (up to 3)."""
     return extrapolate([t for t, _ in hist], [u for _, u in hist], lam)
