@@ -404,9 +404,8 @@ def _table_rows(config: SweepConfig) -> list[dict[str, Any]]:
     """The tapered table's sliding solver: log-radius DOP853 against collocation."""
     from dataclasses import replace
 
-    from tactile.estimate.lookup import straight_centres
+    from tactile.estimate.lookup import trace_from_rest
     from tactile.mechanics.profile import Profile
-    from tactile.mechanics.sliding import solve_sliding
 
     rng = np.random.default_rng(config.seed)
     n = config.table_configs
@@ -415,9 +414,7 @@ def _table_rows(config: SweepConfig) -> list[dict[str, Any]]:
     rat = Profile.conical(15.0)
 
     def solve(profile: Profile) -> Any:
-        return solve_sliding(profile, lambda lam, rows: straight_centres("rotation", d[rows],
-                             m[rows], lam), m * d, mu, np.stack([d, 0.0 * d], axis=1),
-                             controls)  # fmt: skip
+        return trace_from_rest("rotation", profile, d, m, mu, controls)
 
     out = _interleaved({"log-radius": lambda: solve(rat),
                         "collocation": lambda: solve(replace(rat, cone=None))},

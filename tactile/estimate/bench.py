@@ -581,9 +581,10 @@ GOALS = (
 )  # fmt: skip
 
 
-#: The families the goals are checked on: the whisked posts of the uniform whisker and of
-#: the tapered one.
-GOAL_FAMILIES = ("whisk", "taper")
+#: The families the goals are checked on: the whisked posts of the uniform whisker, of
+#: the tapered one and of the curved one (where ``classic``, which models straight
+#: whiskers, does not run, so the goal against it is not measured).
+GOAL_FAMILIES = ("whisk", "taper", "curve")
 
 
 def _goals(rows: list[dict[str, Any]], family: str) -> list[dict[str, Any]]:
@@ -769,8 +770,14 @@ def estimator_benchmark(
 
 
 def _swept(rows_of: Sequence[Variant], sweep: Sweep) -> list[Variant]:
-    """The variants run on ``sweep``: all, or the defaults on a tapered whisk."""
-    return [v for v in rows_of if v.default or sweep.family != "taper"]
+    """The variants run on ``sweep``: all; only the defaults on a tapered or curved
+    whisk (a coarser or finer table of its own would take minutes to build), and there
+    not ``classic`` on a curved whisker, which it refuses."""
+    shaped = sweep.family in ("taper", "curve")
+    curved = sweep.whiskers[0].rest_curvature != 0.0
+    return [
+        v for v in rows_of if (v.default or not shaped) and not (v.method == "classic" and curved)
+    ]
 
 
 def _record(path: Any, sweeps: Sequence[Sweep], level: float, entries: Mapping[str, Factory],
@@ -859,7 +866,8 @@ def format_estimator_report(doc: dict[str, Any]) -> str:
                      "included): " + ", ".join(f"{w['method']} {w['label']} "
                                                f"{w['seconds']:.1f} s" for w in warm))  # fmt: skip
     parts.append("\n".join(notes) + "\n")
-    where = {"whisk": "the whisked posts", "taper": "the tapered whisker's whisked posts"}
+    where = {"whisk": "the whisked posts", "taper": "the tapered whisker's whisked posts",
+             "curve": "the curved whisker's whisked posts"}  # fmt: skip
     for family in GOAL_FAMILIES:
         goals = [g for g in doc["goals"] if g["measured"] is not None and g["family"] == family]
         if not goals:

@@ -180,13 +180,14 @@ def model_name(observations: list[Observation]) -> str:
 def anchor_for(obs: Observation) -> Anchor:
     """The anchor of an episode's onset coordinates: its motion from its first contact
     pose (a path episode: a rotation about that pose's base point, the obstacle on the
-    side its moment shows, ``M < 0`` for the left)."""
+    side its moment shows, ``M < 0`` for the left), with the whisker's rest curvature."""
     b = obs.base[obs.lead]
     pose = (float(b[0]), float(b[1]), float(b[2]))
+    w = obs.whisker
     if not obs.exact:
-        return Anchor(obs.motion.kind, obs.motion.side, pose, obs.whisker.length)
+        return Anchor(obs.motion.kind, obs.motion.side, pose, w.length, w.rest_curvature)
     side = 1 if float(np.sum(obs.loads[obs.lead :, 2])) <= 0 else -1
-    return Anchor("rotation", side, pose, obs.whisker.length)
+    return Anchor("rotation", side, pose, w.length, w.rest_curvature)
 
 
 def predict_batch(
@@ -579,7 +580,9 @@ def fit_episode(
 
 
 def _onset_start(obs: Observation, anchor: Anchor) -> tuple[float, float]:
-    """``L`` (m) and the onset coordinate of a lookup episode's small-deflection line."""
+    """``L`` (m) and the onset coordinate of a lookup episode's small-deflection line
+    (a start only: a curved whisker's ``L`` is taken from its straight twin's stiffness,
+    an approximation that worsens as ``kappa0 L`` grows)."""
     from tactile.estimate.baselines import onset_distance, onset_line
 
     scale = obs.whisker.length
@@ -589,7 +592,8 @@ def _onset_start(obs: Observation, anchor: Anchor) -> tuple[float, float]:
     n_line = max(3, int(np.argmin(small)) if not small.all() else len(small))
     line = onset_line(kind, obs.base[:n_line], obs.loads[:n_line, 2])
     c0 = _control(kind, obs.base[:1])[0]
-    distance = None if line is None else onset_distance(kind, line[1], 0.0, obs.whisker)
+    straight = replace(obs.whisker, rest_curvature=0.0)
+    distance = None if line is None else onset_distance(kind, line[1], 0.0, straight)
     if distance is None:
         L0, onset = _lever(obs), c0
     else:

@@ -22,10 +22,14 @@ while a neighbouring node's has folded is still interpolated, and one up to a st
 the last solved node before its fold (where the fold lies) is extrapolated by less than
 a step: a sweep up to near slip-off keeps its last frames. Past that a query is NaN.
 
-A tapered whisker (:attr:`TableSpec.taper`) has a table of its own with a fourth axis,
-the first-touch distance ``L/L_w`` (the taper breaks the scaling), solved by shooting
+A tapered or curved whisker (:attr:`TableSpec.taper`, :attr:`TableSpec.curvature`) has
+a table of its own with a fourth axis, the first-touch arc length ``L/L_w`` (the taper
+and the rest curvature break the scaling), solved by shooting
 (:func:`tactile.mechanics.sliding.solve_sliding`) and polished by Newton on the shooting
-residual (:func:`tactile.mechanics.sliding.refine`).
+residual (:func:`tactile.mechanics.sliding.refine`). A curved whisker's table is that of
+one side: an obstacle on the whisker's right is the mirror image of one on the left of
+the whisker curved the other way, so the table's curvature is the whisker's on the
+obstacle's side (positive: the obstacle meets the concave side).
 
 Tables are cached on disk (:func:`cache_dir`: ``$TACTILE_CACHE_DIR``, else
 ``$XDG_CACHE_HOME/tactile/lookup``, else ``~/.cache/tactile/lookup``) as uncompressed
@@ -59,11 +63,12 @@ __all__ = [
     "load_table",
     "cache_dir",
     "cache_key",
-    "straight_centres",
+    "rest_centres",
+    "trace_from_rest",
 ]
 
 #: Version of the table's layout; part of the cache key.
-TABLE_FORMAT = 2
+TABLE_FORMAT = 3
 
 #: Whisker length used to build the table (units of ``L``): long enough that no state
 #: of the grid pulls off; callers check ``s_c < L_w/L`` themselves.
@@ -74,7 +79,8 @@ POLISH_TOL = 1e-12
 
 #: The solver modules whose source enters the cache key.
 _SOLVER_SOURCES = ("contact.py", "elastica.py", "batch.py", "drive.py", "sliding.py",
-                   "continuation.py", "conical.py", "collocation.py", "profile.py")  # fmt: skip
+                   "continuation.py", "conical.py", "collocation.py", "profile.py",
+                   "touch.py")  # fmt: skip
 
 Array = NDArray[np.float64]
 
@@ -105,10 +111,15 @@ class TableSpec:
         uniform whisker, whose table does not depend on the first-touch distance. A
         tapered whisker's table has a fourth axis, ``L/L_w``.
     distance_max : float
-        Largest first-touch distance ``L/L_w`` of a tapered table (``< 1``); the grid
+        Largest first-touch distance ``L/L_w`` of a tapered or curved table (``< 1``); the grid
         runs from 0, where the taper is not felt over ``L`` (the uniform solution).
     distance_nodes : int
-        Nodes along ``L/L_w`` (``>= 4``; tapered tables only).
+        Nodes along ``L/L_w`` (``>= 4``; tapered or curved tables only).
+    curvature : float
+        The whisker's constant rest curvature ``kappa0 L_w`` on the obstacle's side, in
+        the frame where the obstacle is on the whisker's left (positive: the whisker
+        curls toward the obstacle, which meets its concave side; module docstring).
+        ``L`` is then the arc length at first touch. ``0``: straight.
     """
 
     mode: str
@@ -121,6 +132,7 @@ class TableSpec:
     taper: float = 1.0
     distance_max: float = 0.95
     distance_nodes: int = 20
+    curvature: float = 0.0
 
     def __post_init__(self) -> None:
         if self.mode not in ("rotation", "translation"):
@@ -133,38 +145,41 @@ class TableSpec:
             raise TactileInputError(f"distance_max: must be < 1, got {self.distance_max!r}")
         if not self.taper >= 1.0:
             raise TactileInputError(f"taper: must be >= 1 (or inf), got {self.taper!r}")
+        if not np.isfinite(self.curvature):
+            raise TactileInputError(f"curvature: must be finite, got {self.curvature!r}")
         for name in ("radius_nodes", "mu_nodes", "control_nodes", "distance_nodes"):
             v = getattr(self, name)
             if not (isinstance(v, int) and 4 <= v <= 100_000):
                 raise TactileInputError(f"{name}: must be an integer in [4, 100000], got {v!r}")
 
     @classmethod
-    def tapered(cls, mode: str, taper: float) -> TableSpec:
-        """The standard grid of a tapered whisker's table: 13 ``m``, 7 ``mu``, 51 control
-        and 20 distance nodes (a quarter of the uniform grid's resolution along its
-        three axes: about 9e4 sliding states, solved by shooting)."""
-        return cls(mode, radius_nodes=13, mu_nodes=7, control_nodes=51, taper=float(taper))
+    def shaped(cls, mode: str, taper: float = 1.0, curvature: float = 0.0) -> TableSpec:
+        """The standard grid of a tapered or curved whisker's table: 13 ``m``, 7 ``mu``,
+        51 control and 20 distance nodes (a quarter of the uniform grid's resolution
+        along its three axes: about 9e4 sliding states, solved by shooting)."""
+        return cls(mode, radius_nodes=13, mu_nodes=7, control_nodes=51, taper=float(taper),
+                   curvature=float(curvature))  # fmt: skip
 
     @property
-    def is_tapered(self) -> bool:
-        """Whether the table has the distance axis (``taper > 1``)."""
-        return self.taper != 1.0
+    def has_distance(self) -> bool:
+        """Whether the table has the distance axis (tapered or curved)."""
+        return self.taper != 1.0 or self.curvature != 0.0
 
     @property
     def axes(self) -> tuple[Array, ...]:
-        """The grid nodes ``(m, mu, control)``, and ``L/L_w`` if tapered."""
+        """The grid nodes ``(m, mu, control)``, and ``L/L_w`` if tapered or curved."""
         axes = (
             np.linspace(0.0, self.radius_max, self.radius_nodes),
             np.linspace(0.0, self.mu_max, self.mu_nodes),
             np.linspace(0.0, self.control_max, self.control_nodes),
         )
-        if self.is_tapered:
+        if self.has_distance:
             axes += (np.linspace(0.0, self.distance_max, self.distance_nodes),)
         return axes
 
     @property
     def shape(self) -> tuple[int, ...]:
-        """Shape of :attr:`Table.values`."""
+        """Shape of :attr:`Table.values`: the nodes, then the fields (:class:`Table`)."""
         return (*(len(a) for a in self.axes), 4)
 
 
@@ -174,9 +189,10 @@ class TableSpec:
 RESOLUTIONS = (0.125, 4.0)
 
 
-def scaled_spec(mode: str, resolution: float, taper: float = 1.0) -> TableSpec:
+def scaled_spec(mode: str, resolution: float, taper: float = 1.0,
+                curvature: float = 0.0) -> TableSpec:  # fmt: skip
     """The standard grid of ``mode`` (``TableSpec(mode)``, or
-    :meth:`TableSpec.tapered`) with ``resolution`` times as many intervals along every
+    :meth:`TableSpec.shaped`) with ``resolution`` times as many intervals along every
     axis (rounded, and at least the 4 nodes of a stencil), over the same ranges.
 
     The interpolation error falls as the fourth power of the node spacing (third-order
@@ -189,13 +205,17 @@ def scaled_spec(mode: str, resolution: float, taper: float = 1.0) -> TableSpec:
         ``> 0``; :class:`TableSpec` rejects an axis left with fewer than 4 nodes.
     taper : float
         The whisker's base/tip radius ratio (``1``: uniform).
+    curvature : float
+        :attr:`TableSpec.curvature` (``0``: straight).
 
     Returns
     -------
     TableSpec
     """
     check_positive("resolution", resolution)
-    standard = TableSpec(mode) if taper == 1.0 else TableSpec.tapered(mode, taper)
+    standard = TableSpec.shaped(mode, taper, curvature)
+    if not standard.has_distance:
+        standard = TableSpec(mode)
 
     def nodes(n: int) -> int:
         return max(4, round((n - 1) * resolution) + 1)
@@ -236,8 +256,14 @@ class Table:
     ----------
     spec : TableSpec
         The grid.
-    values : ndarray, shape ``spec.shape``
-        ``(fx, fy, M, s_c)`` per node (see :class:`NondimLoads`); NaN past slip-off.
+    values : ndarray, shape ``spec.shape`` (or last axis 6)
+        ``(fx, fy, M, s_c)`` per node (see :class:`NondimLoads`); NaN past slip-off,
+        pull-off, or a change of the contact's friction mode. A table whose contacts
+        first slide toward the base (a curved whisker's concave side, until their slip
+        turns and they snap) has two more fields: the friction sign of each node's
+        branch (``-1`` toward the base, ``+1`` toward the tip), which the polish uses,
+        and the control of its snap (past the grid where there is none); its nodes
+        continue the branch past the snap, but a query at or past the snap is NaN.
     """
 
     spec: TableSpec
@@ -250,13 +276,14 @@ class Table:
         ----------
         *coords : array_like, shape (k,)
             One per axis of :attr:`spec` (:attr:`TableSpec.axes`): ``R/L``, friction and
-            control since first contact (rad or ``L``), and for a :class:`TaperSpec` the
-            first-touch distance ``L/L_w``.
+            control since first contact (rad or ``L``), and for a tapered or curved
+            whisker's table the first-touch arc length ``L/L_w``.
 
         Returns
         -------
-        ndarray, shape (k, 4)
-            ``(fx, fy, M, s_c)``; NaN outside the grid or next to a NaN node.
+        ndarray, shape (k, fields)
+            :attr:`values`' fields, ``(fx, fy, M, s_c[, sign, snap])``; NaN outside the
+            grid, next to a NaN node, or at or past the snap.
         """
         x = np.stack(np.broadcast_arrays(*(np.atleast_1d(np.asarray(a, dtype=float))
                                            for a in coords)), axis=1)  # fmt: skip
@@ -280,9 +307,9 @@ class Table:
 
         Returns
         -------
-        values : ndarray, shape (k, 4)
+        values : ndarray, shape (k, fields)
             As :meth:`interpolate_points`.
-        gradient : ndarray, shape (k, d, 4)
+        gradient : ndarray, shape (k, d, fields)
             ``d values / d x`` of the interpolating polynomial (the derivative weights of
             the same stencils); NaN where the values are.
         """
@@ -310,6 +337,9 @@ class Table:
             values[redo] = v
             if grad is not None:
                 grad[redo] = g
+        if values.shape[1] > 4:  # past the snap: nothing the table covers
+            inside &= ~(x[:, 2] >= values[:, 5])
+            everywhere = bool(inside.all())
         if not everywhere:
             values[~inside] = np.nan
             if grad is not None:
@@ -318,7 +348,7 @@ class Table:
 
     def _stencils(self, i: Array, t: Array, gradient: bool,
                   same_mu: bool) -> tuple[Array, Array | None]:  # fmt: skip
-        """Values (k, 4) and with ``gradient`` derivatives (k, d, 4) of the stencils
+        """Values (k, F) and with ``gradient`` derivatives (k, d, F) of the stencils
         starting at nodes ``i`` (k, d), at positions ``t`` (k, d) from their first node;
         ``same_mu``: every query has the same ``mu`` (and stencil along it)."""
         _, _, inv_step, strides, offsets, flat, rest = self._layout()
@@ -335,13 +365,13 @@ class Table:
             dplane = self._slice(mu_at, dw[0, 1], derivative=True)[0]
             dmu = _contract(np.take(dplane, index, axis=0), w[:, rest], None)[0]
             return values, np.concatenate([grad[:, :1], dmu[:, None], grad[:, 1:]], axis=1)
-        block = np.take(flat, (i @ strides)[:, None] + offsets, axis=0)  # (k, 4^d, 4)
+        block = np.take(flat, (i @ strides)[:, None] + offsets, axis=0)  # (k, 4^d, F)
         return _contract(block, w, dw)
 
     def _slice(self, mu_at: tuple[float, int], weights: Array, *, derivative: bool = False):  # type: ignore[no-untyped-def]
         """The node values interpolated along ``mu`` (``mu_at``: the position in and the
         start of its stencil, whose four weights are ``weights``; or their derivative
-        along ``mu``), flattened to (nodes, 4), with the slice's strides and stencil
+        along ``mu``), flattened to (nodes, F), with the slice's strides and stencil
         offsets; memoised for a few ``mu``."""
         memo = self.__dict__.setdefault("_slice_memo", {})
         key = (mu_at, derivative)
@@ -350,7 +380,7 @@ class Table:
             j = mu_at[1]
             v = np.tensordot(weights, self.values[:, j : j + 4], axes=([0], [1]))
             shape = v.shape[:-1]
-            hit = (np.ascontiguousarray(v).reshape(-1, 4), *_grid_strides(shape))
+            hit = (np.ascontiguousarray(v).reshape(-1, v.shape[-1]), *_grid_strides(shape))
             if len(memo) >= 8:
                 memo.pop(next(iter(memo)))
             memo[key] = hit
@@ -365,7 +395,7 @@ class Table:
             n = np.array([len(a) for a in axes])
             hi = np.array([a[-1] for a in axes])
             strides, offsets = _grid_strides(tuple(n))
-            flat = np.ascontiguousarray(self.values).reshape(-1, 4)
+            flat = np.ascontiguousarray(self.values).reshape(-1, self.values.shape[-1])
             rest = np.array([0, *range(2, len(n))])  # the axes but mu's
             memo = (hi, n, (n - 1) / hi, strides, offsets, flat, rest)
             object.__setattr__(self, "_layout_memo", memo)
@@ -382,7 +412,7 @@ class Table:
             Refine with Newton steps on the exact residual, so the result is the
             solver's to its tolerance: the closed-form residual to :data:`POLISH_TOL`
             (uniform whisker), or the shooting residual of
-            :func:`tactile.mechanics.sliding.refine` (tapered). Without it the
+            :func:`tactile.mechanics.sliding.refine` (tapered or curved). Without it the
             interpolation error is about ``1e-6`` relative at the uniform standard grid
             (BENCHMARKS.md).
 
@@ -394,8 +424,8 @@ class Table:
         guess = self.interpolate(*q)
         if not polish:
             return NondimLoads(guess[:, 0], guess[:, 1], guess[:, 2], guess[:, 3])
-        if self.spec.is_tapered:
-            return _polish_tapered(self.spec, *q, guess)
+        if self.spec.has_distance:
+            return _polish_shaped(self.spec, *q, guess)
         return _polish(self.spec.mode, q[0], q[1], q[2], guess)
 
 
@@ -464,8 +494,8 @@ def _outer(w: Array) -> Array:
 
 
 def _contract(block: Array, w: Array, dw: Array | None) -> tuple[Array, Array | None]:
-    """Values (k, 4) of stencils ``block`` (k, 4^d, 4) with weights ``w`` (k, d, 4), and
-    with derivative weights ``dw`` the gradient (k, d, 4) (one axis's weights replaced by
+    """Values (k, F) of stencils ``block`` (k, 4^d, F) with weights ``w`` (k, d, 4), and
+    with derivative weights ``dw`` the gradient (k, d, F) (one axis's weights replaced by
     its derivative's in turn)."""
     k, d = w.shape[:2]
     values = np.matmul(_outer(w)[:, None, :], block)[:, 0, :]
@@ -520,42 +550,91 @@ def _polish(mode: str, m: Array, mu: Array, control: Array, guess: Array) -> Non
     return NondimLoads(-P * np.cos(gamma) * nan, -P * np.sin(gamma) * nan, t.moment * nan, s * nan)
 
 
-def straight_centres(mode: str, distance: Array, m: Array, control: Array | float) -> Array:
-    """Disk centres (2, k) in the base frame, units of ``L_w``, of straight whiskers first
-    touched at ``distance`` (``L/L_w``) by disks ``m = R/L`` on their left, at
-    ``control`` since first touch: ``(L/L_w) ((1, m) + delta)`` with the drive's centre
-    deviation ``delta`` (:data:`tactile.mechanics.drive.OFFSETS`)."""
-    from tactile.mechanics.drive import OFFSETS
-
-    (dx, dy), _ = OFFSETS[mode](np.broadcast_to(control, m.shape).astype(float), m)
-    return distance * np.stack([1.0 + dx, m + dy])
+#: The disk's turn in the base frame per unit control (:func:`tactile.mechanics.sliding.
+#: solve_sliding`'s ``spin``): the base turns by the control in rotation.
+_SPIN = {"rotation": -1.0, "translation": 0.0}
 
 
-def _polish_tapered(spec: TableSpec, m: Array, mu: Array, control: Array, distance: Array,
-                    guess: Array) -> NondimLoads:  # fmt: skip
-    """Newton on the shooting residual from the interpolated states of a tapered table.
+def rest_centres(mode: str, distance: Array, m: Array, control: Array | float,
+                 curvature: float = 0.0) -> Array:  # fmt: skip
+    """Disk centres (2, k) in the base frame, units of ``L_w``, of whiskers of rest
+    curvature ``curvature`` (``1/L_w``) first touched at arc length ``distance``
+    (``L/L_w``) by disks ``m = R/L`` on their left, at ``control`` since first touch.
 
-    The unknowns of :func:`tactile.mechanics.sliding.refine` follow from the guess: the
-    force ``F = N (-nu + mu t)`` makes the angle ``atan(mu) - pi/2`` with the contact
-    tangent and has the magnitude ``N sqrt(1 + mu^2)``. Units: ``L`` here, ``L_w`` there.
-    Entries that do not converge are NaN.
+    At first touch the centre is :func:`tactile.mechanics.touch.touch_centre` ``q``; then
+    the base turns by ``control`` (rotation: ``Rot(-control) q``, with ``cos - 1`` as
+    ``-2 sin^2`` for small angles) or moves across by ``control`` units of ``L``
+    (translation: ``q - (0, control L)``).
     """
+    from tactile.mechanics.touch import touch_centre
+
+    qx, qy = touch_centre(curvature, distance, m * distance)
+    lam = np.broadcast_to(control, m.shape).astype(float)
+    if mode == "translation":
+        return np.stack([qx, qy - lam * distance])
+    s, c1 = np.sin(lam), -2.0 * np.sin(0.5 * lam) ** 2
+    return np.stack([qx + (c1 * qx + s * qy), qy + (c1 * qy - s * qx)])
+
+
+def trace_from_rest(mode: str, profile: Any, distance: Array, m: Array, mu: Array,
+                    controls: Array, progress: Any = None, fixed: bool = False) -> Any:  # fmt: skip
+    """The monotonic sliding states of whiskers first touched at arc lengths ``distance``
+    (``L/L_w``, shape (n,)) by disks ``m = R/L`` on their left, over ``controls`` (k,):
+    :func:`tactile.mechanics.sliding.solve_sliding` from :func:`rest_centres`, starting
+    at the rest arc's tangent angle ``kappa0 L``.
+
+    ``profile`` is the whisker's :class:`tactile.mechanics.profile.Profile`; its rest
+    curvature must be constant (its value at the base is used). ``fixed``: one friction
+    mode throughout (``solve_sliding``'s). Returns the
+    :class:`tactile.mechanics.sliding.SlidingResult` (units of ``L_w``).
+    """
+    from tactile.mechanics.sliding import solve_sliding
+
+    curvature = float(profile.kappa0(np.zeros(1))[0])
+
+    def centres(lam: float, rows: Array) -> Array:
+        return rest_centres(mode, distance[rows], m[rows], lam, curvature)
+
+    onset = np.stack([distance, curvature * distance], axis=1)
+    return solve_sliding(profile, centres, m * distance, mu, onset, controls,
+                         spin=_SPIN[mode], fixed=fixed, progress=progress)  # fmt: skip
+
+
+def _profile(spec: TableSpec):  # type: ignore[no-untyped-def]
+    """The whisker of a tapered or curved table (:class:`tactile.mechanics.profile.
+    Profile`, ``s`` in ``L_w``)."""
     from tactile.mechanics.profile import Profile
+
+    return Profile.conical(spec.taper, spec.curvature)
+
+
+def _polish_shaped(spec: TableSpec, m: Array, mu: Array, control: Array, distance: Array,
+                   guess: Array) -> NondimLoads:  # fmt: skip
+    """Newton on the shooting residual from the interpolated states of a tapered or
+    curved whisker's table.
+
+    The contact slides with the friction ratio ``f = +-mu``: toward the tip, or toward
+    the base where the table's sign field says so (:class:`Table`). The unknowns of
+    :func:`tactile.mechanics.sliding.refine` follow from the guess: the force
+    ``F = N (-nu + f t)`` makes the angle ``atan(f) - pi/2`` with the contact tangent
+    and has the magnitude ``N sqrt(1 + f^2)``. Units: ``L`` here, ``L_w`` there. Entries
+    that do not converge are NaN.
+    """
     from tactile.mechanics.sliding import refine
 
     d = distance
+    f = np.where(guess[:, 4] < 0, -mu, mu) if guess.shape[1] > 4 else mu.astype(float)
     fx, fy = guess[:, 0] / d**2, guess[:, 1] / d**2
     with np.errstate(all="ignore"):
-        theta = np.arctan2(fy, fx) + 0.5 * np.pi - np.arctan(mu)
+        theta = np.arctan2(fy, fx) + 0.5 * np.pi - np.arctan(f)
         theta = np.angle(np.exp(1j * theta))  # into (-pi, pi]: the contact turns less
-        u = np.stack([np.hypot(fx, fy) / np.sqrt(1.0 + mu * mu), guess[:, 3] * d, theta])
-        good = np.isfinite(u).all(axis=0) & (d > 0)
+        x = np.stack([np.hypot(fx, fy) / np.sqrt(1.0 + f * f), guess[:, 3] * d, theta])
+        good = np.isfinite(x).all(axis=0) & (d > 0)
         out = np.full((4, len(m)), np.nan)
         if good.any():
             g = good
-            Fx, Fy, M, s_c = refine(Profile.conical(spec.taper), u[:, g],
-                                       straight_centres(spec.mode, d[g], m[g], control[g]),
-                                       m[g] * d[g], mu[g])  # fmt: skip
+            centres = rest_centres(spec.mode, d[g], m[g], control[g], spec.curvature)
+            Fx, Fy, M, s_c = refine(_profile(spec), x[:, g], centres, m[g] * d[g], f[g])
             out[:, g] = Fx * d[g] ** 2, Fy * d[g] ** 2, M * d[g], s_c / d[g]
     return NondimLoads(*out)
 
@@ -564,16 +643,17 @@ def build_table(spec: TableSpec, progress: Any = None) -> Table:
     """Solve every node of the grid.
 
     The uniform whisker's nodes come from :func:`tactile.mechanics.batch.solve_batch`; a
-    tapered whisker's from :func:`tactile.mechanics.sliding.solve_sliding` (the slice
-    ``L/L_w = 0`` is the uniform solution, the limit in which the taper is not felt over
-    ``L``).
+    tapered or curved whisker's from :func:`tactile.mechanics.sliding.solve_sliding` (the
+    slice ``L/L_w = 0`` is the uniform, straight solution, the limit in which neither the
+    taper nor the curvature is felt over ``L``).
 
     Parameters
     ----------
     spec : TableSpec
         The grid.
     progress : tactile.progress.Progress, optional
-        Advanced per control node of a tapered table (its ``total`` is set here).
+        Advanced per control node of a tapered or curved table (its ``total`` is set
+        here).
 
     Returns
     -------
@@ -581,11 +661,18 @@ def build_table(spec: TableSpec, progress: Any = None) -> Table:
         Nodes past slip-off or pull-off are NaN; controls at 0 are the unloaded onset
         (zero loads, ``s_c = 1``).
     """
-    if spec.is_tapered:
-        return Table(spec, _tapered_values(spec, progress))
+    if spec.has_distance:
+        return Table(spec, _shaped_values(spec, progress))
+    return Table(spec, _uniform_values(spec))
+
+
+def _uniform_values(spec: TableSpec) -> Array:
+    """The uniform, straight whisker's node values over ``spec``'s ``(m, mu, control)``
+    grid from :func:`tactile.mechanics.batch.solve_batch`: ``(fx, fy, M, s_c)`` in the
+    base frame, shape (m, mu, control, 4)."""
     from tactile.mechanics.batch import solve_batch
 
-    m_axis, mu_axis, c_axis = spec.axes
+    m_axis, mu_axis, c_axis = spec.axes[:3]
     mm, uu = np.meshgrid(m_axis, mu_axis, indexing="ij")
     res = solve_batch(spec.mode, mm.ravel(), uu.ravel(), _LONG, c_axis)
     # Base frame: rotate the world-frame force by -theta_b (theta_b = lambda in rotation).
@@ -595,32 +682,112 @@ def build_table(spec: TableSpec, progress: Any = None) -> Table:
     fy = -sin * res.Fx + cos * res.Fy
     values = np.stack([fx, fy, res.M, res.contact_arc_length], axis=-1)
     values[res.status != 0] = np.nan
-    return Table(spec, values.reshape(spec.shape))
+    return values.reshape(len(m_axis), len(mu_axis), len(c_axis), 4)
 
 
-def _tapered_values(spec: TableSpec, progress: Any) -> Array:
-    """Node values of a tapered table (:func:`build_table`), shape ``spec.shape``."""
-    from tactile.mechanics.profile import Profile
-    from tactile.mechanics.sliding import solve_sliding
+def _shaped_values(spec: TableSpec, progress: Any) -> Array:
+    """Node values of a tapered or curved table (:func:`build_table`), shape
+    ``spec.shape``, or with the snap fields, last axis 6.
 
+    Every configuration is traced from first touch (where the contact's tangent angle
+    is the rest arc's, ``kappa0 L``) by :func:`trace_from_rest`, which chooses its
+    friction mode and ends its branch where the mode changes. A contact on a curved
+    whisker's concave side first slides toward the base, until its slip turns and it
+    snaps (docs/mechanics.md): such a configuration is traced again with that mode kept
+    past the snap (so that its branch is smooth for the stencils), and the table
+    carries two more fields, the branch's friction sign (``-1``; ``+1`` toward the tip)
+    and the snap's control (:func:`_reversal`; past the grid where there is none), at
+    and past which a query is NaN. Its slice ``L/L_w = 0`` is the straight whisker
+    sliding toward the base, which snaps at first touch. A contact that sticks at first
+    touch is NaN (none does on the standard grids).
+    """
     m_axis, mu_axis, c_axis, d_axis = spec.axes
-    values = np.empty(spec.shape)
-    values[..., 0, :] = build_table(replace(spec, taper=1.0)).values
     mm, uu, dd = (a.ravel() for a in np.meshgrid(m_axis, mu_axis, d_axis[1:], indexing="ij"))
+    profile = _profile(spec)
     if progress is not None:
         progress.total = len(c_axis)
-    res = solve_sliding(Profile.conical(spec.taper),
-                        lambda lam, rows: straight_centres(spec.mode, dd[rows], mm[rows], lam),
-                        mm * dd, uu, np.stack([dd, np.zeros_like(dd)], axis=1), c_axis,
-                        progress=progress)  # fmt: skip
-    d = dd[:, None]
-    fields = np.stack([res.Fx * d**2, res.Fy * d**2, res.M * d, res.contact_arc_length / d],
-                      axis=-1)  # fmt: skip
-    fields[res.status != 0] = np.nan
-    shape = (len(m_axis), len(mu_axis), len(d_axis) - 1, len(c_axis), 4)
-    values[..., 1:, :] = np.moveaxis(fields.reshape(shape), 3, 2)
+    res = trace_from_rest(spec.mode, profile, dd, mm, uu, c_axis, progress)
+    first = _fields(res, dd)
+    xi = _slip_coordinates(spec.mode, res, mm * dd, c_axis)
+    first[np.abs(res.friction[:, 1]) < uu * (1.0 - 1e-9)] = np.nan  # stuck at first touch
+    grid = (len(m_axis), len(mu_axis), len(d_axis), len(c_axis))
+    back = xi[:, 1] < xi[:, 0]  # the contact first slides toward the base
+    if not back.any():
+        return _assemble(grid, _uniform_values(spec), first)
+    rows = np.flatnonzero(back)
     if progress is not None:
-        progress.close()
+        progress.total += len(c_axis)
+    kept = trace_from_rest(spec.mode, profile, dd[rows], mm[rows], -uu[rows], c_axis,
+                           progress, fixed=True)  # fmt: skip
+    first[rows] = _fields(kept, dd[rows])
+    snap = np.full(len(dd), 2.0 * spec.control_max)  # none: past the grid
+    found = _reversal(_slip_coordinates(spec.mode, kept, mm[rows] * dd[rows], c_axis), c_axis)
+    snap[rows] = np.where(np.isfinite(found), found, snap[rows])
+    lines = np.stack([np.where(back, -1.0, 1.0), snap], axis=1)[:, None, :]
+    straight = np.concatenate(
+        [_straight_toward_base(spec), np.broadcast_to([-1.0, 0.0], (*grid[:2], grid[3], 2))],
+        axis=-1,
+    )
+    return _assemble(grid, straight,
+                     np.concatenate([first, np.broadcast_to(lines, (*first.shape[:2], 2))],
+                                    axis=-1))  # fmt: skip
+
+
+def _fields(res: Any, distance: Array) -> Array:
+    """``(fx, fy, M, s_c)`` (n, k, 4) in units of ``L`` of a
+    :class:`tactile.mechanics.sliding.SlidingResult` in units of ``L_w`` for first-touch
+    arc lengths ``distance`` (n,); NaN where not converged."""
+    d = distance[:, None]
+    out = np.stack([res.Fx * d**2, res.Fy * d**2, res.M * d, res.contact_arc_length / d],
+                   axis=-1)  # fmt: skip
+    out[res.status != 0] = np.nan
+    return out
+
+
+def _slip_coordinates(mode: str, res: Any, radius: Array, controls: Array) -> Array:
+    """The slip coordinate ``xi = s_c - R (theta_c - turn)`` (n, k) of traced states
+    (:func:`tactile.mechanics.sliding.solve_sliding`; ``L_w``), the disk turned by
+    ``turn`` in the base frame."""
+    turn = _SPIN[mode] * controls[None, :]
+    return res.contact_arc_length - radius[:, None] * (res.contact_angle - turn)
+
+
+def _reversal(xi: Array, controls: Array) -> Array:
+    """The control (n,) where each row of slip coordinates ``xi`` (n, k), decreasing from
+    first touch, has its first minimum: the vertex of the parabola through the lowest
+    node and its neighbours (uniform ``controls``); NaN where it has none."""
+    up = np.diff(xi, axis=1) > 0
+    j = np.argmax(up, axis=1)  # the lowest node
+    found = up[np.arange(len(xi)), j] & (j >= 1)
+    j = np.clip(j, 1, len(controls) - 2)
+    a, b, c = (xi[np.arange(len(xi)), j + k] for k in (-1, 0, 1))
+    h = controls[1] - controls[0]
+    with np.errstate(all="ignore"):
+        vertex = controls[j] + 0.5 * h * (a - c) / (a - 2.0 * b + c)
+    return np.where(found, vertex, np.nan)
+
+
+def _straight_toward_base(spec: TableSpec) -> Array:
+    """The uniform, straight whisker's states sliding toward the base (friction
+    ``-mu``), over ``spec``'s ``(m, mu, control)`` grid, shape (m, mu, control, 4): the
+    first branch's limit ``L/L_w -> 0`` on a curved whisker's concave side."""
+    from tactile.mechanics.profile import Profile
+
+    m_axis, mu_axis, c_axis = spec.axes[:3]
+    mm, uu = (a.ravel() for a in np.meshgrid(m_axis, mu_axis, indexing="ij"))
+    d = np.full(len(mm), 1e-3)  # the tip 1000 L away: never reached
+    res = trace_from_rest(spec.mode, Profile.conical(1.0), d, mm, -uu, c_axis, fixed=True)
+    return _fields(res, d).reshape(len(m_axis), len(mu_axis), len(c_axis), 4)
+
+
+def _assemble(grid: tuple[int, int, int, int], onset: Array, fields: Array) -> Array:
+    """The table's node values (m, mu, control, distance, F) from the slice
+    ``L/L_w = 0`` (m, mu, control, F) and the traced configurations (n, control, F),
+    ``n`` the nodes ``L/L_w > 0`` in ``(m, mu, distance)`` order."""
+    nm, nmu, nd, nc = grid
+    values = np.empty((nm, nmu, nc, nd, fields.shape[-1]))
+    values[..., 0, :] = onset
+    values[..., 1:, :] = np.moveaxis(fields.reshape(nm, nmu, nd - 1, nc, -1), 3, 2)
     return values
 
 
@@ -683,24 +850,27 @@ def load_table(spec: TableSpec, *, directory: str | os.PathLike[str] | None = No
     hit = _MEMO.get(memo_key)
     if hit is not None:
         return hit
-    values = None
-    if path.exists():
-        try:
-            values = np.load(path, allow_pickle=False)
-        except (OSError, ValueError):
-            values = None
-        if values is not None and values.shape != spec.shape:
-            values = None
-    if values is None:
+    table = _read(path, spec) if path.exists() else None
+    if table is None:
         from tactile.progress import Progress
 
-        label = f"lookup table ({spec.mode}, taper {spec.taper:g})"
-        table = build_table(spec, Progress(label, 0) if spec.is_tapered else None)
+        label = f"lookup table ({spec.mode}, taper {spec.taper:g}, curvature {spec.curvature:g})"
+        table = build_table(spec, Progress(label, 0) if spec.has_distance else None)
         folder.mkdir(parents=True, exist_ok=True)
         with atomic_path(path) as tmp:
             with open(tmp, "wb") as f:
                 np.save(f, table.values, allow_pickle=False)
-    else:
-        table = Table(spec, values)
     _MEMO[memo_key] = table
     return table
+
+
+def _read(path: pathlib.Path, spec: TableSpec) -> Table | None:
+    """The table cached at ``path``, or ``None`` if it does not load or does not have
+    ``spec``'s nodes and 4 or 6 fields (:class:`Table`)."""
+    try:
+        values = np.load(path, allow_pickle=False)
+    except (OSError, ValueError):
+        return None
+    if values.shape[:-1] != spec.shape[:-1] or values.shape[-1] not in (4, 6):
+        return None
+    return Table(spec, values)

@@ -164,12 +164,6 @@ class _EpisodeMethod:
     name = ""
 
     def __init__(self, setup: Setup, config: MethodConfig | None = None) -> None:
-        for i, w in enumerate(setup.whiskers):
-            if w.rest_curvature != 0.0:
-                raise TactileInputError(
-                    f"whiskers[{i}].rest_curvature: the built-in estimators model straight "
-                    f"whiskers (uniform or tapered) only, got {w.rest_curvature:g} 1/m"
-                )
         self.setup = setup
         self.config = MethodConfig() if config is None else config
         seg = Segmenter(setup.noise, threshold=self.config.threshold, max_gap=self.config.max_gap)
@@ -613,9 +607,19 @@ class InverseEstimator(_EpisodeMethod):
 
 
 class ClassicEstimator(_EpisodeMethod):
-    """Solomon & Hartmann's radial distance at onset (position only)."""
+    """Solomon & Hartmann's radial distance at onset (position only; straight whiskers,
+    uniform or tapered: a curved whisker is refused when the estimator is made)."""
 
     name = "classic"
+
+    def __init__(self, setup: Setup, config: MethodConfig | None = None) -> None:
+        for i, w in enumerate(setup.whiskers):
+            if w.rest_curvature != 0.0:
+                raise TactileInputError(
+                    f"whiskers[{i}].rest_curvature: the classic estimate models straight "
+                    f"whiskers only, got {w.rest_curvature:g} 1/m"
+                )
+        super().__init__(setup, config)
 
     def _episodes(self) -> list[tuple[Array, Array, Array]]:
         out = []

@@ -21,6 +21,14 @@ for an obstacle ``(centre, R, mu)``:
   An obstacle on the whisker's right (``side = -1``: the whisker turns clockwise or
   moves toward its ``-y``) is the mirror image: ``y -> -y`` in the base frame, and
   ``fy, M`` change sign (docs/mechanics.md, "Obstacle side").
+
+  *Curved whiskers* (a constant rest curvature ``kappa0``) rest on an arc, and ``L`` is
+  the arc length at first touch (:mod:`tactile.mechanics.touch`): the centre sat at
+  ``q = (0, R) + (1 - kappa R) p(L)`` with ``kappa = side kappa0`` (the mirror image
+  curls the other way). In rotation ``L`` follows from the centre's distance, and
+  ``lambda`` is ``q``'s polar angle less the centre's; in translation ``L`` follows from
+  ``c_x = q_x``, and ``lambda = (q_y - c_y)/L``. Straight, ``q = (L, R)``: the formulas
+  above.
 * **exact** (:func:`exact_loads`), for any base path: the scene sweep itself
   (:func:`tactile.simulate.sweep_scene`) on a one-whisker, one-post scene whose base
   follows the frames' poses, with the full friction history (stick, reversed slip).
@@ -132,9 +140,9 @@ def _monotonic_prefix(x: Array) -> int:
 
 
 def onset_geometry(
-    kind: str, side: int, centre: Array, radius: Array, base: Array
+    kind: str, side: int, centre: Array, radius: Array, base: Array, curvature: float = 0.0
 ) -> tuple[Array, Array, Array]:
-    """First-touch distance, ``m`` and control since first touch for obstacles at frames.
+    """First-touch arc length, ``m`` and control since first touch for obstacles at frames.
 
     Parameters
     ----------
@@ -148,17 +156,24 @@ def onset_geometry(
         Obstacle radii, m.
     base : ndarray, shape (k, 3)
         Base poses at the frames (m, m, rad).
+    curvature : float
+        The whisker's rest curvature ``kappa0``, 1/m (positive: it curls
+        counter-clockwise; module docstring).
 
     Returns
     -------
     L : ndarray, shape (k,)
-        Base-to-contact distance at first touch, m (NaN where the base is inside).
+        Arc length from the base to the contact at first touch, m (NaN where the base is
+        inside, or the obstacle is beyond the arc's reach: :mod:`tactile.mechanics.touch`).
     m : ndarray, shape (k,)
         ``R / L``.
     control : ndarray, shape (k,)
         Since first touch: rad (rotation) or units of ``L`` (translation); ``<= 0``
         before the touch.
     """
+    from tactile.mechanics.touch import rotation_touch, touch_centre, translation_touch
+
+    kappa = side * curvature
     dx, dy = centre[:, 0] - base[:, 0], centre[:, 1] - base[:, 1]
     with np.errstate(invalid="ignore", divide="ignore"):
         if kind == "rotation":
@@ -167,23 +182,33 @@ def onset_geometry(
             L = np.sqrt(dx * dx + dy * dy - radius * radius)
             rel = np.arctan2(dy, dx) - base[:, 2]
             rel = (rel + np.pi) % (2 * np.pi) - np.pi
-            control = np.arctan(radius / L) - side * rel
+            if kappa == 0.0:
+                control = np.arctan(radius / L) - side * rel
+            else:
+                L = rotation_touch(kappa, L, radius)
+                qx, qy = touch_centre(kappa, L, radius)
+                control = np.arctan2(qy, qx) - side * rel
         else:
             c, s = np.cos(base[:, 2]), np.sin(base[:, 2])
             cx, cy = c * dx + s * dy, side * (-s * dx + c * dy)
             L = np.where(cx > 0, cx, np.nan)
-            control = (radius - cy) / L
+            if kappa == 0.0:
+                control = (radius - cy) / L
+            else:
+                L = translation_touch(kappa, L, radius)
+                control = (touch_centre(kappa, L, radius)[1] - cy) / L
     return L, radius / L, control
 
 
 class LookupModel:
     """The lookup measurement model (module docstring) for rotation and translation.
 
-    A tapered whisker (``Whisker.taper > 1``) has its own table, built for its taper and
-    cached (:meth:`tactile.estimate.lookup.TableSpec.tapered`): its state depends on the
-    first-touch distance ``L/L_w`` too, which the model passes as the table's fourth
-    coordinate. Curved whiskers (a rest curvature) are not modelled: their first touch
-    is not that of a straight whisker.
+    A tapered or curved whisker (``Whisker.taper > 1``, ``Whisker.rest_curvature != 0``)
+    has its own table, built for its taper and curvature and cached
+    (:meth:`tactile.estimate.lookup.TableSpec.shaped`): its state depends on the
+    first-touch arc length ``L/L_w`` too, which the model passes as the table's fourth
+    coordinate. A curved whisker has a table per side, the concave and the convex
+    (:attr:`tactile.estimate.lookup.TableSpec.curvature`).
 
     Parameters
     ----------
@@ -203,8 +228,8 @@ class LookupModel:
 
     Notes
     -----
-    Tables are loaded (or built and cached) on first use of each mode and taper; the
-    model holds no other state.
+    Tables are loaded (or built and cached) on first use of each mode, taper and
+    curvature on the obstacle's side; the model holds no other state.
     """
 
     def __init__(self, *, polish: bool = False, directory=None,  # type: ignore[no-untyped-def]
@@ -214,7 +239,7 @@ class LookupModel:
         self._directory = directory
         self._specs = dict(specs or {})
         self._resolution = resolution
-        self._tables: dict[tuple[str, float], Table] = {}
+        self._tables: dict[tuple[str, float, float], Table] = {}
 
     def unpolished(self) -> LookupModel:
         """The same model without the polish, sharing the loaded tables."""
@@ -222,28 +247,20 @@ class LookupModel:
         twin.polish = False
         return twin
 
-    def table(self, mode: str, whisker: Whisker | None = None) -> Table:
-        """The table of ``mode`` for ``whisker`` (default: a uniform one), loaded on
-        first use.
-
-        Raises
-        ------
-        TactileInputError
-            For a whisker with a rest curvature.
-        """
+    def table(self, mode: str, whisker: Whisker | None = None, side: int = 1) -> Table:
+        """The table of ``mode`` for ``whisker`` (default: a uniform one) and obstacles
+        on its ``side`` (``+1`` left, ``-1`` right; a curved whisker's table depends on
+        it), loaded on first use."""
         taper = 1.0 if whisker is None else whisker.taper
-        if whisker is not None and whisker.rest_curvature != 0.0:
-            raise TactileInputError(
-                f"whisker.rest_curvature: the lookup models straight whiskers, got "
-                f"{whisker.rest_curvature!r} 1/m"
-            )
-        t = self._tables.get((mode, taper))
+        curvature = 0.0 if whisker is None else side * whisker.rest_curvature * whisker.length
+        key = (mode, taper, curvature)
+        t = self._tables.get(key)
         if t is None:
-            if taper == 1.0:
+            if taper == 1.0 and curvature == 0.0:
                 spec = self._specs.get(mode) or TableSpec(mode)
             else:
-                spec = scaled_spec(mode, self._resolution, taper)
-            t = self._tables[mode, taper] = load_table(spec, directory=self._directory)
+                spec = scaled_spec(mode, self._resolution, taper, curvature)
+            t = self._tables[key] = load_table(spec, directory=self._directory)
         return t
 
     def loads(
@@ -307,7 +324,7 @@ class LookupModel:
         """:meth:`loads` of arrays already of shapes (k, 2), (k,), (k,), (k, 3), without
         broadcasting (the filter's hot path; the caller silences numpy's warnings of
         invalid values, which become NaN)."""
-        L, m, control = onset_geometry(motion.kind, motion.side, c, r, b)
+        L, m, control = onset_geometry(motion.kind, motion.side, c, r, b, whisker.rest_curvature)
         return self.loads_onset(motion, L, m, mu, control, whisker)
 
     def loads_onset(self, motion: Motion, L: Array, m: Array, mu: Array, control: Array,
@@ -319,7 +336,7 @@ class LookupModel:
         motion : Motion
             ``rotation`` or ``translation`` (the table, and the side).
         L : ndarray, shape (k,)
-            First-touch distance, m.
+            First-touch arc length, m.
         m, mu, control : ndarray, shape (k,)
             ``R/L``, friction, control since first touch (``<= 0``: not yet touching).
         whisker : Whisker
@@ -349,12 +366,12 @@ class LookupModel:
                whisker: Whisker, *, gradient: bool) -> tuple[Array, Array | None]:  # fmt: skip
         # Arrays are filled in place rather than stacked: this is the filter's hot path.
         touching = control > 0
-        table = self.table(motion.kind, whisker)
-        tapered = table.spec.is_tapered
+        table = self.table(motion.kind, whisker, motion.side)
+        shaped = table.spec.has_distance
         k = len(L)
-        q = np.empty((k, 4 if tapered else 3))
+        q = np.empty((k, 4 if shaped else 3))
         q[:, 0], q[:, 1], q[:, 2] = m, mu, np.where(touching, control, 0.0)
-        if tapered:
+        if shaped:
             q[:, 3] = L / whisker.length
         grad = None
         if gradient:
@@ -376,7 +393,7 @@ class LookupModel:
             return out, None
         d = np.empty((k, 4, 3))
         d[:, 0] = out * _SCALING  # EI / L^2 and EI / L
-        if tapered:  # and through L / L_w
+        if shaped:  # and through L / L_w
             d[:, 0] += q[:, 3, None] * grad[:, 3, :3] * scale
         d[:, 1:] = grad[:, :3, :3] * scale[:, None, :]
         d[~touching] = 0.0
@@ -423,7 +440,7 @@ def exact_loads(
     n = len(b)
     out = np.zeros((n, 3))
     meets = np.flatnonzero(_undeformed_gap(b, np.asarray(centre, dtype=float), radius,
-                                           whisker.length) < 0)  # fmt: skip
+                                           whisker) < 0)  # fmt: skip
     if not meets.size:
         return out
     first = int(meets[0]) - 1
@@ -452,14 +469,16 @@ def exact_loads(
     return out
 
 
-def _undeformed_gap(base: Array, centre: Array, radius: float, length: float) -> Array:
-    """Clearance of the undeformed whisker (a segment from each base pose) from a disk,
-    m, shape (n,): negative where they overlap."""
+def _undeformed_gap(base: Array, centre: Array, radius: float, whisker: Whisker) -> Array:
+    """Clearance of the undeformed whisker (its rest arc from each base pose,
+    :func:`tactile.mechanics.touch.rest_gap`) from a disk, m, shape (n,): negative where
+    they overlap."""
+    from tactile.mechanics.touch import rest_gap
+
     dx, dy = centre[0] - base[:, 0], centre[1] - base[:, 1]
     c, s = np.cos(base[:, 2]), np.sin(base[:, 2])
-    along, across = c * dx + s * dy, -s * dx + c * dy
-    off = along - np.clip(along, 0.0, length)
-    return np.hypot(off, across) - radius
+    return rest_gap(c * dx + s * dy, -s * dx + c * dy, radius, whisker.length,
+                    whisker.rest_curvature)  # fmt: skip
 
 
 #: Simulator events after which the exact model's loads are not the physics.

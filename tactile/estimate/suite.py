@@ -39,6 +39,17 @@ releases). Its families:
     :func:`tactile.estimate.model.exact_loads`), independent of the tapered lookup
     tables the estimators use.
 
+``curve``
+    As ``taper``, on :data:`CURVE_WHISKER`, the rat-like whisker curled to a rest
+    curvature ``kappa0 = 1/L_w`` (its rest arc turns through 1 rad). The side is drawn,
+    so posts meet the concave and the convex side; a post is placed on the rest arc
+    (:class:`tactile.estimate.onset.Anchor`), and a sweep ends at 0.9 of the first
+    control where its branch ends: slip-off, pull-off, or on the concave side the snap
+    where its slip turns (docs/mechanics.md). The frame-wise simulator takes the first
+    frame of a new contact as sliding toward the tip; on the concave side, where the
+    contact first slides toward the base, that frame's loads carry an error of the time
+    step, so the first two contact intervals are simulated in 16 substeps each.
+
 The other sweeps use the 80 mm robot whisker :data:`BENCH_WHISKER`. Every sweep tells
 the estimators its friction coefficient. Its loads are clean; :meth:`Sweep.noisy` adds
 Gaussian noise of ``level`` times each channel's full scale over the sweep (its largest
@@ -68,7 +79,7 @@ import math
 import os
 import pathlib
 import re
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from itertools import product
 from typing import Any
 
@@ -76,6 +87,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from tactile.errors import TactileInputError
+from tactile.estimate.onset import Anchor
 from tactile.estimate.signals import Frames, Noise
 from tactile.units import Whisker
 
@@ -83,6 +95,7 @@ __all__ = [
     "SUITE_VERSION",
     "BENCH_WHISKER",
     "TAPER_WHISKER",
+    "CURVE_WHISKER",
     "FAMILIES",
     "SuiteSpec",
     "QUICK",
@@ -99,7 +112,7 @@ __all__ = [
 
 #: Version of the suite's definition (families, sampling, layout); part of the cache key
 #: and of every results document. Change it whenever the same spec would give other data.
-SUITE_VERSION = "2"
+SUITE_VERSION = "3"
 
 #: The suite's robot whisker: 80 mm, EI of a 0.25 mm nitinol wire (N·m²).
 BENCH_WHISKER = Whisker(0.080, 2.3e-4)
@@ -107,8 +120,15 @@ BENCH_WHISKER = Whisker(0.080, 2.3e-4)
 #: The ``taper`` family's whisker: the rat preset (Hires et al.; :data:`tactile.units.PRESETS`).
 TAPER_WHISKER = Whisker.preset("rat")
 
+#: The ``curve`` family's whisker: :data:`TAPER_WHISKER` with the rest curvature ``1/L_w``.
+CURVE_WHISKER = replace(TAPER_WHISKER, rest_curvature=1.0 / TAPER_WHISKER.length)
+
 #: The sweep families, in table order.
-FAMILIES = ("whisk", "translate", "field", "taper")
+FAMILIES = ("whisk", "translate", "field", "taper", "curve")
+
+#: Substeps of the frame-wise simulator over the first two contact intervals of a
+#: single post on a non-uniform whisker (``curve``, module docstring).
+_ONSET_SUBSTEPS = 16
 
 #: Largest control past first touch: rad (whisking), units of ``L`` (translation).
 _CONTROL_CAP = {"rotation": 0.35, "translation": 0.3}
@@ -168,6 +188,8 @@ class SuiteSpec:
         Post fields.
     tapers : int
         Whisked posts on the tapered whisker.
+    curves : int
+        Whisked posts on the curved whisker.
     levels : tuple of float
         Noise levels: standard deviation as a fraction of each channel's full scale.
     draws : int
@@ -185,6 +207,7 @@ class SuiteSpec:
     translations: int = 9
     fields: int = 6
     tapers: int = 9
+    curves: int = 9
     levels: tuple[float, ...] = (0.001, 0.01, 0.03)
     draws: int = 2
     frames: tuple[int, int] = (100, 300)
@@ -206,6 +229,7 @@ class SuiteSpec:
         _check_count("translations", self.translations, 0)
         _check_count("fields", self.fields, 0)
         _check_count("tapers", self.tapers, 0)
+        _check_count("curves", self.curves, 0)
         _check_count("draws", self.draws, 1)
         _check_count("seed", self.seed, 0)
         lo_hi = self.frames
@@ -222,10 +246,11 @@ class SuiteSpec:
 
 
 #: CI-sized (about 30 s with the four built-in methods, tables cached): four whisked
-#: posts, one translation, one field, one tapered whisk; noise 0.1% and 1%, one draw.
+#: posts, one translation, one field, one tapered and one curved whisk; noise 0.1% and
+#: 1%, one draw.
 QUICK = SuiteSpec(
     "quick", distances=(0.4, 0.8), radii=(0.05, 0.3), mus=(0.2,), translations=1, fields=1,
-    tapers=1, levels=(0.001, 0.01), draws=1, frames=(100, 150),
+    tapers=1, curves=1, levels=(0.001, 0.01), draws=1, frames=(100, 150),
 )  # fmt: skip
 
 #: The full grid of issue 5: 27 whisked posts (``L`` 0.3, 0.6, 0.9 ``L_w``; ``m`` 0.02,
@@ -338,9 +363,10 @@ def single_post(
     """Frames of a base driven into a post, from the contact core (uniform whisker) or
     the scene simulator (:func:`tactile.estimate.model.exact_loads`; tapered or curved).
 
-    The post touches the undeformed whisker at distance ``L`` (m) when the base, at
+    The post touches the undeformed whisker at arc length ``L`` (m) when the base, at
     ``base`` (m), has the angle ``onset`` (rad); ``side = +1`` puts it on the whisker's
-    left, ``-1`` on its right. ``controls`` (increasing) are past first touch:
+    left, ``-1`` on its right (on a curved whisker, the touch is on its rest arc:
+    :class:`tactile.estimate.onset.Anchor`). ``controls`` (increasing) are past first touch:
 
     * ``mode = "rotation"`` (whisking): the base turns about its point toward the post
       (counter-clockwise for ``side = +1``), ``controls`` in rad;
@@ -364,28 +390,44 @@ def single_post(
     """
     controls = np.asarray(controls, dtype=float)
     turns = mode == "rotation"
-    tangent = np.array([math.cos(onset), math.sin(onset)])
-    normal = side * np.array([-tangent[1], tangent[0]])
+    normal = side * np.array([-math.sin(onset), math.cos(onset)])
     path = np.concatenate([-np.linspace(0.05, 0.01, free), controls])
     n = len(path)
-    if turns:
-        xy = np.tile(np.asarray(base, dtype=float), (n, 1))
-        angles = onset + side * path
-    else:
-        xy = np.asarray(base, dtype=float) + (L * path)[:, None] * normal
-        angles = np.full(n, onset)
-    poses = np.column_stack([xy, angles])
+
+    def poses_at(p: Array) -> Array:
+        if turns:
+            return np.column_stack([np.tile(np.asarray(base, dtype=float), (len(p), 1)),
+                                    onset + side * p])  # fmt: skip
+        return np.column_stack([np.asarray(base, dtype=float) + (L * p)[:, None] * normal,
+                                np.full(len(p), onset)])  # fmt: skip
+
+    poses = poses_at(path)
     R = m * L
-    centre = np.asarray(base) + L * tangent + R * normal
+    anchor = Anchor(mode, side, (*base, onset), whisker.length, whisker.rest_curvature)
+    at = onset if turns else 0.0  # the onset coordinate: an angle, or a displacement
+    centre = anchor.to_world([math.log(L / whisker.length), at, math.log(m)])[0][0]
     if whisker.uniform:
         loads = _core_loads(mode, L, m, mu, controls, side, whisker)
         y = np.vstack([np.zeros((free, 3)), loads])
     else:
         from tactile.estimate.model import exact_loads
 
-        y = exact_loads(centre, R, mu, poses, whisker)
+        fine, keep = _substeps(path, free - 1, 2, _ONSET_SUBSTEPS)
+        y = exact_loads(centre, R, mu, poses_at(fine), whisker)[keep]
     t = t0 + np.arange(n) / rate
     return t, poses, y, centre, R
+
+
+def _substeps(path: Array, start: int, intervals: int, k: int) -> tuple[Array, Array]:
+    """``path`` (n,) with ``k`` equal substeps in its ``intervals`` intervals from node
+    ``start``, and the indices of the original nodes in it."""
+    ends = path[start : start + intervals + 1]
+    inner = (ends[:-1, None] + np.diff(ends)[:, None] * np.arange(1, k)[None, :] / k).ravel()
+    fine = np.concatenate([path[: start + 1], np.sort(np.concatenate([inner, ends[1:]])),
+                           path[start + intervals + 1 :]])  # fmt: skip
+    after = np.arange(start + intervals + 1, len(path)) + intervals * (k - 1)
+    keep = np.concatenate([np.arange(start + 1), start + k * np.arange(1, intervals + 1), after])
+    return fine, keep
 
 
 def _core_loads(mode: str, L: float, m: float, mu: float, controls: Array, side: int,
@@ -410,10 +452,12 @@ def whisked_post(**options: Any) -> tuple[Array, Array, Array, Array, float]:
     return single_post("rotation", **options)
 
 
-def _control_end(mode: str, distance: float, m: float, mu: float, whisker: Whisker) -> float:
+def _control_end(mode: str, distance: float, m: float, mu: float, whisker: Whisker,
+                 side: int) -> float:  # fmt: skip
     """Last control of a single-post sweep: the cap, or 0.9 of the detachment control
-    (from the contact core, or for a tapered whisker the last sliding state of
-    :func:`tactile.mechanics.sliding.solve_sliding` on a grid of 1/40 of the cap / 0.9)."""
+    (from the contact core, or for a tapered or curved whisker the last sliding state of
+    :func:`tactile.estimate.lookup.trace_from_rest` on a grid of 1/40 of the cap / 0.9;
+    ``side`` says which side of a curved whisker the post touches)."""
     cap = _CONTROL_CAP[mode]
     if whisker.uniform:
         from tactile.mechanics.drive import MODES
@@ -422,13 +466,12 @@ def _control_end(mode: str, distance: float, m: float, mu: float, whisker: Whisk
         res = sweep(ContactProblem(MODES[mode](m), 1.0 / distance, mu), until=cap / 0.9)
         end = res.detachment.control
     else:
-        from tactile.estimate.lookup import straight_centres
-        from tactile.mechanics.sliding import solve_sliding
+        from tactile.estimate.lookup import trace_from_rest
 
-        d, mm = np.array([distance]), np.array([m])
         grid = np.linspace(0.0, cap / 0.9, 41)
-        res = solve_sliding(whisker.profile, lambda lam, rows: straight_centres(mode, d, mm, lam),
-                            mm * d, np.array([mu]), np.array([[distance, 0.0]]), grid)  # fmt: skip
+        mirrored = replace(whisker, rest_curvature=side * whisker.rest_curvature)
+        res = trace_from_rest(mode, mirrored.profile, np.array([distance]), np.array([m]),
+                              np.array([mu]), grid)  # fmt: skip
         lost = np.flatnonzero(res.status[0] != 0)
         end = grid[lost[0] - 1] if lost.size else None
     return cap if end is None or not math.isfinite(end) else min(cap, 0.9 * end)
@@ -438,18 +481,19 @@ def _single(
     name: str, family: str, seed: int, rng: np.random.Generator, spec: SuiteSpec,
     distance: float, m: float, mu: float,
 ) -> Sweep:  # fmt: skip
-    """A whisked (``family = "whisk"`` or ``"taper"``) or translated single-post sweep."""
+    """A whisked (``family = "whisk"``, ``"taper"`` or ``"curve"``) or translated
+    single-post sweep."""
     from tactile.estimate.crlb import crlb
     from tactile.estimate.fit import Observation
     from tactile.estimate.model import classify_motion
 
-    w = TAPER_WHISKER if family == "taper" else BENCH_WHISKER
+    w = {"taper": TAPER_WHISKER, "curve": CURVE_WHISKER}.get(family, BENCH_WHISKER)
     L = distance * w.length
     n = int(rng.integers(spec.frames[0], spec.frames[1] + 1))
     side = int(rng.choice((-1, 1)))
     base = (float(rng.uniform(-0.02, 0.02)), float(rng.uniform(-0.02, 0.02)))
     mode = "translation" if family == "translate" else "rotation"
-    end = _control_end(mode, distance, m, mu, w)
+    end = _control_end(mode, distance, m, mu, w, side)
     controls = np.linspace(end / n, end, n)
     spread = math.pi if family == "translate" else 0.3
     onset = float(rng.uniform(-spread, spread))
@@ -558,7 +602,8 @@ def generate_sweeps(spec: SuiteSpec, progress: Any = None) -> tuple[Sweep, ...]:
     Returns
     -------
     tuple of Sweep
-        Whisked posts (grid order), translations, fields, tapered whisks. Sweep ``i`` of
+        Whisked posts (grid order), translations, fields, tapered and curved whisks.
+        Sweep ``i`` of
         family ``f`` draws from ``numpy.random.default_rng([spec.seed, f, i])``.
     """
     plan: list[tuple[str, int, tuple[float, float, float] | None]] = []
@@ -566,6 +611,7 @@ def generate_sweeps(spec: SuiteSpec, progress: Any = None) -> tuple[Sweep, ...]:
     plan += [("translate", i, None) for i in range(spec.translations)]
     plan += [("field", i, None) for i in range(spec.fields)]
     plan += [("taper", i, None) for i in range(spec.tapers)]
+    plan += [("curve", i, None) for i in range(spec.curves)]
     if progress is not None:
         progress.total = len(plan)
     out = []

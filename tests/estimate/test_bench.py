@@ -44,7 +44,7 @@ ROOT = pathlib.Path(__file__).resolve().parents[2]
 EXAMPLE = ROOT / "docs" / "examples" / "toy_estimator.py"
 
 TINY = SuiteSpec("tiny", distances=(0.5,), radii=(0.1,), mus=(0.2,), translations=1, fields=1,
-                 tapers=0, levels=(0.01,), draws=1, frames=(40, 40))  # fmt: skip
+                 tapers=0, curves=0, levels=(0.01,), draws=1, frames=(40, 40))  # fmt: skip
 
 
 @pytest.fixture(scope="module")
@@ -96,6 +96,31 @@ def test_the_tapered_family_is_made_by_the_simulator_and_repeats_bit_for_bit(tmp
     assert np.count_nonzero(contact) == 40 and not contact[:5].any()
     (again,) = generate_sweeps(spec)
     _same(sweep, again)
+
+
+def test_the_curved_family_is_made_by_the_simulator_and_repeats_bit_for_bit(tmp_path):
+    """A curved whisk: the rat preset curled to kappa0 L_w = 1, the post on its rest arc,
+    loads from the frame-wise simulator, a finite bound, the same data made again."""
+    spec = dataclasses.replace(TINY, name="tiny-curve", distances=(), translations=0,
+                               fields=0, curves=1)  # fmt: skip
+    (sweep,) = load_suite(spec, directory=tmp_path).sweeps
+    w = sweep.whiskers[0]
+    assert sweep.family == "curve" and w == suite_module.CURVE_WHISKER
+    assert w.rest_curvature * w.length == pytest.approx(1.0) and w.taper == 15.0
+    assert np.all(np.isfinite(sweep.frames.loads)) and np.all(np.isfinite(sweep.bound))
+    contact = np.abs(sweep.frames.loads[:, 2]) > 0
+    assert np.count_nonzero(contact) == 40 and not contact[:5].any()
+    (again,) = generate_sweeps(spec)
+    _same(sweep, again)
+
+
+def test_onset_substeps_keep_the_original_frames():
+    """The simulator's first contact intervals are cut into substeps, and the frames
+    the sweep reports are exactly the original ones."""
+    path = np.array([-0.03, -0.02, -0.01, 0.004, 0.008, 0.012, 0.016])
+    fine, keep = suite_module._substeps(path, 2, 2, 4)
+    assert np.array_equal(fine[keep], path) and len(fine) == len(path) + 2 * 3
+    assert np.allclose(np.diff(fine[2:11]), [0.014 / 4] * 4 + [0.001] * 4)
 
 
 def test_noise_is_the_level_times_the_full_scale(tiny):
@@ -476,8 +501,10 @@ def test_the_quick_suite_through_the_command(capsys, monkeypatch):
     status, err = _cli(capsys, "estimator", "--suite", "quick", "--json")
     assert status == 0, err.err
     doc = json.loads(err.out)
-    # three uniform families with every knob, the tapered whisk at the defaults only
-    assert doc["suite"]["name"] == "quick" and len(doc["rows"]) == 3 * 2 * (4 + 2) + 2 * 4
+    # three uniform families with every knob, the tapered whisk at the defaults only,
+    # the curved whisk at the defaults without classic
+    rows = 3 * 2 * (4 + 2) + 2 * 4 + 2 * 3
+    assert doc["suite"]["name"] == "quick" and len(doc["rows"]) == rows
     assert all(r["failed"] == 0 for r in doc["rows"])
     (ukf,) = [r for r in doc["rows"] if r["family"] == "whisk" and r["method"] == "ukf"
               and r["noise"] == 0.001 and r["default"]]  # fmt: skip

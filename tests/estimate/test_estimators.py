@@ -297,9 +297,9 @@ def test_a_progressive_update_adds_up_to_the_kalman_update_of_a_linear_measureme
     assert np.allclose(filt.covariance, P0 - K @ P0, rtol=1e-6, atol=1e-14)
 
 
-def test_built_in_methods_refuse_curved_whiskers():
-    """Their models are those of straight whiskers (uniform or tapered): estimating from
-    a curved one would be silently wrong, so each says so instead."""
+def test_only_classic_refuses_curved_whiskers():
+    """Classic inverts a straight cantilever's stiffness: from a curved whisker it would
+    be silently wrong, so it says so when made. The others model the rest curvature."""
     from tactile.estimate.methods import METHODS
     from tactile.estimate.protocol import Setup
     from tactile.estimate.signals import Noise
@@ -307,6 +307,8 @@ def test_built_in_methods_refuse_curved_whiskers():
 
     curved = Whisker(0.08, 2.3e-4, rest_curvature=20.0)
     setup = Setup(whiskers=(curved,), noise=Noise((1e-4, 1e-4, 1e-6)))
-    for factory in METHODS.values():
-        with pytest.raises(TactileInputError, match=r"whiskers\[0\]\.rest_curvature: the built-in"):
-            factory(setup)
+    with pytest.raises(TactileInputError, match=r"whiskers\[0\]\.rest_curvature: the classic"):
+        METHODS["classic"](setup)
+    for name, factory in METHODS.items():
+        if name != "classic":
+            assert factory(setup).setup.whiskers == (curved,)

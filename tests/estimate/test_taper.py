@@ -310,20 +310,13 @@ def test_the_onset_gradient_matches_finite_differences(kind, side):
 # ----------------------------------------------------------------------------------------
 
 
-def test_the_lookup_refuses_a_curved_whisker_naming_it():
-    curved = Whisker(RAT.length, RAT.EI, taper=RAT.taper, rest_curvature=20.0)
-    with pytest.raises(TactileInputError) as err:
-        LookupModel().table("rotation", curved)
-    assert isinstance(err.value, ValueError)
-    assert str(err.value).startswith("whisker.rest_curvature:") and "20.0" in str(err.value)
-
-
 @pytest.mark.parametrize(("options", "name", "value"), [
     ({"taper": 0.5}, "taper", "0.5"),
     ({"taper": math.nan}, "taper", "nan"),
     ({"taper": 15.0, "distance_max": 1.0}, "distance_max", "1.0"),
     ({"taper": 15.0, "distance_max": -0.1}, "distance_max", "-0.1"),
     ({"taper": 15.0, "distance_nodes": 3}, "distance_nodes", "3"),
+    ({"curvature": math.inf}, "curvature", "inf"),
 ])  # fmt: skip
 def test_tapered_table_specs_are_validated_naming_field_and_value(options, name, value):
     with pytest.raises(TactileInputError) as err:
@@ -336,8 +329,9 @@ def test_the_half_resolution_tapered_grid_has_the_distance_axis():
     spec = scaled_spec("rotation", RESOLUTION, RAT.taper)
     assert spec == TableSpec("rotation", radius_nodes=7, mu_nodes=4, control_nodes=26,
                              taper=15.0, distance_nodes=11)  # fmt: skip
-    assert spec.is_tapered and spec.shape == (7, 4, 26, 11, 4)
-    assert not TableSpec("rotation").is_tapered and len(TableSpec("rotation").axes) == 3
+    assert spec.has_distance and spec.shape == (7, 4, 26, 11, 4)
+    assert not TableSpec("rotation").has_distance and len(TableSpec("rotation").axes) == 3
+    assert TableSpec("rotation", curvature=-0.5).has_distance
 
 
 # ----------------------------------------------------------------------------------------

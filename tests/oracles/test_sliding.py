@@ -7,13 +7,12 @@ import math
 import numpy as np
 import pytest
 
-from tactile.estimate.lookup import straight_centres
+from tactile.estimate.lookup import trace_from_rest
 from tactile.mechanics import collocation, conical
 from tactile.mechanics.batch import solve_batch
 from tactile.mechanics.drive import OFFSETS
 from tactile.mechanics.profile import Profile
 from tactile.mechanics.reference import solve_tangent_contact
-from tactile.mechanics.sliding import solve_sliding
 
 
 def _assert_close(got, want, tol):
@@ -22,23 +21,13 @@ def _assert_close(got, want, tol):
     assert err <= tol, f"error {err:.2e} > {tol:.0e}"
 
 
-def _straight(mode, d, m, mu, profile, controls):
-    """solve_sliding for straight whiskers first touched at d (L_w) by disks m = R/L."""
-
-    def centre(lam, rows):
-        return straight_centres(mode, d[rows], m[rows], lam)
-
-    onset = np.stack([d, np.zeros_like(d)], axis=1)
-    return solve_sliding(profile, centre, m * d, mu, onset, controls)
-
-
 @pytest.mark.parametrize("mode", ["rotation", "translation"])
 def test_uniform_profile_reproduces_the_closed_form_batch(mode):
     rng = np.random.default_rng(3)
     n = 60
     d, m, mu = rng.uniform(0.1, 0.95, n), rng.uniform(0.0, 1.0, n), rng.uniform(0.0, 1.0, n)
     controls = np.linspace(0.0, 2.0, 21)
-    res = _straight(mode, d, m, mu, Profile.conical(1.0), controls)
+    res = trace_from_rest(mode, Profile.conical(1.0), d, m, mu, controls)
     ref = solve_batch(mode, m, mu, 1.0 / d, controls)
     np.testing.assert_array_equal(res.status, ref.status)
     assert np.count_nonzero(ref.status == 2)  # pull-offs (and, in rotation, slip-offs)
@@ -77,7 +66,7 @@ def test_tapered_states_match_the_reference_shooting(ratio, mode):
     profile = Profile.conical(ratio)
     d, m, mu = np.array([0.3, 0.7]), np.array([0.2, 0.05]), np.array([0.3, 0.0])
     controls = np.array([0.0, 0.1, 0.2])
-    res = _straight(mode, d, m, mu, profile, controls)
+    res = trace_from_rest(mode, profile, d, m, mu, controls)
     assert np.all(res.status == 0)
     ei, _ = profile.scalar()
     for i in range(2):
@@ -98,8 +87,8 @@ def test_a_steep_taper_slips_off_sooner_and_is_flagged_past_its_fold():
     taper slips off before the uniform whisker does (Hires et al.)."""
     d, m, mu = np.array([0.8]), np.array([0.1]), np.array([0.2])
     controls = np.linspace(0.0, 2.0, 41)
-    tapered = _straight("rotation", d, m, mu, Profile.conical(15.0), controls)
-    uniform = _straight("rotation", d, m, mu, Profile.conical(1.0), controls)
+    tapered = trace_from_rest("rotation", Profile.conical(15.0), d, m, mu, controls)
+    uniform = trace_from_rest("rotation", Profile.conical(1.0), d, m, mu, controls)
     last = [int(np.flatnonzero(r.status[0] == 0)[-1]) for r in (tapered, uniform)]
     assert tapered.status[0, -1] == 1 and last[0] < last[1]
     assert np.all(np.isnan(tapered.M[0, last[0] + 1 :]))
