@@ -263,7 +263,8 @@ class Table:
         turns and they snap) has two more fields: the friction sign of each node's
         branch (``-1`` toward the base, ``+1`` toward the tip), which the polish uses,
         and the control of its snap (past the grid where there is none); its nodes
-        continue the branch past the snap, but a query at or past the snap is NaN.
+        continue the branch past the snap, but a query at or past the snap is NaN
+        (with friction: a frictionless contact has no mode to change).
     """
 
     spec: TableSpec
@@ -337,8 +338,8 @@ class Table:
             values[redo] = v
             if grad is not None:
                 grad[redo] = g
-        if values.shape[1] > 4:  # past the snap: nothing the table covers
-            inside &= ~(x[:, 2] >= values[:, 5])
+        if values.shape[1] > 4:  # past the snap (with friction): nothing the table covers
+            inside &= ~((x[:, 2] >= values[:, 5]) & (x[:, 1] > 0))
             everywhere = bool(inside.all())
         if not everywhere:
             values[~inside] = np.nan
@@ -550,6 +551,10 @@ def _polish(mode: str, m: Array, mu: Array, control: Array, guess: Array) -> Non
     return NondimLoads(-P * np.cos(gamma) * nan, -P * np.sin(gamma) * nan, t.moment * nan, s * nan)
 
 
+#: The first step, relative to the control range, that tells a table which contacts
+#: first slide toward the base (:func:`_shaped_values`).
+_PROBE = 1e-4
+
 #: The disk's turn in the base frame per unit control (:func:`tactile.mechanics.sliding.
 #: solve_sliding`'s ``spin``): the base turns by the control in rotation.
 _SPIN = {"rotation": -1.0, "translation": 0.0}
@@ -687,7 +692,8 @@ def _uniform_values(spec: TableSpec) -> Array:
 
 def _shaped_values(spec: TableSpec, progress: Any) -> Array:
     """Node values of a tapered or curved table (:func:`build_table`), shape
-    ``spec.shape``, or with the snap fields, last axis 6.
+    ``spec.shape``, or with the snap fields, last axis 6 (which of the contacts first slide
+    toward the base follows from a first step of :data:`_PROBE` of the control range).
 
     Every configuration is traced from first touch (where the contact's tangent angle
     is the rest arc's, ``kappa0 L``) by :func:`trace_from_rest`, which chooses its
@@ -708,10 +714,14 @@ def _shaped_values(spec: TableSpec, progress: Any) -> Array:
         progress.total = len(c_axis)
     res = trace_from_rest(spec.mode, profile, dd, mm, uu, c_axis, progress)
     first = _fields(res, dd)
-    xi = _slip_coordinates(spec.mode, res, mm * dd, c_axis)
     first[np.abs(res.friction[:, 1]) < uu * (1.0 - 1e-9)] = np.nan  # stuck at first touch
     grid = (len(m_axis), len(mu_axis), len(d_axis), len(c_axis))
-    back = xi[:, 1] < xi[:, 0]  # the contact first slides toward the base
+    # Which contacts first slide toward the base, from a step short enough to end before
+    # any snap (a near-base contact snaps within its first step of the grid).
+    probe = np.array([0.0, _PROBE * spec.control_max])
+    xi = _slip_coordinates(spec.mode, trace_from_rest(spec.mode, profile, dd, mm, uu, probe),
+                           mm * dd, probe)  # fmt: skip
+    back = xi[:, 1] < xi[:, 0]
     if not back.any():
         return _assemble(grid, _uniform_values(spec), first)
     rows = np.flatnonzero(back)
@@ -755,16 +765,17 @@ def _slip_coordinates(mode: str, res: Any, radius: Array, controls: Array) -> Ar
 def _reversal(xi: Array, controls: Array) -> Array:
     """The control (n,) where each row of slip coordinates ``xi`` (n, k), decreasing from
     first touch, has its first minimum: the vertex of the parabola through the lowest
-    node and its neighbours (uniform ``controls``); NaN where it has none."""
+    node and its neighbours (uniform ``controls``; a minimum before the second node
+    from the first three, at least 0); NaN where it has none."""
     up = np.diff(xi, axis=1) > 0
     j = np.argmax(up, axis=1)  # the lowest node
-    found = up[np.arange(len(xi)), j] & (j >= 1)
+    found = up[np.arange(len(xi)), j]
     j = np.clip(j, 1, len(controls) - 2)
     a, b, c = (xi[np.arange(len(xi)), j + k] for k in (-1, 0, 1))
     h = controls[1] - controls[0]
     with np.errstate(all="ignore"):
         vertex = controls[j] + 0.5 * h * (a - c) / (a - 2.0 * b + c)
-    return np.where(found, vertex, np.nan)
+    return np.where(found, np.maximum(vertex, 0.0), np.nan)
 
 
 def _straight_toward_base(spec: TableSpec) -> Array:

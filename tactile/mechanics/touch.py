@@ -93,9 +93,9 @@ def rotation_touch(kappa: ArrayLike, distance: ArrayLike, radius: ArrayLike) -> 
         ``s0 = L asin(x) / (x sqrt(1 - kappa R))``, ``x = kappa L / (2 sqrt(1 - kappa R))``.
     """
     k, L = np.asarray(kappa, dtype=float), np.asarray(distance, dtype=float)
-    with np.errstate(invalid="ignore"):
+    with np.errstate(invalid="ignore", divide="ignore"):
         root = np.sqrt(1.0 - k * np.asarray(radius, dtype=float))
-    return L / root * _asin_ratio(0.5 * k * L / root)
+        return L / root * _asin_ratio(0.5 * k * L / root)
 
 
 def translation_touch(kappa: ArrayLike, along: ArrayLike, radius: ArrayLike) -> Array:
@@ -115,8 +115,9 @@ def translation_touch(kappa: ArrayLike, along: ArrayLike, radius: ArrayLike) -> 
         ``s0 = a asin(y) / y`` with ``a = along / (1 - kappa R)`` and ``y = kappa a``.
     """
     k = np.asarray(kappa, dtype=float)
+    scale = 1.0 - k * np.asarray(radius, dtype=float)
     with np.errstate(invalid="ignore", divide="ignore"):
-        a = np.asarray(along, dtype=float) / (1.0 - k * np.asarray(radius, dtype=float))
+        a = np.asarray(along, dtype=float) / np.where(scale > 0, scale, np.nan)
     return a * _asin_ratio(k * a)
 
 
