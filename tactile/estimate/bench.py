@@ -843,7 +843,9 @@ def format_estimator_report(doc: dict[str, Any]) -> str:
     titles = {"whisk": "Whisked single posts (rotation about the base)",
               "translate": "Translation passes (single posts)",
               "field": "Post fields (several posts, two whisks)",
-              "taper": "Tapered whisker (rat preset), whisked single posts"}  # fmt: skip
+              "taper": "Tapered whisker (rat preset), whisked single posts",
+              "curve": "Curved tapered whisker (rat preset, kappa0 L_w = 1), whisked single "
+                       "posts"}  # fmt: skip
     for family in FAMILIES:
         rows = [r for r in doc["rows"] if r["family"] == family]
         if rows:

@@ -17,7 +17,7 @@ default, polishes the result with Newton steps on the exact contact residual
 (:func:`tactile.mechanics.contact.tangent_terms`), which makes the lookup exact to the
 solver's tolerance: the table is then only the initial guess. A stencil that meets a
 NaN node moves back, by a node along ``m``, ``L/L_w`` or the control (larger values of
-each fold first) or by two along the control, so that a state whose own branch goes on
+each fold first) or by two along the control or ``L/L_w``, so that a state whose own branch goes on
 while a neighbouring node's has folded is still interpolated, and one up to a step past
 the last solved node before its fold (where the fold lies) is extrapolated by less than
 a step: a sweep up to near slip-off keeps its last frames. Past that a query is NaN.
@@ -44,7 +44,7 @@ import os
 import pathlib
 from dataclasses import asdict, dataclass, replace
 from functools import lru_cache
-from itertools import combinations
+from itertools import product
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -328,8 +328,8 @@ class Table:
         values, grad = self._stencils(i, t, gradient, same_mu)
         # Next to a NaN node (past a fold) the stencil moves back: by one node along
         # ``m`` or ``L/L_w`` (still interpolating), whose larger values fold first, or
-        # by one or two along the control (two: extrapolating less than one node past
-        # the last solved one, where the fold lies), or several of these.
+        # by one or two along the control or ``L/L_w`` (two: extrapolating less than one
+        # node past the last solved one), or several of these (:func:`_shifts`).
         for shift in _SHIFTS[len(n)] if np.isnan(values[:, 0]).any() else ():
             redo = inside & np.isnan(values[:, 0]) & (i >= shift).all(axis=1)
             if not redo.any():
@@ -456,19 +456,21 @@ def _derivative_weights(t: Array) -> Array:
 
 def _shifts(d: int) -> NDArray[np.int64]:
     """The stencil moves tried next to a NaN node (:meth:`Table._interpolate`), rows
-    (moves, d) of nodes back per axis: first those that still interpolate (one node
-    along the control, ``m`` or ``L/L_w``, then their combinations), then those that
-    extrapolate (two along the control), fewest nodes first; ``mu`` never moves."""
-    axes = [0, 3] if d == 4 else [0]
+    (moves, d) of nodes back per axis: one along ``m``, one or two along the control and
+    (four axes) along ``L/L_w``, and their combinations; first those that still
+    interpolate (no move of two), fewest nodes first; ``mu`` never moves. A move of two
+    extrapolates by less than a node past the last solved one, where a fold lies (the
+    control) or where a farther first touch reaches the tip sooner (``L/L_w``: a curved
+    whisker's convex side)."""
+    ranges = {0: (0, 1), 2: (0, 1, 2), 3: (0, 1, 2)} if d == 4 else {0: (0, 1), 2: (0, 1, 2)}
+    axes = sorted(ranges)
     moves = []
-    for control in (0, 1, 2):
-        for count in range(len(axes) + 1):
-            for others in combinations(axes, count):
-                if control or others:
-                    m = np.zeros(d, dtype=np.int64)
-                    m[2], m[list(others)] = control, 1
-                    moves.append(m)
-    return np.array(sorted(moves, key=lambda m: (int(m[2] == 2), int(m.sum()), -int(m[2]))))
+    for shift in product(*(ranges[a] for a in axes)):
+        if any(shift):
+            m = np.zeros(d, dtype=np.int64)
+            m[axes] = shift
+            moves.append(m)
+    return np.array(sorted(moves, key=lambda m: (int((m == 2).sum()), int(m.sum()), -int(m[2]))))
 
 
 _SHIFTS = {3: _shifts(3), 4: _shifts(4)}

@@ -509,6 +509,9 @@ def test_the_quick_suite_through_the_command(capsys, monkeypatch):
     (ukf,) = [r for r in doc["rows"] if r["family"] == "whisk" and r["method"] == "ukf"
               and r["noise"] == 0.001 and r["default"]]  # fmt: skip
     assert ukf["missed"] == 0 and ukf["centre_median_pct"] < 1.0
+    # the report names every family's table and goals
+    report = bench_module.format_estimator_report(doc)
+    assert "Curved tapered whisker" in report and "curved whisker's whisked posts" in report
 
 
 def test_beliefs_are_recorded_beside_the_truth(tmp_path):
