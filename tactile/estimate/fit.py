@@ -302,8 +302,9 @@ class Residuals:
                                 for o, c in zip(self.observations, self._along, strict=True)],
                                axis=1)  # fmt: skip
         h = (h * self._inv_sigma).reshape(len(u), -1)
-        # Where the model does not apply, predict no contact: a finite, bounded residual.
-        res = np.where(np.isfinite(h), h - self._y, -self._y)
+        # Where the model does not apply (NaN), predict no contact: a finite, bounded
+        # residual; where it does not hold the state (+inf: past a snap), nothing.
+        res = np.where(np.isfinite(h), h - self._y, np.where(np.isnan(h), -self._y, 0.0))
         if self._prior_mean is None:
             return res
         prior = (u - self._prior_mean) @ self._prior_whiten.T

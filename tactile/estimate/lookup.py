@@ -263,8 +263,8 @@ class Table:
         turns and they snap) has two more fields: the friction sign of each node's
         branch (``-1`` toward the base, ``+1`` toward the tip), which the polish uses,
         and the control of its snap (past the grid where there is none); its nodes
-        continue the branch past the snap, but a query at or past the snap is NaN
-        (with friction: a frictionless contact has no mode to change).
+        continue the branch past the snap, but a query at or past the snap is ``+inf``,
+        not modelled (with friction: a frictionless contact has no mode to change).
     """
 
     spec: TableSpec
@@ -284,7 +284,8 @@ class Table:
         -------
         ndarray, shape (k, fields)
             :attr:`values`' fields, ``(fx, fy, M, s_c[, sign, snap])``; NaN outside the
-            grid, next to a NaN node, or at or past the snap.
+            grid or next to a NaN node; ``+inf`` (the four loads and ``s_c``) at or past
+            the snap, where the contact goes on in a state the table does not hold.
         """
         x = np.stack(np.broadcast_arrays(*(np.atleast_1d(np.asarray(a, dtype=float))
                                            for a in coords)), axis=1)  # fmt: skip
@@ -338,13 +339,17 @@ class Table:
             values[redo] = v
             if grad is not None:
                 grad[redo] = g
-        if values.shape[1] > 4:  # past the snap (with friction): nothing the table covers
-            inside &= ~((x[:, 2] >= values[:, 5]) & (x[:, 1] > 0))
+        snapped = None
+        if values.shape[1] > 4:  # past the snap (with friction): a state it does not hold
+            snapped = inside & (x[:, 2] >= values[:, 5]) & (x[:, 1] > 0)
+            inside &= ~snapped
             everywhere = bool(inside.all())
         if not everywhere:
             values[~inside] = np.nan
             if grad is not None:
                 grad[~inside] = np.nan
+            if snapped is not None:
+                values[snapped, :4] = np.inf
         return values, grad
 
     def _stencils(self, i: Array, t: Array, gradient: bool,
@@ -637,7 +642,7 @@ def _polish_shaped(spec: TableSpec, m: Array, mu: Array, control: Array, distanc
         theta = np.angle(np.exp(1j * theta))  # into (-pi, pi]: the contact turns less
         x = np.stack([np.hypot(fx, fy) / np.sqrt(1.0 + f * f), guess[:, 3] * d, theta])
         good = np.isfinite(x).all(axis=0) & (d > 0)
-        out = np.full((4, len(m)), np.nan)
+        out = np.where(np.isposinf(guess[:, 0]), np.inf, np.nan)[None, :].repeat(4, axis=0)
         if good.any():
             g = good
             centres = rest_centres(spec.mode, d[g], m[g], control[g], spec.curvature)

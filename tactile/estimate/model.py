@@ -292,7 +292,10 @@ class LookupModel:
         ndarray, shape (k, 3)
             ``(fx, fy, m)``: N, N, N·m in the base frame. Zero before first touch; NaN
             where the table does not apply (past slip-off or pull-off, a first touch
-            beyond the tip, outside the table's ``m`` or ``mu`` range).
+            beyond the tip, outside the table's ``m`` or ``mu`` range), which the fits
+            read as no contact; ``+inf`` where the contact goes on in a state the table
+            does not hold (past the snap on a curved whisker's concave side), which the
+            fits and the filter leave out.
         """
         if motion.kind not in ("rotation", "translation"):
             raise TactileInputError(f"motion: the lookup needs rotation or translation, "
@@ -386,7 +389,10 @@ class LookupModel:
         scale[:, 0], scale[:, 1], scale[:, 2] = force, motion.side * force, motion.side * moment
         out = values[:, :3] * scale
         length = whisker.length
-        invalid = (touching & ~((values[:, 3] * L < length) & (L < length))) | ~(L > 0)
+        unmodelled = np.isposinf(values[:, 3])  # past a snap (:class:`Table`)
+        covered = (values[:, 3] * L < length) | unmodelled
+        invalid = (touching & ~(covered & (L < length))) | ~(L > 0)
+        out[unmodelled] = np.inf
         out[~touching] = 0.0
         out[invalid] = np.nan
         if grad is None:

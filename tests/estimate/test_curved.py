@@ -342,8 +342,9 @@ def test_the_concave_table_ends_where_the_simulator_stops_sliding_toward_the_bas
     second contact frame, until the first frame whose slip has turned; then it sticks or
     slides toward the tip, and ends sliding toward the tip (docs/mechanics.md). The table's
     snap is the slip's minimum, and the simulator's frame-wise check notices the turn at
-    the first frame past the minimum by more than half a frame: so the model's first NaN
-    frame is that frame or the one before, and every later frame is NaN too."""
+    the first frame past the minimum by more than half a frame: so the model's first
+    unmodelled frame (``+inf``) is that frame or the one before, and every later frame is
+    unmodelled too."""
     t, poses, loads, centre, radius, controls = post(mode, 1, MU)
     free = len(poses) - len(controls)
     ratio = _friction_ratio(centre, radius, MU, poses, 1)[free:]
@@ -353,9 +354,9 @@ def test_the_concave_table_ends_where_the_simulator_stops_sliding_toward_the_bas
     assert abs(ratio[-1] - MU) <= 1e-9
     motion = classify_motion(poses, CURVED.length)
     got = model.loads(motion, np.tile(centre, (len(poses), 1)), radius, MU, poses, CURVED)
-    nan = np.isnan(got[free:, 0])
+    nan = np.isposinf(got[free:, 0])
     first = int(np.argmax(nan))
-    assert nan[first] and nan[first:].all() and not nan[:first].any()
+    assert nan[first] and nan[first:].all() and np.isfinite(got[free : free + first]).all()
     assert switch - 1 <= first <= switch, (controls[first], controls[switch])
 
 
@@ -405,11 +406,12 @@ def test_a_frictionless_concave_contact_never_snaps(model, post, mode):
 # ----------------------------------------------------------------------------------------
 
 
-def _estimate(method, directory, post, mode, side):
+def _estimate(method, directory, post, mode, side, end=None):
     """The one obstacle ``method`` finds in noise-free frames (noise 1e-9 of full scale) of
-    a post swept to before the concave side's snap (:data:`BEFORE_SNAP`), its miss (of
-    ``L``) and radius error (of ``R``)."""
-    t, poses, loads, centre, radius, controls = post(mode, side, MU, end=BEFORE_SNAP[mode], n=40)
+    a post swept to ``end`` (default: before the concave side's snap, :data:`BEFORE_SNAP`),
+    its miss (of ``L``) and radius error (of ``R``)."""
+    end = BEFORE_SNAP[mode] if end is None else end
+    t, poses, loads, centre, radius, controls = post(mode, side, MU, end=end, n=40)
     noise = Noise(tuple(float(v) for v in 1e-9 * np.abs(loads).max(axis=0)))
     config = MethodConfig(ukf=UKFConfig(polish=True, process_noise=(0.0, 0.0, 0.0, 0.0)),
                           table_resolution=RESOLUTION, cache_dir=str(directory))  # fmt: skip
@@ -429,6 +431,25 @@ def test_noise_free_curved_frames_recover_the_post(directory, post, method, mode
     1e-6 of each."""
     est, miss, radius_error = _estimate(method, directory, post, mode, side)
     assert est.model == f"lookup-{mode}" and est.frames == 40
+    assert miss <= 1e-6 and radius_error <= 1e-6
+
+
+@pytest.mark.parametrize("mode", ["rotation", "translation"])
+@pytest.mark.parametrize("method", ["ukf", "lookup"])
+def test_frames_past_the_snap_are_left_out_not_read_as_no_contact(
+    model, directory, post, method, mode
+):
+    """Past the concave side's snap the contact goes on in a state the table does not
+    hold: the model says ``+inf`` there (not NaN, which the fits read as no contact), the
+    fits' residuals are zero there, and the filter skips those frames, so a sweep past the
+    snap (:data:`END`) still gives the post from the frames before it (bound as above).
+    Reading them as no contact, the fit would move the post to push the snap later."""
+    t, poses, loads, centre, radius, controls = post(mode, 1, MU, end=END[mode], n=40)
+    motion = classify_motion(poses, CURVED.length)
+    got = model.loads(motion, np.tile(centre, (len(poses), 1)), radius, MU, poses, CURVED)
+    past = np.isposinf(got).all(axis=1)
+    assert 3 <= past.sum() and np.isfinite(got[~past]).all() and np.all(loads[past] != 0.0)
+    est, miss, radius_error = _estimate(method, directory, post, mode, 1, end=END[mode])
     assert miss <= 1e-6 and radius_error <= 1e-6
 
 
