@@ -130,28 +130,6 @@ def _anchor(kind, side, curvature):
     return Anchor(kind, side, (0.01, -0.02, 0.3), CURVED.length, curvature)
 
 
-@pytest.mark.parametrize(("kind", "side", "curvature"), ANCHOR_CASES)
-def test_onset_coordinates_round_trip_and_their_jacobian(kind, side, curvature):
-    """``from_world(to_world(u)) = u`` to 1e-12 (rounding of order-1 numbers through
-    ``asin`` at most 0.45 rad from 0; measured 4e-16); the analytic Jacobian against central
-    differences (step 1e-6: truncation ``h^2 |f'''| ~ 1e-12`` and rounding ``eps / h ~
-    1e-10`` of its largest entry; measured 2.7e-11, bound 1e-9 of it)."""
-    anchor = _anchor(kind, side, curvature)
-    centre, radius = anchor.to_world(U)
-    np.testing.assert_allclose(anchor.from_world(centre, radius), U, rtol=0, atol=1e-12)
-
-    def world(u):
-        c, r = anchor.to_world(u)
-        return np.array([*c[0], r[0], u[3]])
-
-    h = 1e-6
-    for u in np.concatenate([U, np.full((3, 1), 0.3)], axis=1):
-        central = np.stack([(world(u + h * e) - world(u - h * e)) / (2 * h) for e in np.eye(4)],
-                           axis=1)  # fmt: skip
-        J = anchor.jacobian(u)
-        assert np.max(np.abs(J - central)) <= 1e-9 * np.max(np.abs(central))
-
-
 def _motion_pose(anchor, u, control, L):
     """Base poses (k, 3) of the anchor's motion ``control`` (rad, or units of ``L``) past
     the first touch of the obstacles ``u`` (k, 3), toward the obstacle's side."""

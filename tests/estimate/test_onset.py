@@ -13,6 +13,13 @@ ANCHORS = [
     Anchor("rotation", -1, (0.0, 0.0, -1.2), 0.08),
     Anchor("translation", 1, (0.02, 0.01, 2.5), 0.08),
     Anchor("translation", -1, (-0.01, 0.03, -0.4), 0.08),
+    # curved whiskers (kappa0 L_w = +-1): the first touch on the rest arc, both sides
+    *(
+        Anchor(kind, side, (0.01, -0.02, 0.3), 0.08, curvature)
+        for kind in ("rotation", "translation")
+        for side in (1, -1)
+        for curvature in (12.5, -12.5)
+    ),
 ]
 U = np.array([[np.log(0.6), 0.35, np.log(0.1)], [np.log(0.3), -0.2, np.log(0.02)],
               [np.log(0.9), 0.05, np.log(0.5)]])  # fmt: skip
@@ -25,7 +32,8 @@ def test_round_trip_and_the_lookups_onset_at_the_anchor_pose(anchor):
     # Seen from the anchor pose, the obstacle first touches the whisker at L = l e^u0,
     # with m = e^u2; the control there is the anchor's own onset.
     base = np.tile(anchor.base, (len(U), 1))
-    L, m, control = onset_geometry(anchor.kind, anchor.side, centre, radius, base)
+    L, m, control = onset_geometry(anchor.kind, anchor.side, centre, radius, base,
+                                   anchor.curvature)  # fmt: skip
     assert np.allclose(L, anchor.scale * np.exp(U[:, 0]), rtol=1e-12)
     assert np.allclose(m, np.exp(U[:, 2]), rtol=1e-12)
     expect = anchor.side * (anchor.base[2] - U[:, 1]) if anchor.kind == "rotation" else (
@@ -45,7 +53,9 @@ def test_jacobian_is_the_derivative_of_the_map(anchor):
     for u in np.concatenate([U, np.full((3, 1), 0.3)], axis=1):
         central = np.stack([(world(u + h * e) - world(u - h * e)) / (2 * h) for e in np.eye(4)],
                            axis=1)  # fmt: skip
-        assert np.allclose(anchor.jacobian(u), central, rtol=1e-7, atol=1e-12)
+        # central differences, step 1e-6: truncation ~h^2 and rounding ~eps/h of the
+        # largest entry (1e-10); the analytic Jacobian within 1e-9 of it
+        assert np.max(np.abs(anchor.jacobian(u) - central)) <= 1e-9 * np.max(np.abs(central))
 
 
 def test_a_whisks_own_frames_need_no_world_detour():
