@@ -292,9 +292,9 @@ def test_the_polished_table_is_the_simulator(model, post, mode, side, mu):
     most 1.1e-10; both solve the same elastica to their tolerances, 1e-11). Free frames are 0
     in both. The convex side (``side = -1``: the whisker curls away from the post) is
     covered throughout, and so is a frictionless contact (no friction mode to change); on
-    the concave side with friction the model is NaN from the snap on (where it is checked
-    against the simulator below), which these sweeps pass (at 0.37 rad, 0.28 L), and it
-    covers every frame before it."""
+    the concave side with friction the model says "not modelled" (``+inf``) from the snap
+    on (checked against the simulator below), which these sweeps pass (at 0.37 rad,
+    0.28 L), and it covers every frame before it."""
     t, poses, loads, centre, radius, controls = post(mode, side, mu)
     motion = classify_motion(poses, CURVED.length)
     assert (motion.kind, motion.side) == (mode, side)
