@@ -389,10 +389,11 @@ class LookupModel:
         scale[:, 0], scale[:, 1], scale[:, 2] = force, motion.side * force, motion.side * moment
         out = values[:, :3] * scale
         length = whisker.length
-        unmodelled = np.isposinf(values[:, 3])  # past a snap (:class:`Table`)
-        covered = (values[:, 3] * L < length) | unmodelled
-        invalid = (touching & ~(covered & (L < length))) | ~(L > 0)
-        out[unmodelled] = np.inf
+        invalid = (touching & ~((values[:, 3] * L < length) & (L < length))) | ~(L > 0)
+        if table.values.shape[-1] > 4:  # a table with snaps: +inf past them (:class:`Table`)
+            unmodelled = np.isposinf(values[:, 3]) & (L < length)
+            invalid &= ~unmodelled
+            out[unmodelled] = np.inf
         out[~touching] = 0.0
         out[invalid] = np.nan
         if grad is None:
