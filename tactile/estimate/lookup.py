@@ -706,34 +706,33 @@ def _shaped_values(spec: TableSpec, progress: Any) -> Array:
     is the rest arc's, ``kappa0 L``) by :func:`trace_from_rest`, which chooses its
     friction mode and ends its branch where the mode changes. A contact on a curved
     whisker's concave side first slides toward the base, until its slip turns and it
-    snaps (docs/mechanics.md): such a configuration is traced again with that mode kept
-    past the snap (so that its branch is smooth for the stencils), and the table
+    snaps (docs/mechanics.md): such a configuration is traced with that mode kept past
+    the snap instead (so that its branch is smooth for the stencils), and the table
     carries two more fields, the branch's friction sign (``-1``; ``+1`` toward the tip)
     and the snap's control (:func:`_reversal`; past the grid where there is none), at
-    and past which a query is NaN. Its slice ``L/L_w = 0`` is the straight whisker
+    and past which a query is ``+inf``, not modelled. Its slice ``L/L_w = 0`` is the straight whisker
     sliding toward the base, which snaps at first touch. A contact that sticks at first
     touch is NaN (none does on the standard grids).
     """
     m_axis, mu_axis, c_axis, d_axis = spec.axes
     mm, uu, dd = (a.ravel() for a in np.meshgrid(m_axis, mu_axis, d_axis[1:], indexing="ij"))
     profile = _profile(spec)
-    if progress is not None:
-        progress.total = len(c_axis)
-    res = trace_from_rest(spec.mode, profile, dd, mm, uu, c_axis, progress)
-    first = _fields(res, dd)
-    first[np.abs(res.friction[:, 1]) < uu * (1.0 - 1e-9)] = np.nan  # stuck at first touch
-    grid = (len(m_axis), len(mu_axis), len(d_axis), len(c_axis))
-    # Which contacts first slide toward the base, from a step short enough to end before
-    # any snap (a near-base contact snaps within its first step of the grid).
+    # Which contacts first slide toward the base (and stick), from a step short enough to
+    # end before any snap (a near-base contact snaps within its first step of the grid).
     probe = np.array([0.0, _PROBE * spec.control_max])
-    xi = _slip_coordinates(spec.mode, trace_from_rest(spec.mode, profile, dd, mm, uu, probe),
-                           mm * dd, probe)  # fmt: skip
+    start = trace_from_rest(spec.mode, profile, dd, mm, uu, probe)
+    xi = _slip_coordinates(spec.mode, start, mm * dd, probe)
     back = xi[:, 1] < xi[:, 0]
+    ahead, rows = np.flatnonzero(~back), np.flatnonzero(back)
+    if progress is not None:
+        progress.total = len(c_axis) * (int(ahead.size > 0) + int(rows.size > 0))
+    first = np.empty((len(dd), len(c_axis), 4))
+    first[ahead] = _fields(trace_from_rest(spec.mode, profile, dd[ahead], mm[ahead], uu[ahead],
+                                           c_axis, progress), dd[ahead])  # fmt: skip
+    first[np.abs(start.friction[:, 1]) < uu * (1.0 - 1e-9)] = np.nan  # stuck at first touch
+    grid = (len(m_axis), len(mu_axis), len(d_axis), len(c_axis))
     if not back.any():
         return _assemble(grid, _uniform_values(spec), first)
-    rows = np.flatnonzero(back)
-    if progress is not None:
-        progress.total += len(c_axis)
     kept = trace_from_rest(spec.mode, profile, dd[rows], mm[rows], -uu[rows], c_axis,
                            progress, fixed=True)  # fmt: skip
     first[rows] = _fields(kept, dd[rows])
@@ -765,8 +764,10 @@ def _slip_coordinates(mode: str, res: Any, radius: Array, controls: Array) -> Ar
     """The slip coordinate ``xi = s_c - R (theta_c - turn)`` (n, k) of traced states
     (:func:`tactile.mechanics.sliding.solve_sliding`; ``L_w``), the disk turned by
     ``turn`` in the base frame."""
-    turn = _SPIN[mode] * controls[None, :]
-    return res.contact_arc_length - radius[:, None] * (res.contact_angle - turn)
+    from tactile.mechanics.sliding import slip_coordinate
+
+    return slip_coordinate(res.contact_arc_length, res.contact_angle, radius[:, None],
+                           _SPIN[mode] * controls[None, :])  # fmt: skip
 
 
 def _reversal(xi: Array, controls: Array) -> Array:

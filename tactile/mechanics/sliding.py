@@ -44,7 +44,7 @@ from tactile.mechanics.collocation import integrate
 from tactile.mechanics.continuation import extrapolate
 from tactile.mechanics.profile import Profile
 
-__all__ = ["SlidingResult", "solve_sliding", "refine", "TOL"]
+__all__ = ["SlidingResult", "solve_sliding", "refine", "slip_coordinate", "TOL"]
 
 Array = NDArray[np.float64]
 
@@ -108,7 +108,7 @@ class _Law(NamedTuple):
     grows, or shrinks) and ``0`` while sticking at the slip coordinate ``xi0``
     (``s_c = xi0 + R (theta_c - turn)``, the friction ratio ``f = T/N`` unknown);
     ``turn`` is the disk's orientation in the base frame at the control solved for
-    (:func:`_slip`).
+    (:func:`slip_coordinate`).
     """
 
     mode: NDArray[np.int64]
@@ -120,12 +120,13 @@ class _Law(NamedTuple):
         return _Law(self.mode[idx], self.mu[idx], self.xi0[idx], self.turn[idx])
 
 
-def _slip(x: Array, radius: Array, turn: Array | float) -> Array:
-    """The slip coordinate ``xi = s_c - R (theta_c - turn)`` of states ``x`` (rows
-    ``s_c``, ``theta_c`` second and third) against a disk turned by ``turn`` in the base
-    frame: ``theta_c - turn`` is the contact's angle on the disk, so ``xi`` changes only
-    while the contact slides (:mod:`tactile.mechanics.multicontact`'s, in the world)."""
-    return x[1] - radius * (x[2] - turn)
+def slip_coordinate(s_c: Array, theta_c: Array, radius: Array, turn: Array | float) -> Array:
+    """The slip coordinate ``xi = s_c - R (theta_c - turn)`` of contacts at arc lengths
+    ``s_c`` with tangent angles ``theta_c`` (base frame) against disks of ``radius`` turned
+    by ``turn`` in the base frame: ``theta_c - turn`` is the contact's angle on the disk,
+    so ``xi`` changes only while the contact slides (:mod:`tactile.mechanics.
+    multicontact`'s, in the world). Arrays broadcast."""
+    return s_c - radius * (theta_c - turn)
 
 
 def _physical(v: Array, law: _Law, radius: Array) -> tuple[Array, Array]:
@@ -254,7 +255,8 @@ def _inconsistent(x: Array, before: Array, turned: Array | float, law: _Law,
     went against its friction sticks (none without friction); a sticking one whose
     friction left the cone slides along it."""
     out = np.full(len(law.mode), 2)
-    slipped = _slip(x, radius, law.turn) - _slip(before, radius, turned)
+    slipped = (slip_coordinate(x[1], x[2], radius, law.turn)
+               - slip_coordinate(before[1], before[2], radius, turned))  # fmt: skip
     back = (law.mode != 0) & (law.mu > 0) & (law.mode * slipped < -TOL)
     out[back] = 0
     past = (law.mode == 0) & (np.abs(x[3]) * x[0] > law.mu * x[0] * (1.0 + 1e-9) + TOL)
@@ -446,8 +448,9 @@ class _March:
             self.law.xi0[r[retry]] = np.nan
             other[todo] = np.where(flip & (switch == 0), -law.mode, 0)
             self.law.mode[r[flip]] = switch[flip]
-            self.law.xi0[r[flip]] = np.where(switch[flip] == 0, _slip(before[:, todo[flip]],
-                                             self.radius[r[flip]], 0.0), np.nan)  # fmt: skip
+            start = before[:, todo[flip]]
+            self.law.xi0[r[flip]] = np.where(switch[flip] == 0, slip_coordinate(
+                start[1], start[2], self.radius[r[flip]], 0.0), np.nan)  # fmt: skip
             guess = guess.copy()
             guess[:, todo[flip]] = x[:, flip]
             todo = todo[flip | retry]
