@@ -710,9 +710,9 @@ def _shaped_values(spec: TableSpec, progress: Any) -> Array:
     the snap instead (so that its branch is smooth for the stencils), and the table
     carries two more fields, the branch's friction sign (``-1``; ``+1`` toward the tip)
     and the snap's control (:func:`_reversal`; past the grid where there is none), at
-    and past which a query is ``+inf``, not modelled. Its slice ``L/L_w = 0`` is the straight whisker
-    sliding toward the base, which snaps at first touch. A contact that sticks at first
-    touch is NaN (none does on the standard grids).
+    and past which a query is ``+inf``, not modelled. Its slice ``L/L_w = 0`` is the
+    straight whisker sliding toward the base, which snaps at first touch. A contact that
+    sticks at first touch is NaN (none does on the standard grids).
     """
     m_axis, mu_axis, c_axis, d_axis = spec.axes
     mm, uu, dd = (a.ravel() for a in np.meshgrid(m_axis, mu_axis, d_axis[1:], indexing="ij"))

@@ -12,21 +12,31 @@ extrapolation in the control. A linear taper is integrated in its log-radius
 Formulation (nondimensional: ``EI_0 = 1``, lengths in units of the whisker length
 ``L_w``, as :mod:`tactile.mechanics.multicontact`). The base is clamped at the origin with
 tangent angle 0 (the base frame). One disk of centre ``c`` and radius ``R`` lies on the
-whisker's left and the contact slides toward the tip (the slip coordinate grows, as it
-does while a whisker is driven into a post). The unknowns are the normal force ``N``, the
+whisker's left. While the contact slides, the unknowns are the normal force ``N``, the
 contact arc length ``s_c`` and the tangent angle there ``theta_c``. They fix the contact
 point ``r_c = c - R nu`` (``nu = (-sin theta_c, cos theta_c)``) and the force of the disk
-on the whisker, ``F = N (-nu + mu t)`` (friction ``T = mu N`` toward the tip, against the
-slip). Beyond the contact the whisker is unloaded, so the moment vanishes there; from
-``(r_c, theta_c, m = 0)`` at ``s_c`` the elastica carrying ``F`` is integrated back to the
-base, and the residual is the base's mismatch ``(x(0), y(0), theta(0))``. The base loads
-are ``F`` (the force the whisker exerts on its base) and the moment ``M = m(0)``.
+on the whisker, ``F = N (-nu + f t)``, with the friction ratio ``f = +mu`` while the
+contact slides toward the tip (its slip coordinate :func:`slip_coordinate` grows) and
+``f = -mu`` toward the base. While it sticks, ``f`` replaces ``s_c`` as an unknown and
+``s_c`` follows from the slip coordinate it sticks at. Beyond the contact the whisker is
+unloaded, so the moment vanishes there; from ``(r_c, theta_c, m = 0)`` at ``s_c`` the
+elastica carrying ``F`` is integrated back to the base, and the residual is the base's
+mismatch ``(x(0), y(0), theta(0))``. The base loads are ``F`` (the force the whisker
+exerts on its base) and the moment ``M = m(0)``.
 
 The Jacobian is taken by forward differences, each trial state and its three
 perturbations in one batched integration (so they share the collocation steps and differ
 smoothly). Natural-parameter marching cannot pass a fold, so states after slip-off (or
 after the contact reached the tip: pull-off) are flagged, never returned as converged:
 their status is that of :data:`tactile.mechanics.batch.BATCH_STATUS`.
+
+Friction modes follow the rules of :mod:`tactile.mechanics.multicontact`. On the first
+step from first touch each configuration tries sliding toward the tip; if its slip then
+runs the other way, sticking at the first-touch slip coordinate; if that has no
+equilibrium near or needs more than ``mu N``, sliding toward the base. On every later
+step a state whose mode no longer holds (its slip turned against its friction) ends its
+branch: status 3. With ``fixed`` one law ``T = mu N`` is kept throughout, unchecked
+(docs/mechanics.md, "Curved whiskers in the tables").
 """
 
 from __future__ import annotations
