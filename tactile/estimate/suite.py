@@ -45,10 +45,11 @@ releases). Its families:
     so posts meet the concave and the convex side; a post is placed on the rest arc
     (:class:`tactile.estimate.onset.Anchor`), and a sweep ends at 0.9 of the first
     control where its branch ends: slip-off, pull-off, or on the concave side the snap
-    where its slip turns (docs/mechanics.md). The frame-wise simulator takes the first
-    frame of a new contact as sliding toward the tip; on the concave side, where the
-    contact first slides toward the base, that frame's loads carry an error of the time
-    step, so the first two contact intervals are simulated in 16 substeps each.
+    where its slip turns (docs/mechanics.md). The frame-wise simulator has no friction
+    history on the first frame of a new contact (after a short step it takes that frame
+    as sliding toward the tip); on the concave side, where the contact first slides
+    toward the base, that frame's loads carry an error of the time step, so the first
+    two contact intervals are simulated in 16 substeps each.
 
 The other sweeps use the 80 mm robot whisker :data:`BENCH_WHISKER`. Every sweep tells
 the estimators its friction coefficient. Its loads are clean; :meth:`Sweep.noisy` adds
