@@ -44,7 +44,7 @@ import os
 import pathlib
 from dataclasses import asdict, dataclass, replace
 from functools import lru_cache
-from itertools import product
+from itertools import pairwise, product
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -318,27 +318,36 @@ class Table:
         return self._interpolate(x, gradient=True)  # type: ignore[return-value]
 
     def _interpolate(self, x: Array, *, gradient: bool) -> tuple[Array, Array | None]:
-        hi, n, inv_step = self._layout()[:3]
+        hi, n, inv_step = self._layout()
         inside = ((x >= 0.0) & (x <= hi)).all(axis=1)
         everywhere = bool(inside.all())
         # outside: masked below
         u = (x if everywhere else np.where(inside[:, None], x, 0.0)) * inv_step
         i = np.minimum(np.maximum(u.astype(np.int64) - 1, 0), n - 4)
         t = u - i
-        same_mu = bool(len(x)) and everywhere and bool((x[:, 1] == x[0, 1]).all())
-        values, grad = self._stencils(i, t, gradient, same_mu)
+        values, grad = self._stencils(i, t, gradient)
         # Next to a NaN node (past a fold) the stencil moves back: by one node along
         # ``m`` or ``L/L_w`` (still interpolating), whose larger values fold first, or
         # by one or two along the control or ``L/L_w`` (two: extrapolating less than one
         # node past the last solved one), or several of these (:func:`_shifts`).
-        for shift in _SHIFTS[len(n)] if np.isnan(values[:, 0]).any() else ():
-            redo = inside & np.isnan(values[:, 0]) & (i >= shift).all(axis=1)
-            if not redo.any():
+        # The moves in stages of 1, 1, 2, 4, ... moves, each stage one call for every
+        # query not yet mended; each query takes its first move that holds.
+        shifts = _SHIFTS[len(n)]
+        for start, stop in _STAGES[len(n)]:
+            moves = shifts[start:stop]
+            redo = np.flatnonzero(inside & np.isnan(values[:, 0]))
+            if not redo.size:
+                break
+            moved = i[redo, None, :] - moves  # (r, moves, d)
+            row, move = np.nonzero((moved >= 0).all(axis=2))  # by row, then move order
+            if not row.size:
                 continue
-            v, g = self._stencils(i[redo] - shift, t[redo] + shift, gradient, same_mu)
-            values[redo] = v
+            v, g = self._stencils(moved[row, move], t[redo[row]] + moves[move], gradient)
+            held = np.flatnonzero(~np.isnan(v[:, 0]))
+            rows, first = np.unique(row[held], return_index=True)
+            values[redo[rows]] = v[held[first]]
             if grad is not None:
-                grad[redo] = g
+                grad[redo[rows]] = g[held[first]]
         snapped = None
         if values.shape[1] > 4:  # past the snap (with friction): a state it does not hold
             snapped = inside & (x[:, 2] >= values[:, 5]) & (x[:, 1] > 0)
@@ -352,58 +361,73 @@ class Table:
                 values[snapped, :4] = np.inf
         return values, grad
 
-    def _stencils(self, i: Array, t: Array, gradient: bool,
-                  same_mu: bool) -> tuple[Array, Array | None]:  # fmt: skip
+    def _stencils(self, i: Array, t: Array, gradient: bool) -> tuple[Array, Array | None]:
         """Values (k, F) and with ``gradient`` derivatives (k, d, F) of the stencils
-        starting at nodes ``i`` (k, d), at positions ``t`` (k, d) from their first node;
-        ``same_mu``: every query has the same ``mu`` (and stencil along it)."""
-        _, _, inv_step, strides, offsets, flat, rest = self._layout()
-        w = _weights(t)  # (k, d, 4)
-        dw = _derivative_weights(t) * inv_step[None, :, None] if gradient else None
-        if same_mu:
-            mu_at = (float(t[0, 1]), int(i[0, 1]))
-            plane, plane_strides, plane_offsets = self._slice(mu_at, w[0, 1])
-            index = (i[:, rest] @ plane_strides)[:, None] + plane_offsets
-            block = np.take(plane, index, axis=0)
-            values, grad = _contract(block, w[:, rest], None if dw is None else dw[:, rest])
-            if grad is None:
-                return values, None
-            dplane = self._slice(mu_at, dw[0, 1], derivative=True)[0]
-            dmu = _contract(np.take(dplane, index, axis=0), w[:, rest], None)[0]
-            return values, np.concatenate([grad[:, :1], dmu[:, None], grad[:, 1:]], axis=1)
-        block = np.take(flat, (i @ strides)[:, None] + offsets, axis=0)  # (k, 4^d, F)
-        return _contract(block, w, dw)
+        starting at nodes ``i`` (k, d), at positions ``t`` (k, d) from their first node.
 
-    def _slice(self, mu_at: tuple[float, int], weights: Array, *, derivative: bool = False):  # type: ignore[no-untyped-def]
-        """The node values interpolated along ``mu`` (``mu_at``: the position in and the
-        start of its stencil, whose four weights are ``weights``; or their derivative
-        along ``mu``), flattened to (nodes, F), with the slice's strides and stencil
-        offsets; memoised for a few ``mu``."""
+        An axis on which every query has the same position is contracted once, at that
+        position, before the queries' own stencils are read (the interpolation is
+        separable, so the numbers are the same): ``mu``'s memoised (:meth:`_slice`, a
+        known friction), ``m``'s and ``L/L_w``'s per call (a fit's frames share one
+        obstacle); the control's never (every caller varies it).
+        """
+        k, d = i.shape
+        if not k:
+            F = self.values.shape[-1]
+            return np.empty((0, F)), np.empty((0, d, F)) if gradient else None
+        inv_step = self._layout()[2]
+        p = 2 if gradient else 1
+        shared = (i == i[0]).all(axis=0) & (t == t[0]).all(axis=0)
+        shared[2] = False
+        # ``grid``: the node values with the shared axes contracted, their weight sets
+        # as more fields (C order: the field, then one set per contracted axis).
+        grid, left, done = self.values, list(range(d)), []
+        ends = [a for a in (1, 0, 3) if a < d and shared[a]]
+        if shared[1] and len(ends) < d - 1:  # the memoised plane: the others' stencils vary
+            grid, left, done, ends = self._slice(float(t[0, 1]), int(i[0, 1]), gradient), \
+                [a for a in left if a != 1], [1], ends[1:]  # fmt: skip
+        if ends:
+            w = _weights(t[:1, ends], inv_step[ends] if gradient else None)[0]
+            grid = _contract_at(grid, [left.index(a) for a in ends], i[0, ends], w)
+            left = [a for a in left if a not in ends]
+            done += ends
+        strides, offsets = _grid_strides(grid.shape[:-1])
+        block = np.take(grid.reshape(-1, grid.shape[-1]), (i[:, left] @ strides)[:, None]
+                        + offsets, axis=0)  # fmt: skip  # (k, 4^len(left), F p^len(done))
+        out = _contract(block, _weights(t[:, left], inv_step[left] if gradient else None))
+        out = out.reshape(k, p ** len(left), -1, p ** len(done))
+        if not gradient:
+            return out[:, 0, :, 0], None
+        grad = np.empty((k, d, out.shape[2]))
+        grad[:, left] = out[..., 0][:, _ONE_DERIVATIVE[len(left)]]
+        grad[:, done] = out[:, 0][..., _ONE_DERIVATIVE[len(done)]].transpose(0, 2, 1)
+        return out[:, 0, :, 0], grad
+
+    def _slice(self, t: float, j: int, derivative: bool) -> Array:
+        """The node values interpolated along ``mu`` at ``t`` nodes past node ``j`` (the
+        start of its stencil), with ``derivative`` also their derivative along ``mu``:
+        the grid without the ``mu`` axis, fields (F, 1 or 2) flattened; memoised for a
+        few ``mu`` (a known friction: the filter's sigma points, whose other stencils
+        vary)."""
         memo = self.__dict__.setdefault("_slice_memo", {})
-        key = (mu_at, derivative)
+        key = (t, j, derivative)
         hit = memo.get(key)
         if hit is None:
-            j = mu_at[1]
-            v = np.tensordot(weights, self.values[:, j : j + 4], axes=([0], [1]))
-            shape = v.shape[:-1]
-            hit = (np.ascontiguousarray(v).reshape(-1, v.shape[-1]), *_grid_strides(shape))
+            w = _weights(np.array([[t]]), self._layout()[2][1:2] if derivative else None)
+            hit = np.ascontiguousarray(_contract_at(self.values, [1], [j], w[0]))
             if len(memo) >= 8:
                 memo.pop(next(iter(memo)))
             memo[key] = hit
         return hit
 
-    def _layout(self):  # type: ignore[no-untyped-def]
-        """Grid bounds, node counts, inverse steps, strides, stencil offsets, the flat
-        node values and the axes other than ``mu`` (memoised)."""
+    def _layout(self) -> tuple[Array, Array, Array]:
+        """Grid bounds, node counts and inverse steps per axis (memoised)."""
         memo = self.__dict__.get("_layout_memo")
         if memo is None:
             axes = self.spec.axes
             n = np.array([len(a) for a in axes])
             hi = np.array([a[-1] for a in axes])
-            strides, offsets = _grid_strides(tuple(n))
-            flat = np.ascontiguousarray(self.values).reshape(-1, self.values.shape[-1])
-            rest = np.array([0, *range(2, len(n))])  # the axes but mu's
-            memo = (hi, n, (n - 1) / hi, strides, offsets, flat, rest)
+            memo = (hi, n, (n - 1) / hi)
             object.__setattr__(self, "_layout_memo", memo)
         return memo
 
@@ -435,28 +459,28 @@ class Table:
         return _polish(self.spec.mode, q[0], q[1], q[2], guess)
 
 
-def _weights(t: Array) -> Array:
-    """Cubic Lagrange weights of the 4 nodes at offsets 0..3 for positions ``t``
-    (node units from the first), shape ``t.shape + (4,)``."""
-    t1, t2, t3 = t - 1.0, t - 2.0, t - 3.0
-    a, b = t * t1, t2 * t3
-    w = np.empty(t.shape + (4,))  # filled in place: cheaper than stacking (the hot path)
-    w[..., 0] = t1 * b * (-1.0 / 6.0)
-    w[..., 1] = t * b * 0.5
-    w[..., 2] = a * t3 * -0.5
-    w[..., 3] = a * t2 * (1.0 / 6.0)
-    return w
+#: Coefficients of the cubic Lagrange weights of nodes 0..3 (columns) in powers of the
+#: position ``1, t, t^2, t^3`` (rows).
+_LAGRANGE = np.array([[1.0, 0.0, 0.0, 0.0],
+                      [-11.0 / 6.0, 3.0, -1.5, 1.0 / 3.0],
+                      [1.0, -2.5, 2.0, -0.5],
+                      [-1.0 / 6.0, 0.5, -0.5, 1.0 / 6.0]])  # fmt: skip
 
 
-def _derivative_weights(t: Array) -> Array:
-    """``d/dt`` of :func:`_weights` (per node unit), shape ``t.shape + (4,)``."""
-    t1, t2, t3 = t - 1.0, t - 2.0, t - 3.0
-    w = np.empty(t.shape + (4,))
-    w[..., 0] = -(t2 * t3 + t1 * t3 + t1 * t2) / 6.0
-    w[..., 1] = (t2 * t3 + t * t3 + t * t2) * 0.5
-    w[..., 2] = -(t1 * t3 + t * t3 + t * t1) * 0.5
-    w[..., 3] = (t1 * t2 + t * t2 + t * t1) / 6.0
-    return w
+def _weights(t: Array, inv_step: Array | None = None) -> Array:
+    """Cubic Lagrange weights of the 4 nodes at offsets 0..3 for positions ``t`` (k, d)
+    (node units from the first), shape (k, d, 1, 4); with ``inv_step`` (d,) (inverse
+    node spacing per axis) also their derivatives per unit of each axis, (k, d, 2, 4)."""
+    powers = np.ones(t.shape + (2 if inv_step is not None else 1, 4))
+    powers[..., 0, 1] = t
+    powers[..., 0, 2] = t * t
+    powers[..., 0, 3] = powers[..., 0, 2] * t
+    if inv_step is not None:  # d/dt of 1, t, t^2, t^3, per unit of the axis
+        powers[..., 1, 0] = 0.0
+        powers[..., 1, 1] = inv_step
+        powers[..., 1, 2] = 2.0 * inv_step * t
+        powers[..., 1, 3] = 3.0 * inv_step * powers[..., 0, 2]
+    return (powers.reshape(-1, 4) @ _LAGRANGE).reshape(powers.shape)
 
 
 def _shifts(d: int) -> NDArray[np.int64]:
@@ -480,6 +504,11 @@ def _shifts(d: int) -> NDArray[np.int64]:
 
 _SHIFTS = {3: _shifts(3), 4: _shifts(4)}
 
+#: The stages of :meth:`Table._interpolate`'s moves, ``(start, stop)``: moves 0, 1,
+#: 2-3, 4-7, ... (each stage as long as all before it).
+_STAGES = {d: list(pairwise([0, *(2**j for j in range(len(m).bit_length()) if 2**j < len(m)),
+                              len(m)])) for d, m in _SHIFTS.items()}  # fmt: skip
+
 
 @lru_cache(maxsize=32)
 def _grid_strides(shape: tuple[int, ...]) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
@@ -490,31 +519,38 @@ def _grid_strides(shape: tuple[int, ...]) -> tuple[NDArray[np.int64], NDArray[np
     return strides, strides @ corners
 
 
-def _outer(w: Array) -> Array:
-    """Tensor product of per-axis weights ``w`` (k, d, 4): shape (k, 4^d), C order."""
-    k, d = w.shape[:2]
-    if d == 2:  # the filter's hot path (a known mu's slice of a uniform table)
-        return (w[:, 0, :, None] * w[:, 1, None, :]).reshape(k, 16)
-    out = w[:, 0]
-    for a in range(1, d):
-        out = (out[:, :, None] * w[:, a, None, :]).reshape(k, -1)
-    return out
+def _contract_at(grid: Array, at: list[int], start: Array, w: Array) -> Array:
+    """``grid`` (node axes, then fields) contracted along its axes ``at`` over the four
+    nodes from ``start`` (per axis) with weights ``w`` (per axis, (p, 4)), in one
+    matrix product with their tensor product: the grid of the other axes, its fields
+    ``(F, p, p, ...)`` flattened, the weight sets in the order of ``at``."""
+    grid = grid[tuple(slice(start[at.index(g)], start[at.index(g)] + 4) if g in at
+                      else slice(None) for g in range(grid.ndim - 1))]  # fmt: skip
+    product = w[0]
+    for wa in w[1:]:  # the tensor product, (p^e, 4^e) in C order
+        product = np.einsum("ia,jb->ijab", product, wa).reshape(len(product) * len(wa), -1)
+    kept = [g for g in range(grid.ndim - 1) if g not in at]
+    moved = grid.transpose(*kept, grid.ndim - 1, *at)  # (..., fields, 4, ...)
+    return (moved.reshape(-1, 4 ** len(at)) @ product.T).reshape(*moved.shape[: len(kept)], -1)
 
 
-def _contract(block: Array, w: Array, dw: Array | None) -> tuple[Array, Array | None]:
-    """Values (k, F) of stencils ``block`` (k, 4^d, F) with weights ``w`` (k, d, 4), and
-    with derivative weights ``dw`` the gradient (k, d, F) (one axis's weights replaced by
-    its derivative's in turn)."""
-    k, d = w.shape[:2]
-    values = np.matmul(_outer(w)[:, None, :], block)[:, 0, :]
-    if dw is None:
-        return values, None
-    sets = np.empty((k, d, block.shape[1]))
+def _contract(block: Array, w: Array) -> Array:
+    """Stencils ``block`` (k, 4^d, F) contracted with per-axis weights ``w``
+    (k, d, p, 4), one axis at a time from the first (each a batched matrix product of
+    ``k p^a`` pairs): shape (k, p^d, F), the weight sets' combinations in C order (with
+    ``p = 2``, values and derivatives: row 0 is the values, row ``2^(d-1-a)`` the
+    derivative along axis ``a``, :data:`_ONE_DERIVATIVE`)."""
+    k, d, p = w.shape[:3]
+    out = block.reshape(k, 1, 4, -1)  # (k, combinations so far, 4, the rest)
     for a in range(d):
-        mixed = w.copy()
-        mixed[:, a] = dw[:, a]
-        sets[:, a] = _outer(mixed)
-    return values, np.matmul(sets, block)
+        out = np.matmul(w[:, a].reshape(k, *(1,) * (a + 1), p, 4), out)
+        if a < d - 1:
+            out = out.reshape(*out.shape[:-1], 4, -1)
+    return out.reshape(k, p**d, block.shape[-1])
+
+
+#: Rows of :func:`_contract`'s output holding one derivative each, per number of axes.
+_ONE_DERIVATIVE = {d: [2 ** (d - 1 - a) for a in range(d)] for d in range(5)}
 
 
 def _polish(mode: str, m: Array, mu: Array, control: Array, guess: Array) -> NondimLoads:
@@ -810,9 +846,10 @@ def _assemble(grid: tuple[int, int, int, int], onset: Array, fields: Array) -> A
     return values
 
 
+@lru_cache(maxsize=1)
 def _solver_hash() -> str:
     """Hash of the solver modules' source and of this one (which converts the tapered
-    solutions' units)."""
+    solutions' units), as first read in this process (the code that runs)."""
     root = pathlib.Path(__file__).resolve().parents[1] / "mechanics"
     h = hashlib.sha256()
     for path in (*(root / name for name in _SOLVER_SOURCES), pathlib.Path(__file__)):

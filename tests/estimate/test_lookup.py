@@ -90,7 +90,8 @@ def test_bad_spec_names_the_field():
 
 def test_a_known_friction_reads_a_slice_and_the_derivatives_are_the_interpolants(tmp_path):
     """All queries at one ``mu`` go through the table interpolated along ``mu`` once: the
-    same numbers; the derivatives are those of the interpolating polynomial."""
+    same numbers, to rounding; the derivatives are those of the interpolating polynomial,
+    and the values read with them are the values (to rounding: other matrix products)."""
     table = load_table(SMALL, directory=tmp_path)
     rng = np.random.default_rng(3)
     x = np.stack([rng.uniform(0.01, 0.38, 30), np.full(30, 0.23), rng.uniform(0.01, 0.55, 30)], 1)
@@ -100,7 +101,7 @@ def test_a_known_friction_reads_a_slice_and_the_derivatives_are_the_interpolants
                        rtol=1e-13, atol=1e-15)  # fmt: skip
     for pts in (x, spread):
         values, grad = table.gradient_points(pts)
-        assert np.array_equal(values, table.interpolate_points(pts))
+        assert np.allclose(values, table.interpolate_points(pts), rtol=1e-14, atol=1e-15)
         h = 1e-6
         for a in range(3):
             e = np.zeros(3)

@@ -292,7 +292,8 @@ def test_the_onset_gradient_matches_finite_differences(kind, side):
     control = rng.uniform(0.03, 0.25, k)
     loads, grad = model.gradient_onset(motion, L, m, mu, control, RAT)
     assert np.all(np.isfinite(grad))
-    np.testing.assert_array_equal(loads, model.loads_onset(motion, L, m, mu, control, RAT))
+    np.testing.assert_allclose(loads, model.loads_onset(motion, L, m, mu, control, RAT),
+                               rtol=1e-14, atol=1e-30)  # fmt: skip
     h = 1e-5
     x = np.stack([np.log(L), m, mu, control])
     for j in range(4):
@@ -303,6 +304,27 @@ def test_the_onset_gradient_matches_finite_differences(kind, side):
               - model.loads_onset(motion, np.exp(down[0]), *down[1:], RAT)) / (2 * h)  # fmt: skip
         scale = np.abs(grad).max(axis=1)
         assert np.all(np.abs(fd - grad[:, j]) <= 1e-6 * scale), j
+
+
+@pytest.mark.parametrize("shared", [(0, 1, 3), (1,), (0, 3), (1, 3)])
+def test_shared_coordinates_are_contracted_once_to_the_same_numbers(shared):
+    """Queries that share coordinates (a fit's frames: one obstacle, many controls; the
+    filter's sigma points: one known ``mu``) have those axes contracted once, before the
+    queries' own stencils: the same values and derivatives as the full stencils of a
+    batch that shares nothing, to rounding."""
+    table = LookupModel(resolution=RESOLUTION).table("rotation", RAT)
+    rng = np.random.default_rng(5)
+    k = 12
+    x = np.column_stack([rng.uniform(0.03, 0.3, k), rng.uniform(0.05, 0.5, k),
+                         rng.uniform(0.03, 0.25, k), rng.uniform(0.15, 0.75, k)])  # fmt: skip
+    x[:, list(shared)] = x[0, list(shared)]
+    apart = np.vstack([x, x[:1] + [1e-3, 1e-3, 0.0, 1e-3]])  # one query sharing nothing
+    values, grad = table.gradient_points(x)
+    assert np.all(np.isfinite(grad))
+    np.testing.assert_allclose(values, table.interpolate_points(apart)[:k], rtol=1e-13,
+                               atol=1e-13)  # fmt: skip
+    np.testing.assert_allclose(grad, table.gradient_points(apart)[1][:k], rtol=1e-12,
+                               atol=1e-11)  # fmt: skip
 
 
 # ----------------------------------------------------------------------------------------
