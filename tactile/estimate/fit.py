@@ -37,6 +37,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from tactile.errors import TactileInputError
+from tactile.estimate.lsq import levenberg_marquardt
 from tactile.estimate.model import LookupModel, Motion, exact_loads
 from tactile.estimate.onset import Anchor
 from tactile.estimate.signals import Noise
@@ -301,7 +302,11 @@ class Residuals:
             h = np.concatenate([self.anchor.loads_at(self.model, o.motion, u, mu, c, o.whisker)
                                 for o, c in zip(self.observations, self._along, strict=True)],
                                axis=1)  # fmt: skip
-        h = (h * self._inv_sigma).reshape(len(u), -1)
+        return self._residuals(u, (h * self._inv_sigma).reshape(len(u), -1))
+
+    def _residuals(self, u: Array, h: Array) -> Array:
+        """The residuals (k, residuals) of whitened predictions ``h`` (k, frames * 3) at
+        the rows of ``u`` (k, n)."""
         # Where the model does not apply (NaN), predict no contact: a finite, bounded
         # residual; where it does not hold the state (+inf: past a snap), nothing.
         res = np.where(np.isfinite(h), h - self._y, np.where(np.isnan(h), -self._y, 0.0))
@@ -321,7 +326,7 @@ class Residuals:
         if not central:
             exact = self._analytic(u)
             if exact is not None:
-                return exact
+                return exact[1]
         h = self.step * np.maximum(1.0, np.abs(u))
         if central:
             both = self.batch(u[None, :] + np.concatenate([np.diag(h), -np.diag(h)]))
@@ -330,9 +335,10 @@ class Residuals:
         moved = self.batch(u[None, :] + np.diag(h))
         return ((moved - r0) / h[:, None]).T
 
-    def _analytic(self, u: Array) -> Array | None:
-        """The Jacobian from the table's derivatives, when every observation moves as the
-        anchor does (:meth:`tactile.estimate.onset.Anchor.coordinates`); else ``None``.
+    def _analytic(self, u: Array) -> tuple[Array, Array] | None:
+        """The residuals at ``u`` (n,) and their Jacobian from the table's derivatives,
+        read together, when every observation moves as the anchor does
+        (:meth:`tactile.estimate.onset.Anchor.coordinates`); else ``None``.
 
         With ``L = l e^u0``, ``m = e^u2`` and the control ``side (angle - u1)`` (rotation)
         or ``side (d - u1 l) / L`` (translation), the chain rule through
@@ -341,14 +347,16 @@ class Residuals:
         a = self.anchor
         if any(c is None for c in self._along):
             return None
-        rows = []
+        self.evaluations += 1
+        rows, loads = [], []
         for o, along in zip(self.observations, self._along, strict=True):
             L, m, control = (v[0] for v in a.onset_at(u[None, :], along))
             n = len(o.t)
             mu = np.full(n, self.mu if self.mu is not None else max(float(u[3]), 0.0))
             with np.errstate(invalid="ignore", divide="ignore"):
-                _, g = self.model.gradient_onset(o.motion, np.full(n, L), np.full(n, m), mu,
+                h, g = self.model.gradient_onset(o.motion, np.full(n, L), np.full(n, m), mu,
                                                  control, o.whisker)  # fmt: skip
+            loads.append(h)
             dc = g[:, 3]
             J = np.empty((n, self.size, 3))
             if a.kind == "rotation":
@@ -360,9 +368,11 @@ class Residuals:
                 J[:, 3] = g[:, 2] * (u[3] > 0)
             rows.append(np.where(np.isfinite(J), J, 0.0) * self._inv_sigma)
         J = np.concatenate(rows).transpose(0, 2, 1).reshape(-1, self.size)
+        h = (np.concatenate(loads) * self._inv_sigma).reshape(1, -1)
+        res = self._residuals(u[None, :], h)[0]
         if self._prior_mean is None:
-            return J
-        return np.concatenate([J, self._prior_whiten])
+            return res, J
+        return res, np.concatenate([J, self._prior_whiten])
 
     def solve(self, starts: list[Array], max_nfev: int, tol: float = 1e-10) -> Any:
         """The best of trust-region least-squares runs from ``starts`` (scipy's result;
@@ -386,27 +396,28 @@ class Residuals:
         return self._solve([rough.x], max_nfev, tol)
 
     def _solve(self, starts: list[Array], max_nfev: int, tol: float) -> Any:
-        from scipy.optimize import least_squares
-
         n = self.size
         lo, hi = _LOWER[:n], _UPPER[:n]
-        memo: dict[bytes, Array] = {}
+        # The residuals and, where analytic, their Jacobian in one read of the table:
+        # the optimiser asks for the Jacobian at nearly every point it evaluates.
+        memo: dict[bytes, tuple[Array, Array | None]] = {}
 
         def fun(u: Array) -> Array:
-            r = self.batch(u[None, :])[0]
+            both = self._analytic(u)
+            r, J = both if both is not None else (self.batch(u[None, :])[0], None)
             memo.clear()
-            memo[u.tobytes()] = r
+            memo[u.tobytes()] = (r, J)
             return r
 
         def jac(u: Array) -> Array:
-            return self.jacobian(u, memo.get(u.tobytes()))
+            r, J = memo.get(u.tobytes(), (None, None))
+            return J if J is not None else self.jacobian(u, r)
 
         best: Any = None
         for u0 in starts:
             x0 = np.clip(np.nan_to_num(np.asarray(u0, dtype=float)[:n]), lo, hi)
-            sol = least_squares(fun, x0, jac=jac, bounds=(lo, hi), method="trf",
-                                x_scale=_X_SCALE[:n], max_nfev=max_nfev, xtol=tol,
-                                ftol=tol, gtol=tol)  # fmt: skip
+            sol = levenberg_marquardt(fun, jac, x0, lower=lo, upper=hi, x_scale=_X_SCALE[:n],
+                                      max_nfev=max_nfev, tol=tol)  # fmt: skip
             if best is None or sol.cost < best.cost:
                 best = sol
         return best
