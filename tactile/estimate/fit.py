@@ -37,7 +37,6 @@ import numpy as np
 from numpy.typing import NDArray
 
 from tactile.errors import TactileInputError
-from tactile.estimate.lsq import levenberg_marquardt
 from tactile.estimate.model import LookupModel, Motion, exact_loads
 from tactile.estimate.onset import Anchor
 from tactile.estimate.signals import Noise
@@ -396,6 +395,8 @@ class Residuals:
         return self._solve([rough.x], max_nfev, tol)
 
     def _solve(self, starts: list[Array], max_nfev: int, tol: float) -> Any:
+        from scipy.optimize import least_squares
+
         n = self.size
         lo, hi = _LOWER[:n], _UPPER[:n]
         # The residuals and, where analytic, their Jacobian in one read of the table:
@@ -416,8 +417,9 @@ class Residuals:
         best: Any = None
         for u0 in starts:
             x0 = np.clip(np.nan_to_num(np.asarray(u0, dtype=float)[:n]), lo, hi)
-            sol = levenberg_marquardt(fun, jac, x0, lower=lo, upper=hi, x_scale=_X_SCALE[:n],
-                                      max_nfev=max_nfev, tol=tol)  # fmt: skip
+            sol = least_squares(fun, x0, jac=jac, bounds=(lo, hi), method="trf",
+                                x_scale=_X_SCALE[:n], max_nfev=max_nfev, xtol=tol,
+                                ftol=tol, gtol=tol)  # fmt: skip
             if best is None or sol.cost < best.cost:
                 best = sol
         return best
