@@ -295,12 +295,14 @@ class Table:
         """:meth:`interpolate` of query points stacked as ``x``, shape (k, d).
 
         Per axis the four nodes around the query carry the cubic Lagrange weights; the
-        tensor product of the ``d`` axes is contracted with the ``4^d`` nodes' values in
-        one batched matrix product (the hot path of the filter: every sigma point of a
-        batch of frames in one call). When every query has the same ``mu`` (a known
-        friction coefficient), the table is first interpolated along ``mu`` once
-        (memoised) and the queries use the ``4^(d-1)`` nodes of that slice: the same
-        numbers (the interpolation is separable), four times fewer reads.
+        ``4^d`` nodes' values are contracted with them one axis at a time, for every
+        query of the batch in one matrix product per axis (the hot path of the filter:
+        every sigma point of a batch of frames in one call). Axes on which every query
+        has the same position are contracted first, once (:meth:`_stencils`): a known
+        friction coefficient's slice of the table is memoised, so that the queries read
+        the ``4^(d-1)`` nodes of that slice, and a fit's frames, which share ``m``,
+        ``mu`` and ``L/L_w``, read four nodes each along the control. The numbers are
+        the same to rounding (the interpolation is separable).
         """
         return self._interpolate(x, gradient=False)[0]
 
