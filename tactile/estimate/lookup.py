@@ -369,9 +369,11 @@ class Table:
 
         An axis on which every query has the same position is contracted once, at that
         position, before the queries' own stencils are read (the interpolation is
-        separable, so the numbers are the same): ``mu``'s memoised (:meth:`_slice`, a
-        known friction), ``m``'s and ``L/L_w``'s per call (a fit's frames share one
-        obstacle); the control's never (every caller varies it).
+        separable, so the numbers are the same to rounding). When the queries share
+        ``mu`` but not ``m`` and ``L/L_w`` (a known friction: the filter's sigma
+        points), ``mu``'s is the memoised plane of :meth:`_slice`; else the shared axes
+        are contracted together per call over their four nodes each (a fit's frames
+        share one obstacle). The control's axis never is (every caller varies it).
         """
         k, d = i.shape
         if not k:
@@ -386,8 +388,8 @@ class Table:
         grid, left, done = self.values, list(range(d)), []
         ends = [a for a in (1, 0, 3) if a < d and shared[a]]
         if shared[1] and len(ends) < d - 1:  # the memoised plane: the others' stencils vary
-            grid, left, done, ends = self._slice(float(t[0, 1]), int(i[0, 1]), gradient), \
-                [a for a in left if a != 1], [1], ends[1:]  # fmt: skip
+            grid = self._slice(float(t[0, 1]), int(i[0, 1]), gradient)
+            left, done, ends = [a for a in left if a != 1], [1], ends[1:]
         if ends:
             w = _weights(t[:1, ends], inv_step[ends] if gradient else None)[0]
             grid = _contract_at(grid, [left.index(a) for a in ends], i[0, ends], w)
