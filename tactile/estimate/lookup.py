@@ -517,7 +517,7 @@ _STAGES = {d: list(pairwise([0, *(2**j for j in range(len(m).bit_length()) if 2*
 @lru_cache(maxsize=32)
 def _grid_strides(shape: tuple[int, ...]) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
     """Strides (d,) of a C-ordered grid of ``shape`` and the flat offsets (4^d,) of a
-    4-node stencil in every axis, in the order of :func:`_outer`."""
+    4-node stencil in every axis, in C order (the order :func:`_contract` reads a block in)."""
     strides = np.cumprod((*shape[1:], 1)[::-1])[::-1].astype(np.int64)
     corners = np.indices((4,) * len(shape)).reshape(len(shape), -1)
     return strides, strides @ corners
