@@ -46,12 +46,19 @@ Rows
     same length and base stiffness curved at 20/m, both solved frame by frame by
     shooting (:mod:`tactile.mechanics.multicontact`), against the uniform straight
     whisker on the closed-form core: time per frame in contact.
+``profile_sampled``
+    The same with the curvature sampled as :data:`SAMPLED_CURVATURE` (25, 20 and 15 per
+    metre, base to tip), against the constant 20/m of ``profile_curved``.
 ``profile_table``
     The tapered lookup table's solver (:func:`tactile.mechanics.sliding.solve_sliding`)
     on ``table_configs`` seeded configurations of the rat preset (``L`` in
     ``[0.1, 0.9] L_w``, ``m`` and ``mu`` in ``[0, 1]``) whisked over 21 controls to 1 rad:
     the log-radius integration it uses against the same solver with collocation, time
     per sliding state solved.
+``profile_table_sampled``
+    The same configurations of the rat preset curved as :data:`SAMPLED_CURVATURE`
+    (collocation, and the rest curve's numerical first touches) against it curved at the
+    constant 20/m (log-radius, closed forms): a curved table's cost per state.
 ``skip_broad_phase``
     The free scene with the broad phase bypassed (``World.near``, the sweep's query,
     replaced for the duration by one that returns every obstacle, so each frame checks
@@ -350,6 +357,10 @@ def _long_rows(config: SweepConfig) -> list[dict[str, Any]]:
     ]  # fmt: skip
 
 
+#: The sampled rest curvature of the ``profile_sampled`` rows, 1/m from base to tip.
+SAMPLED_CURVATURE = (25.0, 20.0, 15.0)
+
+
 def profile_scene(frames: int, whisker: dict[str, Any]) -> Any:
     """A whisker turned at 2 rad/s into a post 15 mm out (3 mm to its left, radius 1 mm),
     200 frames a second: the scene of the ``profile_*`` rows.
@@ -377,14 +388,16 @@ def profile_scene(frames: int, whisker: dict[str, Any]) -> Any:
 
 
 def _profile_rows(config: SweepConfig) -> list[dict[str, Any]]:
-    """Frame-wise solver (tapered, curved) against the closed-form core (uniform)."""
+    """Frame-wise solver (tapered, curved, sampled curvature) against the closed-form core
+    (uniform)."""
     from tactile.simulate import sweep_scene
     from tactile.units import Whisker
 
     rat = Whisker.preset("rat")
     uniform = {"length": rat.length, "EI": rat.EI}
     whiskers = {"taper": {"preset": "rat"}, "uniform": uniform,
-                "curved": {**uniform, "rest_curvature": 20.0}}  # fmt: skip
+                "curved": {**uniform, "rest_curvature": 20.0},
+                "sampled": {**uniform, "rest_curvature": list(SAMPLED_CURVATURE)}}  # fmt: skip
     scenes = {k: profile_scene(config.profile_frames, w) for k, w in whiskers.items()}
     out = _interleaved({k: (lambda s=s: sweep_scene(s)) for k, s in scenes.items()},
                        config.repeats)  # fmt: skip
@@ -397,11 +410,15 @@ def _profile_rows(config: SweepConfig) -> list[dict[str, Any]]:
         _row("profile_curved", "curved whisker (frame-wise)",
              f"kappa0 = 20/m; {case.format(config.profile_frames)}", ms["curved"],
              "ms/frame", "uniform (closed-form core)", ms["uniform"]),
+        _row("profile_sampled", "sampled curvature (frame-wise)",
+             f"kappa0 = 25, 20, 15 /m base to tip; {case.format(config.profile_frames)}",
+             ms["sampled"], "ms/frame", "constant kappa0 = 20/m", ms["curved"]),
     ]  # fmt: skip
 
 
 def _table_rows(config: SweepConfig) -> list[dict[str, Any]]:
-    """The tapered table's sliding solver: log-radius DOP853 against collocation."""
+    """The tapered table's sliding solver: log-radius DOP853 against collocation; and a
+    curved table's: a sampled curvature against the constant one."""
     from dataclasses import replace
 
     from tactile.estimate.lookup import trace_from_rest
@@ -416,14 +433,20 @@ def _table_rows(config: SweepConfig) -> list[dict[str, Any]]:
     def solve(profile: Profile) -> Any:
         return trace_from_rest("rotation", profile, d, m, mu, controls)
 
+    k = 0.03 * np.array(SAMPLED_CURVATURE)  # per L_w of the rat preset's 30 mm
     out = _interleaved({"log-radius": lambda: solve(rat),
-                        "collocation": lambda: solve(replace(rat, cone=None))},
+                        "collocation": lambda: solve(replace(rat, cone=None)),
+                        "constant": lambda: solve(Profile.conical(15.0, float(k[1]))),
+                        "sampled": lambda: solve(Profile.conical(15.0, tuple(k)))},
                        config.repeats)  # fmt: skip
     ms = {k: 1e3 * t / max(int(np.sum(res.status == 0)), 1) for k, (t, res) in out.items()}
     return [
         _row("profile_table", "tapered table states (batched)",
              f"rat preset, {n} configurations x 21 controls; log-radius DOP853",
              ms["log-radius"], "ms/state", "collocation", ms["collocation"]),
+        _row("profile_table_sampled", "curved table states (batched)",
+             f"rat preset, kappa0 = 25, 20, 15 /m; {n} configurations x 21 controls",
+             ms["sampled"], "ms/state", "constant kappa0 = 20/m", ms["constant"]),
     ]  # fmt: skip
 
 
@@ -514,7 +537,8 @@ def sweep_benchmark(config: SweepConfig | None = None, *, quick: bool = False) -
     rows = [*_free_rows(config), *_long_rows(config), *_many_rows(config),
             *_profile_rows(config), *_table_rows(config), *_startup_rows(config)]  # fmt: skip
     order = ["free_frame", "long_sweep", "many_obstacles", "world_build", "recording",
-             "profile_taper", "profile_curved", "profile_table",
+             "profile_taper", "profile_curved", "profile_sampled", "profile_table",
+             "profile_table_sampled",
              "skip_broad_phase", "skip_shapes", "skip_recording", "skip_imports"]  # fmt: skip
     doc["rows"] = sorted(rows, key=lambda r: order.index(r["key"]))
     return _finished(doc)

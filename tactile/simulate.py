@@ -182,9 +182,9 @@ class _Whisker:
         self.length, self.EI = mounted.length, mounted.EI
         self.uniform = mounted.whisker.uniform
         self.profile = mounted.whisker.profile
-        self.curvature = mounted.whisker.rest_curvature
+        self.rest_shape = mounted.whisker.rest_shape()
         # The unloaded shape in the clamp's frame, m (straight unless curved).
-        if mounted.whisker.rest_curvature == 0.0:
+        if self.rest_shape.straight:
             s = np.linspace(0.0, self.length, SHAPE_POINTS)
             self.rest = np.stack([s, np.zeros_like(s)], axis=1)
         else:
@@ -265,22 +265,21 @@ class _Whisker:
 
     def _touching(self, i: int, near) -> list[tuple[int, float]]:  # type: ignore[no-untyped-def]
         """Obstacles of ``near`` the undeformed whisker meets at frame ``i``, deepest first
-        (a curved whisker's rest arc exactly: :func:`tactile.mechanics.touch.rest_gap`;
-        its sampled shape's chords would meet a post on the concave side early)."""
-        from tactile.mechanics.touch import rest_gap
-
+        (a curved whisker's rest shape exactly: :meth:`tactile.mechanics.touch.RestArc.gap`
+        or :meth:`tactile.mechanics.touch.RestCurve.gap`; its sampled shape's chords would
+        meet a post on the concave side early)."""
         found = []
         pose = self.poses[i]
         c, s = math.cos(pose[2]), math.sin(pose[2])
         for j in near:
             j = int(j)
             state = self.world.obstacle_state(j)
-            if self.curvature == 0.0:
+            if self.rest_shape.straight:
                 gap, _ = _gap(pose, state.centre, state.radius, self.length)
             else:
                 dx, dy = state.centre[0] - pose[0], state.centre[1] - pose[1]
-                gap = float(rest_gap(c * dx + s * dy, -s * dx + c * dy, state.radius,
-                                     self.length, self.curvature))  # fmt: skip
+                gap = float(self.rest_shape.gap(c * dx + s * dy, -s * dx + c * dy,
+                                                state.radius, self.length))  # fmt: skip
             if gap < 0:
                 found.append((j, gap))
             else:

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -32,19 +33,28 @@ class Whisker:
     taper : float
         Base/tip section radius ratio ``>= 1`` of a linear taper (``EI`` falls as the
         radius to the fourth power); ``1``: uniform; ``math.inf``: a cone to a point.
-    rest_curvature : float
-        Constant curvature of the unloaded whisker, 1/m (positive: curling counter-
-        clockwise from the clamped tangent).
+    rest_curvature : float or tuple of float
+        Curvature of the unloaded whisker, 1/m (positive: curling counter-clockwise from
+        the clamped tangent): a constant, or samples (``>= 2``) at evenly spaced arc
+        lengths from the base to the tip, interpolated by a cubic spline
+        (:func:`tactile.mechanics.profile.spline`). Samples that are all equal are
+        stored as their constant, which has closed forms.
     """
 
     length: float
     EI: float
     taper: float = 1.0
-    rest_curvature: float = 0.0
+    rest_curvature: float | tuple[float, ...] = 0.0
 
     def __post_init__(self) -> None:
         check_positive("length", self.length)
         check_positive("EI", self.EI)
+        k = self.rest_curvature
+        if isinstance(k, tuple | list | np.ndarray):
+            k = tuple(float(v) for v in k)
+            if len(k) < 2:
+                raise TactileInputError(f"rest_curvature: need >= 2 samples, got {k!r}")
+            object.__setattr__(self, "rest_curvature", k[0] if len(set(k)) == 1 else k)
         self.profile  # noqa: B018 - validates taper and rest_curvature
 
     @property
@@ -53,11 +63,29 @@ class Whisker:
         return self.taper == 1.0 and self.rest_curvature == 0.0
 
     @property
+    def sampled(self) -> bool:
+        """Whether the rest curvature is sampled (not constant)."""
+        return isinstance(self.rest_curvature, tuple)
+
+    def relative_curvature(self, side: int = 1) -> float | tuple[float, ...]:
+        """The rest curvature in ``1/L_w`` as an obstacle on ``side`` sees it (``+1``
+        left; ``-1``: the mirror image, the curvature negated)."""
+        if isinstance(self.rest_curvature, tuple):
+            return tuple(side * k * self.length for k in self.rest_curvature)
+        return side * self.rest_curvature * self.length
+
+    @property
     def profile(self):  # type: ignore[no-untyped-def]
         """The nondimensional :class:`tactile.mechanics.profile.Profile` (``s`` in ``L_w``)."""
         from tactile.mechanics.profile import Profile
 
-        return Profile.conical(self.taper, self.rest_curvature * self.length)
+        return Profile.conical(self.taper, self.relative_curvature())
+
+    def rest_shape(self, side: int = 1):  # type: ignore[no-untyped-def]
+        """The unloaded centreline in metres as an obstacle on ``side`` sees it:
+        :class:`tactile.mechanics.touch.RestArc` (constant curvature) or
+        :class:`tactile.mechanics.touch.RestCurve` (sampled), cached."""
+        return _rest_shape(self, side)
 
     @classmethod
     def from_material(
@@ -89,6 +117,17 @@ class Whisker:
         e, radius, taper, default_length = PRESETS[name]
         return cls.from_material(default_length if length is None else length, e, radius,
                                  taper=taper)  # fmt: skip
+
+
+@lru_cache(maxsize=64)
+def _rest_shape(whisker: Whisker, side: int):  # type: ignore[no-untyped-def]
+    """:meth:`Whisker.rest_shape` (a sampled shape builds its quadrature table once)."""
+    from tactile.mechanics.profile import Profile
+    from tactile.mechanics.touch import RestArc
+
+    if not whisker.sampled:  # in 1/m as given, not through 1/L_w
+        return RestArc(side * float(whisker.rest_curvature))  # type: ignore[arg-type]
+    return Profile.conical(1.0, whisker.relative_curvature(side)).rest_shape(whisker.length)
 
 
 #: Whisker presets: ``name -> (Young's modulus Pa, base section radius m, base/tip radius

@@ -180,14 +180,15 @@ def model_name(observations: list[Observation]) -> str:
 def anchor_for(obs: Observation) -> Anchor:
     """The anchor of an episode's onset coordinates: its motion from its first contact
     pose (a path episode: a rotation about that pose's base point, the obstacle on the
-    side its moment shows, ``M < 0`` for the left), with the whisker's rest curvature."""
+    side its moment shows, ``M < 0`` for the left), with the whisker's rest shape."""
     b = obs.base[obs.lead]
     pose = (float(b[0]), float(b[1]), float(b[2]))
     w = obs.whisker
     if not obs.exact:
-        return Anchor(obs.motion.kind, obs.motion.side, pose, w.length, w.rest_curvature)
+        side = obs.motion.side
+        return Anchor(obs.motion.kind, side, pose, w.length, w.rest_shape(side))
     side = 1 if float(np.sum(obs.loads[obs.lead :, 2])) <= 0 else -1
-    return Anchor("rotation", side, pose, w.length, w.rest_curvature)
+    return Anchor("rotation", side, pose, w.length, w.rest_shape(side))
 
 
 def predict_batch(

@@ -115,11 +115,13 @@ class TableSpec:
         runs from 0, where the taper is not felt over ``L`` (the uniform solution).
     distance_nodes : int
         Nodes along ``L/L_w`` (``>= 4``; tapered or curved tables only).
-    curvature : float
-        The whisker's constant rest curvature ``kappa0 L_w`` on the obstacle's side, in
-        the frame where the obstacle is on the whisker's left (positive: the whisker
-        curls toward the obstacle, which meets its concave side; module docstring).
-        ``L`` is then the arc length at first touch. ``0``: straight.
+    curvature : float or tuple of float
+        The whisker's rest curvature ``kappa0 L_w`` on the obstacle's side, in the frame
+        where the obstacle is on the whisker's left (positive: the whisker curls toward
+        the obstacle, which meets its concave side; module docstring): a constant, or
+        samples at evenly spaced arc lengths from base to tip
+        (:meth:`tactile.mechanics.profile.Profile.conical`). ``L`` is then the arc
+        length at first touch. ``0``: straight.
     """
 
     mode: str
@@ -132,7 +134,7 @@ class TableSpec:
     taper: float = 1.0
     distance_max: float = 0.95
     distance_nodes: int = 20
-    curvature: float = 0.0
+    curvature: float | tuple[float, ...] = 0.0
 
     def __post_init__(self) -> None:
         if self.mode not in ("rotation", "translation"):
@@ -145,20 +147,28 @@ class TableSpec:
             raise TactileInputError(f"distance_max: must be < 1, got {self.distance_max!r}")
         if not self.taper >= 1.0:
             raise TactileInputError(f"taper: must be >= 1 (or inf), got {self.taper!r}")
-        if not np.isfinite(self.curvature):
-            raise TactileInputError(f"curvature: must be finite, got {self.curvature!r}")
+        try:
+            k = np.atleast_1d(np.asarray(self.curvature, dtype=float))
+        except (TypeError, ValueError):
+            k = np.array([np.nan])
+        sampled = isinstance(self.curvature, tuple)
+        if not (np.all(np.isfinite(k)) and k.ndim == 1 and len(k) >= (2 if sampled else 1)):
+            raise TactileInputError(f"curvature: must be a finite number or a tuple of >= 2, "
+                                    f"got {self.curvature!r}")  # fmt: skip
         for name in ("radius_nodes", "mu_nodes", "control_nodes", "distance_nodes"):
             v = getattr(self, name)
             if not (isinstance(v, int) and 4 <= v <= 100_000):
                 raise TactileInputError(f"{name}: must be an integer in [4, 100000], got {v!r}")
 
     @classmethod
-    def shaped(cls, mode: str, taper: float = 1.0, curvature: float = 0.0) -> TableSpec:
+    def shaped(cls, mode: str, taper: float = 1.0,
+               curvature: float | tuple[float, ...] = 0.0) -> TableSpec:  # fmt: skip
         """The standard grid of a tapered or curved whisker's table: 13 ``m``, 7 ``mu``,
         51 control and 20 distance nodes (a quarter of the uniform grid's resolution
         along its three axes: about 9e4 sliding states, solved by shooting)."""
+        k = tuple(map(float, curvature)) if isinstance(curvature, tuple) else float(curvature)
         return cls(mode, radius_nodes=13, mu_nodes=7, control_nodes=51, taper=float(taper),
-                   curvature=float(curvature))  # fmt: skip
+                   curvature=k)  # fmt: skip
 
     @property
     def has_distance(self) -> bool:
@@ -190,7 +200,7 @@ RESOLUTIONS = (0.125, 4.0)
 
 
 def scaled_spec(mode: str, resolution: float, taper: float = 1.0,
-                curvature: float = 0.0) -> TableSpec:  # fmt: skip
+                curvature: float | tuple[float, ...] = 0.0) -> TableSpec:  # fmt: skip
     """The standard grid of ``mode`` (``TableSpec(mode)``, or
     :meth:`TableSpec.shaped`) with ``resolution`` times as many intervals along every
     axis (rounded, and at least the 4 nodes of a stencil), over the same ranges.
@@ -205,7 +215,7 @@ def scaled_spec(mode: str, resolution: float, taper: float = 1.0,
         ``> 0``; :class:`TableSpec` rejects an axis left with fewer than 4 nodes.
     taper : float
         The whisker's base/tip radius ratio (``1``: uniform).
-    curvature : float
+    curvature : float or tuple of float
         :attr:`TableSpec.curvature` (``0``: straight).
 
     Returns
@@ -608,19 +618,19 @@ _SPIN = {"rotation": -1.0, "translation": 0.0}
 
 
 def rest_centres(mode: str, distance: Array, m: Array, control: Array | float,
-                 curvature: float = 0.0) -> Array:  # fmt: skip
-    """Disk centres (2, k) in the base frame, units of ``L_w``, of whiskers of rest
-    curvature ``curvature`` (``1/L_w``) first touched at arc length ``distance``
-    (``L/L_w``) by disks ``m = R/L`` on their left, at ``control`` since first touch.
+                 rest: Any) -> Array:  # fmt: skip
+    """Disk centres (2, k) in the base frame, units of ``L_w``, of whiskers of rest shape
+    ``rest`` (:meth:`tactile.mechanics.profile.Profile.rest_shape`, ``L_w``) first touched
+    at arc length ``distance`` (``L/L_w``) by disks ``m = R/L`` on their left, at
+    ``control`` since first touch.
 
-    At first touch the centre is :func:`tactile.mechanics.touch.touch_centre` ``q``; then
+    At first touch the centre is the rest shape's touching centre ``q``
+    (:meth:`tactile.mechanics.touch.RestArc.centre`); then
     the base turns by ``control`` (rotation: ``Rot(-control) q``, with ``cos - 1`` as
     ``-2 sin^2`` for small angles) or moves across by ``control`` units of ``L``
     (translation: ``q - (0, control L)``).
     """
-    from tactile.mechanics.touch import touch_centre
-
-    qx, qy = touch_centre(curvature, distance, m * distance)
+    qx, qy = rest.centre(distance, m * distance)
     lam = np.broadcast_to(control, m.shape).astype(float)
     if mode == "translation":
         return np.stack([qx, qy - lam * distance])
@@ -633,31 +643,32 @@ def trace_from_rest(mode: str, profile: Any, distance: Array, m: Array, mu: Arra
     """The monotonic sliding states of whiskers first touched at arc lengths ``distance``
     (``L/L_w``, shape (n,)) by disks ``m = R/L`` on their left, over ``controls`` (k,):
     :func:`tactile.mechanics.sliding.solve_sliding` from :func:`rest_centres`, starting
-    at the rest arc's tangent angle ``kappa0 L``.
+    at the rest shape's tangent angle ``phi(L)``.
 
-    ``profile`` is the whisker's :class:`tactile.mechanics.profile.Profile`; its rest
-    curvature must be constant (its value at the base is used). ``fixed``: one friction
-    mode throughout (``solve_sliding``'s). Returns the
+    ``profile`` is the whisker's :class:`tactile.mechanics.profile.Profile`.
+    ``fixed``: one friction mode throughout (``solve_sliding``'s). Returns the
     :class:`tactile.mechanics.sliding.SlidingResult` (units of ``L_w``).
     """
     from tactile.mechanics.sliding import solve_sliding
 
-    curvature = float(profile.kappa0(np.zeros(1))[0])
+    rest = profile.rest_shape()
 
     def centres(lam: float, rows: Array) -> Array:
-        return rest_centres(mode, distance[rows], m[rows], lam, curvature)
+        return rest_centres(mode, distance[rows], m[rows], lam, rest)
 
-    onset = np.stack([distance, curvature * distance], axis=1)
+    onset = np.stack([distance, rest.angle(distance)], axis=1)
     return solve_sliding(profile, centres, m * distance, mu, onset, controls,
                          spin=_SPIN[mode], fixed=fixed, progress=progress)  # fmt: skip
 
 
+@lru_cache(maxsize=8)
 def _profile(spec: TableSpec):  # type: ignore[no-untyped-def]
     """The whisker of a tapered or curved table (:class:`tactile.mechanics.profile.
-    Profile`, ``s`` in ``L_w``)."""
+    Profile`, ``s`` in ``L_w``), and its rest shape."""
     from tactile.mechanics.profile import Profile
 
-    return Profile.conical(spec.taper, spec.curvature)
+    profile = Profile.conical(spec.taper, spec.curvature)
+    return profile, profile.rest_shape()
 
 
 def _polish_shaped(spec: TableSpec, m: Array, mu: Array, control: Array, distance: Array,
@@ -685,8 +696,9 @@ def _polish_shaped(spec: TableSpec, m: Array, mu: Array, control: Array, distanc
         out = np.where(np.isposinf(guess[:, 0]), np.inf, np.nan)[None, :].repeat(4, axis=0)
         if good.any():
             g = good
-            centres = rest_centres(spec.mode, d[g], m[g], control[g], spec.curvature)
-            Fx, Fy, M, s_c = refine(_profile(spec), x[:, g], centres, m[g] * d[g], f[g])
+            profile, rest = _profile(spec)
+            centres = rest_centres(spec.mode, d[g], m[g], control[g], rest)
+            Fx, Fy, M, s_c = refine(profile, x[:, g], centres, m[g] * d[g], f[g])
             out[:, g] = Fx * d[g] ** 2, Fy * d[g] ** 2, M * d[g], s_c / d[g]
     return NondimLoads(*out)
 
@@ -756,7 +768,7 @@ def _shaped_values(spec: TableSpec, progress: Any) -> Array:
     """
     m_axis, mu_axis, c_axis, d_axis = spec.axes
     mm, uu, dd = (a.ravel() for a in np.meshgrid(m_axis, mu_axis, d_axis[1:], indexing="ij"))
-    profile = _profile(spec)
+    profile, _ = _profile(spec)
     # Which contacts first slide toward the base (and stick), from a step short enough to
     # end before any snap (a near-base contact snaps within its first step of the grid).
     probe = np.array([0.0, _PROBE * spec.control_max])
@@ -914,7 +926,9 @@ def load_table(spec: TableSpec, *, directory: str | os.PathLike[str] | None = No
     if table is None:
         from tactile.progress import Progress
 
-        label = f"lookup table ({spec.mode}, taper {spec.taper:g}, curvature {spec.curvature:g})"
+        k = spec.curvature
+        shape = f"curvature {k:g}" if not isinstance(k, tuple) else f"{len(k)} curvature samples"
+        label = f"lookup table ({spec.mode}, taper {spec.taper:g}, {shape})"
         table = build_table(spec, Progress(label, 0) if spec.has_distance else None)
         folder.mkdir(parents=True, exist_ok=True)
         with atomic_path(path) as tmp:

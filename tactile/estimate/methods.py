@@ -615,9 +615,11 @@ class ClassicEstimator(_EpisodeMethod):
     def __init__(self, setup: Setup, config: MethodConfig | None = None) -> None:
         for i, w in enumerate(setup.whiskers):
             if w.rest_curvature != 0.0:
+                k = w.rest_curvature
+                shown = f"samples {list(k)}" if isinstance(k, tuple) else f"{k:g}"
                 raise TactileInputError(
                     f"whiskers[{i}].rest_curvature: the classic estimate models straight "
-                    f"whiskers only, got {w.rest_curvature:g} 1/m"
+                    f"whiskers only, got {shown} 1/m"
                 )
         super().__init__(setup, config)
 

@@ -22,9 +22,10 @@ for an obstacle ``(centre, R, mu)``:
   moves toward its ``-y``) is the mirror image: ``y -> -y`` in the base frame, and
   ``fy, M`` change sign (docs/mechanics.md, "Obstacle side").
 
-  *Curved whiskers* (a constant rest curvature ``kappa0``) rest on an arc, and ``L`` is
-  the arc length at first touch (:mod:`tactile.mechanics.touch`): the centre sat at
-  ``q = (0, R) + (1 - kappa R) p(L)`` with ``kappa = side kappa0`` (the mirror image
+  *Curved whiskers* rest on an arc (a constant rest curvature ``kappa0``) or a curve
+  (a sampled one), and ``L`` is the arc length at first touch
+  (:mod:`tactile.mechanics.touch`): the centre sat at ``q = p(L) + R nu(phi(L))``, on
+  the arc ``(0, R) + (1 - kappa R) p(L)`` with ``kappa = side kappa0`` (the mirror image
   curls the other way). In rotation ``L`` follows from the centre's distance, and
   ``lambda`` is ``q``'s polar angle less the centre's; in translation ``L`` follows from
   ``c_x = q_x``, and ``lambda = (q_y - c_y)/L``. Straight, ``q = (L, R)``: the formulas
@@ -43,6 +44,7 @@ from __future__ import annotations
 import copy
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -140,7 +142,7 @@ def _monotonic_prefix(x: Array) -> int:
 
 
 def onset_geometry(
-    kind: str, side: int, centre: Array, radius: Array, base: Array, curvature: float = 0.0
+    kind: str, side: int, centre: Array, radius: Array, base: Array, rest: Any = None
 ) -> tuple[Array, Array, Array]:
     """First-touch arc length, ``m`` and control since first touch for obstacles at frames.
 
@@ -156,9 +158,9 @@ def onset_geometry(
         Obstacle radii, m.
     base : ndarray, shape (k, 3)
         Base poses at the frames (m, m, rad).
-    curvature : float
-        The whisker's rest curvature ``kappa0``, 1/m (positive: it curls
-        counter-clockwise; module docstring).
+    rest : RestArc or RestCurve, optional
+        The whisker's rest shape as the obstacle's side sees it
+        (:meth:`tactile.units.Whisker.rest_shape` of ``side``, m); default straight.
 
     Returns
     -------
@@ -171,9 +173,7 @@ def onset_geometry(
         Since first touch: rad (rotation) or units of ``L`` (translation); ``<= 0``
         before the touch.
     """
-    from tactile.mechanics.touch import rotation_touch, touch_centre, translation_touch
-
-    kappa = side * curvature
+    straight = rest is None or rest.straight
     dx, dy = centre[:, 0] - base[:, 0], centre[:, 1] - base[:, 1]
     with np.errstate(invalid="ignore", divide="ignore"):
         if kind == "rotation":
@@ -182,21 +182,21 @@ def onset_geometry(
             L = np.sqrt(dx * dx + dy * dy - radius * radius)
             rel = np.arctan2(dy, dx) - base[:, 2]
             rel = (rel + np.pi) % (2 * np.pi) - np.pi
-            if kappa == 0.0:
+            if straight:
                 control = np.arctan(radius / L) - side * rel
             else:
-                L = rotation_touch(kappa, L, radius)
-                qx, qy = touch_centre(kappa, L, radius)
+                L = rest.rotation_touch(L, radius)
+                qx, qy = rest.centre(L, radius)
                 control = np.arctan2(qy, qx) - side * rel
         else:
             c, s = np.cos(base[:, 2]), np.sin(base[:, 2])
             cx, cy = c * dx + s * dy, side * (-s * dx + c * dy)
             L = np.where(cx > 0, cx, np.nan)
-            if kappa == 0.0:
+            if straight:
                 control = (radius - cy) / L
             else:
-                L = translation_touch(kappa, L, radius)
-                control = (touch_centre(kappa, L, radius)[1] - cy) / L
+                L = rest.translation_touch(L, radius)
+                control = (rest.centre(L, radius)[1] - cy) / L
     return L, radius / L, control
 
 
@@ -252,7 +252,7 @@ class LookupModel:
         on its ``side`` (``+1`` left, ``-1`` right; a curved whisker's table depends on
         it), loaded on first use."""
         taper = 1.0 if whisker is None else whisker.taper
-        curvature = 0.0 if whisker is None else side * whisker.rest_curvature * whisker.length
+        curvature = 0.0 if whisker is None else whisker.relative_curvature(side)
         key = (mode, taper, curvature)
         t = self._tables.get(key)
         if t is None:
@@ -327,7 +327,8 @@ class LookupModel:
         """:meth:`loads` of arrays already of shapes (k, 2), (k,), (k,), (k, 3), without
         broadcasting (the filter's hot path; the caller silences numpy's warnings of
         invalid values, which become NaN)."""
-        L, m, control = onset_geometry(motion.kind, motion.side, c, r, b, whisker.rest_curvature)
+        L, m, control = onset_geometry(motion.kind, motion.side, c, r, b,
+                                       whisker.rest_shape(motion.side))  # fmt: skip
         return self.loads_onset(motion, L, m, mu, control, whisker)
 
     def loads_onset(self, motion: Motion, L: Array, m: Array, mu: Array, control: Array,
@@ -456,7 +457,7 @@ def exact_loads(
     rows = b[first:]
     waypoints = [[float(k), *map(float, pose)] for k, pose in enumerate(rows)]
     entry = {"name": "w", "length": whisker.length, "EI": whisker.EI, "mu": mu,
-             "taper": whisker.taper, "rest_curvature": whisker.rest_curvature}  # fmt: skip
+             "taper": whisker.taper, "rest_curvature": _listed(whisker.rest_curvature)}  # fmt: skip
     doc = {
         "whiskers": [entry],
         "obstacles": [{"centre": [float(v) for v in np.asarray(centre)], "radius": radius}],
@@ -476,16 +477,18 @@ def exact_loads(
     return out
 
 
-def _undeformed_gap(base: Array, centre: Array, radius: float, whisker: Whisker) -> Array:
-    """Clearance of the undeformed whisker (its rest arc from each base pose,
-    :func:`tactile.mechanics.touch.rest_gap`) from a disk, m, shape (n,): negative where
-    they overlap."""
-    from tactile.mechanics.touch import rest_gap
+def _listed(value: float | tuple[float, ...]) -> float | list[float]:
+    """A scene document's value: a tuple of samples as a list (TOML's array)."""
+    return list(value) if isinstance(value, tuple) else value
 
+
+def _undeformed_gap(base: Array, centre: Array, radius: float, whisker: Whisker) -> Array:
+    """Clearance of the undeformed whisker (its rest shape from each base pose,
+    :meth:`tactile.mechanics.touch.RestArc.gap`) from a disk, m, shape (n,): negative
+    where they overlap."""
     dx, dy = centre[0] - base[:, 0], centre[1] - base[:, 1]
     c, s = np.cos(base[:, 2]), np.sin(base[:, 2])
-    return rest_gap(c * dx + s * dy, -s * dx + c * dy, radius, whisker.length,
-                    whisker.rest_curvature)  # fmt: skip
+    return whisker.rest_shape().gap(c * dx + s * dy, -s * dx + c * dy, radius, whisker.length)
 
 
 #: Simulator events after which the exact model's loads are not the physics.

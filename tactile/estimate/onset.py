@@ -20,10 +20,11 @@ fits and the filter work in them (``l`` is the anchor's length scale, the whiske
   displacement along ``nu(a0)`` from the anchor pose to first touch, units of ``l``):
   ``c = b + onset l nu(a0) + L t(a0) + sigma m L nu(a0)``;
 
-and ``R = m L``. A curved whisker (constant rest curvature ``kappa0``) rests on an arc,
-and ``L`` is the arc length at first touch: the term ``L t + sigma m L nu`` above becomes
-the rest arc's touching centre ``Q``, in the anchor's clamp frame ``(Q_x, sigma Q_y)`` of
-:func:`tactile.mechanics.touch.touch_centre` of the mirrored curvature ``sigma kappa0``,
+and ``R = m L``. A curved whisker rests on an arc (a constant rest curvature) or a curve
+(a sampled one), and ``L`` is the arc length at first touch: the term ``L t + sigma m L
+nu`` above becomes the rest shape's touching centre ``Q``, in the anchor's clamp frame
+``(Q_x, sigma Q_y)`` of the mirrored shape's ``centre``
+(:meth:`tactile.mechanics.touch.RestArc.centre`, the curvature ``sigma kappa0``),
 turned by the angle (``onset``, or ``a0``). For a motion of the anchor's kind from the
 anchor's base these are
 exactly the lookup's onset quantities (:func:`tactile.estimate.model.onset_geometry`);
@@ -40,6 +41,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from tactile.errors import TactileInputError
+from tactile.mechanics.touch import RestArc, RestCurve
 
 __all__ = ["Anchor"]
 
@@ -60,16 +62,16 @@ class Anchor:
         The anchor pose ``(x, y, angle)``: m, m, rad.
     scale : float
         ``l``, m (``> 0``).
-    curvature : float
-        The whisker's rest curvature ``kappa0``, 1/m (finite; positive: it curls
-        counter-clockwise). ``0``: straight.
+    rest : RestArc or RestCurve
+        The whisker's rest shape as the obstacle's side sees it
+        (:meth:`tactile.units.Whisker.rest_shape` of ``side``, m). Default: straight.
     """
 
     kind: str
     side: int
     base: tuple[float, float, float]
     scale: float
-    curvature: float = 0.0
+    rest: RestArc | RestCurve = RestArc()
 
     def __post_init__(self) -> None:
         if self.kind not in ("rotation", "translation"):
@@ -78,8 +80,6 @@ class Anchor:
             raise TactileInputError(f"side: must be +1 or -1, got {self.side!r}")
         if not (math.isfinite(self.scale) and self.scale > 0):
             raise TactileInputError(f"scale: must be finite and > 0, got {self.scale!r}")
-        if not math.isfinite(self.curvature):
-            raise TactileInputError(f"curvature: must be finite, got {self.curvature!r}")
 
     def _frame(self, u: Array) -> tuple[Array, Array, Array, Array, Array]:
         """Origin (k, 2), the clamp's tangent (k, 2) and normal (k, 2) at first touch,
@@ -101,9 +101,7 @@ class Anchor:
     def _touch(self, L: Array, R: Array) -> tuple[Array, Array]:
         """The touching centre in the clamp frame at first touch, ``(Q_x, Q_y)``
         (module docstring)."""
-        from tactile.mechanics.touch import touch_centre
-
-        qx, qy = touch_centre(self.side * self.curvature, L, R)
+        qx, qy = self.rest.centre(L, R)
         return qx, self.side * qy
 
     def to_world(self, u: ArrayLike) -> tuple[Array, Array]:
@@ -145,22 +143,19 @@ class Anchor:
             inside it for rotation, behind the base for translation, or beyond the
             rest arc's reach: :mod:`tactile.mechanics.touch`).
         """
-        from tactile.mechanics.touch import rotation_touch, translation_touch
-
         c = np.atleast_2d(np.asarray(centre, dtype=float))
         R = np.broadcast_to(np.asarray(radius, dtype=float), (len(c),))
         bx, by, a0 = self.base
         d = c - np.array([bx, by])
-        kappa = self.side * self.curvature
         with np.errstate(invalid="ignore", divide="ignore"):
             if self.kind == "rotation":
-                L = rotation_touch(kappa, np.sqrt(np.einsum("ki,ki->k", d, d) - R * R), R)
+                L = self.rest.rotation_touch(np.sqrt(np.einsum("ki,ki->k", d, d) - R * R), R)
                 qx, qy = self._touch(L, R)
                 onset = np.arctan2(d[:, 1], d[:, 0]) - np.arctan2(qy, qx)
             else:
                 ca, sa = math.cos(a0), math.sin(a0)
                 along, across = ca * d[:, 0] + sa * d[:, 1], -sa * d[:, 0] + ca * d[:, 1]
-                L = translation_touch(kappa, np.where(along > 0, along, np.nan), R)
+                L = self.rest.translation_touch(np.where(along > 0, along, np.nan), R)
                 onset = (across - self._touch(L, R)[1]) / self.scale
             return np.stack([np.log(L / self.scale), onset, np.log(R / L)], axis=1)
 
@@ -282,14 +277,16 @@ class Anchor:
         _, t, nu, L, m = self._frame(u[None, :])
         t, nu, L, m = t[0], nu[0], float(L[0]), float(m[0])
         s, R = self.side, m * L
-        # In the clamp frame at first touch, with the arc's tangent angle phi = kappa0 L:
-        # dQ/dlog m = sigma R nu(phi) and dQ/dlog L = L ((1 - sigma kappa0 R) t(phi)
-        # + sigma m nu(phi)) (:func:`tactile.mechanics.touch.touch_centre`).
-        phi = self.curvature * L
+        # In the clamp frame at first touch, with the rest shape's tangent angle phi(L)
+        # (sigma times the mirrored shape's) and kappa = sigma kappa0(L) the mirrored
+        # shape's curvature there: dQ/dlog m = sigma R nu(phi) and dQ/dlog L =
+        # L ((1 - kappa R) t(phi) + sigma m nu(phi)), as Q = p(L) + sigma R nu(phi(L)).
+        phi = s * float(self.rest.angle(L))
+        kappa = float(self.rest.curvature(L))
         tc, nc = math.cos(phi) * t + math.sin(phi) * nu, -math.sin(phi) * t + math.cos(phi) * nu
         qx, qy = (float(v[0]) for v in self._touch(np.array([L]), np.array([R])))
         J = np.zeros((n, n))
-        J[:2, 0] = L * ((1.0 - s * self.curvature * R) * tc + s * m * nc)
+        J[:2, 0] = L * ((1.0 - kappa * R) * tc + s * m * nc)
         J[:2, 1] = qx * nu - qy * t if self.kind == "rotation" else self.scale * nu
         J[:2, 2] = s * R * nc
         J[2] = (R, 0.0, R) + (0.0,) * (n - 3)

@@ -404,7 +404,7 @@ def single_post(
 
     poses = poses_at(path)
     R = m * L
-    anchor = Anchor(mode, side, (*base, onset), whisker.length, whisker.rest_curvature)
+    anchor = Anchor(mode, side, (*base, onset), whisker.length, whisker.rest_shape(side))
     at = onset if turns else 0.0  # the onset coordinate: an angle, or a displacement
     centre = anchor.to_world([math.log(L / whisker.length), at, math.log(m)])[0][0]
     if whisker.uniform:
@@ -468,10 +468,11 @@ def _control_end(mode: str, distance: float, m: float, mu: float, whisker: Whisk
         end = res.detachment.control
     else:
         from tactile.estimate.lookup import trace_from_rest
+        from tactile.mechanics.profile import Profile
 
         grid = np.linspace(0.0, cap / 0.9, 41)
-        mirrored = replace(whisker, rest_curvature=side * whisker.rest_curvature)
-        res = trace_from_rest(mode, mirrored.profile, np.array([distance]), np.array([m]),
+        profile = Profile.conical(whisker.taper, whisker.relative_curvature(side))
+        res = trace_from_rest(mode, profile, np.array([distance]), np.array([m]),
                               np.array([mu]), grid)  # fmt: skip
         lost = np.flatnonzero(res.status[0] != 0)
         end = grid[lost[0] - 1] if lost.size else None

@@ -24,10 +24,11 @@ once. The state at the step's end is the Gauss quadrature ``y_a + H sum_j b_j (.
 the error inside the step is of the order of the tail, the error at its end (by
 superconvergence) of the tail's square. A step is accepted when the tail is below
 :data:`TOL` (1e-10: end states to round-off on smooth profiles, and to a few 1e-10 on
-tabulated profiles, whose kinks break superconvergence) or, when states inside are wanted,
-below :data:`DENSE_TOL` (1e-12). Each call first tries the whole segment in one step of
-:data:`NODES` = 16 nodes, then the same step with 32 nodes (dense output starts there),
-then shorter steps (shrunk by the tail's decay, ``H^n``). A rest curvature or moderate
+tabulated profiles, whose cubic splines' third derivatives jump at the samples) or,
+when states inside are wanted, below :data:`DENSE_TOL` (1e-12). Each call first tries
+the whole segment in one step of :data:`NODES` = 16 nodes, then the same step with 32
+nodes (dense output starts there), then shorter steps (shrunk by the tail's decay,
+``H^n``). A rest curvature or moderate
 load needs one step of 16 nodes; a rat-like taper (``EI`` falling 15^4-fold) or a strong
 load one of 32. Members of a batch share the steps (fractions of each member's segment),
 so the finite-difference perturbations of one state (a Newton Jacobian's batch) are

@@ -6,7 +6,7 @@ rat-like ratio of 15 makes the stiffness fall 5e4-fold, and polynomials in ``s``
 see the pole of ``1/EI`` just past the tip, resolve the curvature only in many short
 steps. In the log-radius ``sigma = -ln(r) / a`` (``sigma = s`` for ``a = 0``), where
 ``ds/dsigma = r = exp(-a sigma)``, the elastica with a constant rest curvature
-``kappa0`` and a constant force ``G`` reads::
+``kappa0`` (or one that varies, ``kappa0(s)``) and a constant force ``G`` reads::
 
     dx/dsigma = r cos(theta),  dy/dsigma = r sin(theta),
     dtheta/dsigma = r kappa0 + m / r^3,  dm/dsigma = r (G_x sin(theta) - G_y cos(theta)),
@@ -21,6 +21,8 @@ as plain array arithmetic, and tests bound the error against the adaptive refere
 """
 
 from __future__ import annotations
+
+from collections.abc import Callable
 
 import numpy as np
 from numpy.typing import NDArray
@@ -46,8 +48,8 @@ def _tableau():  # type: ignore[no-untyped-def]
     return DOP853.A, DOP853.B, DOP853.C
 
 
-def integrate(y0: Array, s0: Array, s1: Array, g: Array, slope: float, kappa0: float,
-              steps: int = STEPS) -> Array:  # fmt: skip
+def integrate(y0: Array, s0: Array, s1: Array, g: Array, slope: float,
+              kappa0: float | Callable[[Array], Array], steps: int = STEPS) -> Array:  # fmt: skip
     """Integrate a batch of segments of a linearly tapered whisker.
 
     Parameters
@@ -61,8 +63,9 @@ def integrate(y0: Array, s0: Array, s1: Array, g: Array, slope: float, kappa0: f
         The force carried (``EI_0/L_w^2``).
     slope : float
         ``a`` in ``r(s) = 1 - a s``, in ``[0, 1]``.
-    kappa0 : float
-        Rest curvature (``1/L_w``).
+    kappa0 : float or callable
+        Rest curvature (``1/L_w``), or its function of ``s`` (arrays, ``L_w``): a
+        sampled curvature's spline, evaluated at every stage.
     steps : int
         Equal steps in ``sigma``.
 
@@ -88,17 +91,21 @@ def integrate(y0: Array, s0: Array, s1: Array, g: Array, slope: float, kappa0: f
     return y
 
 
-def _rates(y, sigma, gx, gy, slope: float, kappa0: float, out) -> None:  # type: ignore[no-untyped-def]
+def _rates(y, sigma, gx, gy, slope: float, kappa0, out) -> None:  # type: ignore[no-untyped-def]
     """Write ``d(x, y, theta, m)/dsigma`` at states ``y`` (4, B) and ``sigma`` (B,) into
     ``out`` (4, B)."""
     cos, sin = np.cos(y[2]), np.sin(y[2])
     if slope:
         r = np.exp(-slope * sigma)
+        if callable(kappa0):  # at s = (1 - r) / slope
+            kappa0 = kappa0(-np.expm1(-slope * sigma) / slope)
         np.multiply(r, cos, out=out[0])
         np.multiply(r, sin, out=out[1])
         out[2] = r * kappa0 + y[3] / (r * r * r)
         out[3] = r * (gx * sin - gy * cos)
     else:
+        if callable(kappa0):
+            kappa0 = kappa0(sigma)
         out[0], out[1] = cos, sin
         out[2] = kappa0 + y[3]
         out[3] = gx * sin - gy * cos

@@ -24,7 +24,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from tactile.errors import TactileInputError, check_finite, check_positive
 
-__all__ = ["Profile"]
+__all__ = ["Profile", "spline"]
 
 Function = Callable[[NDArray[np.float64]], NDArray[np.float64]]
 
@@ -41,16 +41,17 @@ class Profile:
         ``kappa0(s)`` in ``1/L_w``; ``None``: straight (0).
     label : str
         What the profile is, for messages and tables.
-    cone : (float, float) or None
-        ``(a, kappa0)`` when the profile is a linear taper ``EI = (1 - a s)^4`` with a
-        constant rest curvature (:meth:`conical`), which
-        :mod:`tactile.mechanics.conical` integrates in closed-form coordinates.
+    cone : (float, float or callable) or None
+        ``(a, kappa0)`` when the profile is a linear taper ``EI = (1 - a s)^4``
+        (:meth:`conical`), which :mod:`tactile.mechanics.conical` integrates in
+        closed-form coordinates: ``kappa0`` is the constant rest curvature, or the rest
+        curvature's function when it is sampled.
     """
 
     stiffness: Function | None = None
     rest_curvature: Function | None = None
     label: str = "uniform, straight"
-    cone: tuple[float, float] | None = None
+    cone: tuple[float, float | Function] | None = None
 
     @property
     def uniform(self) -> bool:
@@ -58,7 +59,7 @@ class Profile:
         return self.stiffness is None and self.rest_curvature is None
 
     @classmethod
-    def conical(cls, ratio: float, rest_curvature: float = 0.0) -> Profile:
+    def conical(cls, ratio: float, rest_curvature: float | tuple[float, ...] = 0.0) -> Profile:
         """A linear taper of the section radius, base/tip ratio ``ratio``, so that
         ``EI(s) = (1 - (1 - 1/ratio) s)^4``; ``ratio = inf`` tapers to a point.
 
@@ -66,49 +67,52 @@ class Profile:
         ----------
         ratio : float
             Base radius over tip radius, ``>= 1`` (``math.inf``: a full cone).
-        rest_curvature : float
-            Constant ``kappa0`` (``1/L_w``).
+        rest_curvature : float or tuple of float
+            Constant ``kappa0`` (``1/L_w``), or its samples (``>= 2``) at evenly spaced
+            arc lengths from the base (``s = 0``) to the tip (``s = 1``), interpolated
+            by :func:`spline`.
         """
         r = float(ratio) if ratio == math.inf else check_positive("taper ratio", ratio)
         if r < 1.0:
             raise TactileInputError(f"taper ratio: base/tip radius must be >= 1, got {ratio!r}")
         slope = 1.0 - 1.0 / r
-        k0 = check_finite("rest_curvature", rest_curvature)
         stiffness = None if slope == 0.0 else (lambda s: (1.0 - slope * np.asarray(s)) ** 4)
-        curvature = None if k0 == 0.0 else (lambda s: np.full(np.shape(s), k0))
         label = "uniform" if slope == 0.0 else f"taper {r:g}"
-        return cls(stiffness, curvature, label + (f", kappa0 {k0:g}" if k0 else ""), (slope, k0))
+        if not isinstance(rest_curvature, tuple):
+            k0 = check_finite("rest_curvature", rest_curvature)
+            curvature = None if k0 == 0.0 else (lambda s: np.full(np.shape(s), k0))
+            return cls(stiffness, curvature, label + (f", kappa0 {k0:g}" if k0 else ""),
+                       (slope, k0))  # fmt: skip
+        kappa0 = spline("rest_curvature", np.linspace(0.0, 1.0, len(rest_curvature)),
+                        rest_curvature)  # fmt: skip
+        return cls(stiffness, kappa0, f"{label}, kappa0 sampled ({len(rest_curvature)})",
+                   (slope, kappa0))  # fmt: skip
 
     @classmethod
     def samples(cls, s: ArrayLike, stiffness: ArrayLike | None = None,
                 rest_curvature: ArrayLike | None = None) -> Profile:  # fmt: skip
-        """A profile from tabulated values, linearly interpolated.
+        """A profile from tabulated values, interpolated by :func:`spline`.
 
         Parameters
         ----------
         s : array_like, shape (n,)
             Increasing arc lengths covering ``[0, 1]`` (``L_w``).
         stiffness, rest_curvature : array_like, shape (n,), optional
-            ``EI/EI_0 > 0`` and ``kappa0`` (``1/L_w``) at ``s``.
+            ``EI/EI_0`` (its spline ``> 0`` on ``[0, 1]``) and ``kappa0`` (``1/L_w``) at
+            ``s``.
         """
         grid = np.asarray(s, dtype=float)
         if grid.ndim != 1 or len(grid) < 2 or np.any(np.diff(grid) <= 0):
             raise TactileInputError(f"s: must be increasing with >= 2 samples, got {s!r}")
         if grid[0] > 0.0 or grid[-1] < 1.0:
             raise TactileInputError(f"s: must cover [0, 1], got [{grid[0]:g}, {grid[-1]:g}]")
-
-        def table(name: str, values: ArrayLike | None, positive: bool) -> Function | None:
-            if values is None:
-                return None
-            v = np.asarray(values, dtype=float)
-            if v.shape != grid.shape or not np.all(np.isfinite(v)):
-                raise TactileInputError(f"{name}: need {len(grid)} finite values, got {values!r}")
-            if positive and np.any(v <= 0):
-                raise TactileInputError(f"{name}: must be > 0, got min {v.min():g}")
-            return lambda x: np.interp(x, grid, v)
-
-        return cls(table("stiffness", stiffness, True),
-                   table("rest_curvature", rest_curvature, False), "tabulated")  # fmt: skip
+        ei = None if stiffness is None else spline("stiffness", grid, stiffness)
+        if ei is not None:
+            low = _least(ei)
+            if not low > 0:
+                raise TactileInputError(f"stiffness: must be > 0, got min {low:g}")
+        kappa0 = None if rest_curvature is None else spline("rest_curvature", grid, rest_curvature)
+        return cls(ei, kappa0, "tabulated")
 
     @classmethod
     def parabola(cls, a: float, n: int = 513) -> Profile:
@@ -122,13 +126,13 @@ class Profile:
             Samples of the tabulated curvature.
         """
         a = check_finite("a", a)
-        x = np.linspace(0.0, 1.5, 4 * n)  # past the x at which the arc length reaches 1
-        arc = np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(x), np.diff(a * x**2)))])
         s = np.linspace(0.0, 1.0, n)
-        xs = np.interp(s, arc, x)
+        xs = s.copy()  # the abscissae of the arc lengths s, by Newton on the closed form
+        for _ in range(_PARABOLA_NEWTON):
+            root = np.hypot(1.0, 2.0 * a * xs)
+            xs = xs - (_parabola_arc(a, xs, root) - s) / root
         kappa = 2.0 * a / (1.0 + (2.0 * a * xs) ** 2) ** 1.5
-        profile = cls.samples(s, rest_curvature=kappa)
-        return cls(None, profile.rest_curvature, f"parabola a = {a:g}")
+        return cls(None, spline("rest_curvature", s, kappa), f"parabola a = {a:g}")
 
     def ei(self, s: NDArray[np.float64]) -> NDArray[np.float64]:
         """``EI(s)/EI_0`` (ones if uniform)."""
@@ -140,6 +144,18 @@ class Profile:
             return np.zeros_like(s)
         return np.asarray(self.rest_curvature(s))
 
+    def rest_shape(self, length: float = 1.0):  # type: ignore[no-untyped-def]
+        """The unloaded centreline, lengths in units of ``L_w / length``:
+        :class:`tactile.mechanics.touch.RestArc` for a constant rest curvature (closed
+        forms), else :class:`tactile.mechanics.touch.RestCurve`."""
+        from tactile.mechanics.touch import RestArc, RestCurve
+
+        if self.rest_curvature is None:
+            return RestArc()
+        if self.cone is not None and not callable(self.cone[1]):
+            return RestArc(self.cone[1] / length)
+        return RestCurve(self.rest_curvature, length)
+
     def scalar(self) -> tuple[Callable[[float], float] | None, Callable[[float], float] | None]:
         """Scalar versions of both functions, for :mod:`tactile.mechanics.reference`."""
 
@@ -147,3 +163,41 @@ class Profile:
             return None if f is None else (lambda s: float(f(np.asarray(s, dtype=float))))
 
         return lift(self.stiffness), lift(self.rest_curvature)
+
+
+def spline(name: str, s: NDArray[np.float64], values: ArrayLike) -> Function:
+    """The cubic spline through ``(s, values)`` (not-a-knot ends; two samples: the line),
+    extended as the end samples' values outside ``[s_0, s_-1]``.
+
+    A spline is twice continuously differentiable, so the collocation's steps span many
+    samples (:mod:`tactile.mechanics.collocation`), where linear interpolation would kink
+    ``theta'`` at every sample and need a step for each. ``name`` names the values in
+    the error for a wrong count or a non-finite value.
+    """
+    from scipy.interpolate import CubicSpline
+
+    v = np.asarray(values, dtype=float)
+    if v.shape != s.shape or not np.all(np.isfinite(v)):
+        raise TactileInputError(f"{name}: need {len(s)} finite values, got {values!r}")
+    curve = CubicSpline(s, v)
+    lo, hi = float(s[0]), float(s[-1])
+    return lambda x: curve(np.clip(x, lo, hi))
+
+
+#: Newton steps of :meth:`Profile.parabola` (quadratic convergence from ``x = s``).
+_PARABOLA_NEWTON = 30
+
+
+def _parabola_arc(a: float, x: NDArray[np.float64],
+                  root: NDArray[np.float64]) -> NDArray[np.float64]:  # fmt: skip
+    """Arc length of ``y = a x^2`` from 0 to ``x``: ``(x root + asinh(2 a x) / (2 a)) / 2``
+    with ``root = sqrt(1 + 4 a^2 x^2)`` (``x`` at ``a = 0``)."""
+    if a == 0.0:
+        return x
+    return 0.5 * (x * root + np.arcsinh(2.0 * a * x) / (2.0 * a))
+
+
+def _least(f: Function) -> float:
+    """The least value of a spline from :func:`spline` on ``[0, 1]``, on a grid fine
+    enough to see a dip between samples (8193 points)."""
+    return float(np.min(f(np.linspace(0.0, 1.0, 8193))))

@@ -35,10 +35,15 @@ give NaN. Lengths are in any one unit, ``kappa`` in its inverse; arrays broadcas
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from dataclasses import dataclass
+from functools import cached_property
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-__all__ = ["arc", "touch_centre", "rotation_touch", "translation_touch", "rest_gap"]
+__all__ = ["arc", "touch_centre", "rotation_touch", "translation_touch", "rest_gap", "RestArc",
+           "RestCurve"]  # fmt: skip
 
 Array = NDArray[np.float64]
 
@@ -153,3 +158,262 @@ def rest_gap(x: ArrayLike, y: ArrayLike, radius: float, length: float, kappa: fl
     tip = arc(k, length)
     ends = np.minimum(np.hypot(x, y), np.hypot(x - tip[0], y - tip[1]))
     return np.where(turned <= k * length, np.abs(off), ends) - radius
+
+
+@dataclass(frozen=True)
+class RestArc:
+    """A rest shape of constant curvature ``kappa`` (any length unit, ``kappa`` in its
+    inverse; ``0``: straight): the closed forms above, behind the interface that
+    :class:`RestCurve` shares.
+
+    Every method takes the disk on the whisker's left; :meth:`side` mirrors the shape
+    for a disk on its right.
+    """
+
+    kappa: float = 0.0
+
+    @property
+    def straight(self) -> bool:
+        """Whether the shape is straight (``kappa = 0``)."""
+        return self.kappa == 0.0
+
+    def side(self, sigma: int) -> RestArc:
+        """The shape as a disk on side ``sigma`` sees it (``+1`` left; ``-1``: the mirror
+        image, curvature ``-kappa``)."""
+        return RestArc(sigma * self.kappa)
+
+    def angle(self, s: ArrayLike) -> Array:
+        """The tangent angle ``phi(s) = kappa s``, rad."""
+        return self.kappa * np.asarray(s, dtype=float)
+
+    def curvature(self, s: ArrayLike) -> Array:
+        """``kappa0(s)``: ``kappa`` everywhere."""
+        return np.full(np.shape(s), self.kappa)
+
+    def centre(self, s0: ArrayLike, radius: ArrayLike) -> tuple[Array, Array]:
+        """:func:`touch_centre`."""
+        return touch_centre(self.kappa, s0, radius)
+
+    def rotation_touch(self, distance: ArrayLike, radius: ArrayLike) -> Array:
+        """:func:`rotation_touch`."""
+        return rotation_touch(self.kappa, distance, radius)
+
+    def translation_touch(self, along: ArrayLike, radius: ArrayLike) -> Array:
+        """:func:`translation_touch`."""
+        return translation_touch(self.kappa, along, radius)
+
+    def gap(self, x: ArrayLike, y: ArrayLike, radius: float, length: float) -> Array:
+        """:func:`rest_gap` over ``[0, length]``."""
+        return rest_gap(x, y, radius, length, self.kappa)
+
+
+#: Intervals per whisker length of :class:`RestCurve`'s node table.
+_CURVE_INTERVALS = 512
+#: Gauss-Legendre rule of :class:`RestCurve`'s quadratures (within one interval).
+_GAUSS = np.polynomial.legendre.leggauss(8)
+
+
+@dataclass(frozen=True, eq=False)
+class RestCurve:
+    """A rest shape of any curvature ``kappa0(s)``: a sampled or callable one.
+
+    The tangent angle ``phi(s) = int_0^s kappa0`` and the point ``p(s) = int_0^s
+    (cos phi, sin phi)`` are Gauss-Legendre quadratures (8 nodes) over intervals of
+    ``1/512`` of the length, from a table of their values at the intervals' ends: exact
+    to rounding for a smooth ``kappa0`` and to about 1e-13 for a cubic spline's
+    (:func:`tactile.mechanics.profile.spline`; its third derivative jumps at the
+    samples). A first touch is the first arc length at which the touching centre's
+    distance from the base (rotation) or its coordinate along the clamp (translation)
+    reaches the disk's, found among the table's nodes and then by Newton's method inside
+    that interval (:func:`_first_root`): the touch itself while that distance grows with
+    the arc length, as for the closed forms (the shape turning less than a half, or a
+    quarter, turn and ``kappa0 R < 1``). Past the tip the shape goes
+    on as the arc of the tip's curvature, up to twice the length (the onset
+    coordinates' Jacobians and trial points may reach there); beyond, NaN.
+
+    Parameters
+    ----------
+    kappa0 : callable
+        The relative curvature ``kappa0 * length`` as a function of an array of
+        relative arc lengths ``s / length`` in ``[0, 1]``: a
+        :class:`tactile.mechanics.profile.Profile`'s ``kappa0``.
+    length : float
+        The whisker's length, in the unit of every other length here.
+    """
+
+    kappa0: Callable[[Array], Array]
+    length: float = 1.0
+
+    straight = False
+
+    def side(self, sigma: int) -> RestCurve:
+        """The shape as a disk on side ``sigma`` sees it (``-1``: curvature ``-kappa0``)."""
+        if sigma == 1:
+            return self
+        return RestCurve(lambda s: -np.asarray(self.kappa0(s)), self.length)
+
+    def _kappa(self, u: Array) -> Array:
+        """The relative curvature at relative arc lengths ``u``, the tip's past it."""
+        return np.asarray(self.kappa0(np.minimum(u, 1.0)), dtype=float)
+
+    def _integral(self, f: Callable[[Array], Array], a: Array, u: Array) -> Array:
+        """``int_a^u f`` by the Gauss-Legendre rule, ``f`` of (..., 8) arrays of relative
+        arc lengths returning (..., 8) or (2, ..., 8) values; ``u - a`` within one
+        interval."""
+        x, w = _GAUSS
+        half = 0.5 * (u - a)
+        nodes = (a + half)[..., None] + half[..., None] * x
+        return np.sum(f(nodes) * w, axis=-1) * half
+
+    def _tangent(self, nodes: Array) -> Array:
+        phi = self._angle(nodes)
+        return np.stack([np.cos(phi), np.sin(phi)])
+
+    @cached_property
+    def _nodes(self) -> Array:
+        """The intervals' ends (n,), relative arc lengths up to 2."""
+        return np.linspace(0.0, 2.0, 2 * _CURVE_INTERVALS + 1)
+
+    @cached_property
+    def _phi_nodes(self) -> Array:
+        """``phi`` (n,) at :attr:`_nodes`."""
+        u = self._nodes
+        return np.concatenate([[0.0], np.cumsum(self._integral(self._kappa, u[:-1], u[1:]))])
+
+    @cached_property
+    def _p_nodes(self) -> Array:
+        """``p`` (2, n) at :attr:`_nodes`, relative."""
+        u = self._nodes
+        steps = self._integral(self._tangent, u[:-1], u[1:])
+        return np.concatenate([np.zeros((2, 1)), np.cumsum(steps, axis=1)], axis=1)
+
+    def _start(self, u: Array) -> tuple[Array, Array]:
+        """The node at or before each ``u`` (clipped to the table; NaN: the first) and its
+        index."""
+        j = np.clip(np.floor(np.nan_to_num(u) * _CURVE_INTERVALS), 0,
+                    2 * _CURVE_INTERVALS - 1).astype(int)  # fmt: skip
+        return j / _CURVE_INTERVALS, j
+
+    def _angle(self, u: Array) -> Array:
+        """``phi`` at relative arc lengths ``u``."""
+        a, j = self._start(u)
+        return self._phi_nodes[j] + self._integral(self._kappa, a, u)
+
+    def _point(self, s: ArrayLike) -> tuple[Array, Array, Array, Array]:
+        """``p`` (2, ...), ``phi``, ``kappa0`` (inverse unit) at arc lengths ``s``
+        (``length``), and the relative ``u``; NaN past twice the length."""
+        u = np.asarray(s, dtype=float) / self.length
+        u = np.where((u >= 0) & (u <= 2.0), u, np.nan)
+        a, j = self._start(u)
+        point = (self._p_nodes[:, j] + self._integral(self._tangent, a, u)) * self.length
+        return point, self._angle(u), self._kappa(u) / self.length, u
+
+    def angle(self, s: ArrayLike) -> Array:
+        """The tangent angle ``phi(s)``, rad."""
+        return self._point(s)[1]
+
+    def curvature(self, s: ArrayLike) -> Array:
+        """``kappa0(s)``, in the inverse of the length's unit."""
+        return self._point(s)[2]
+
+    def centre(self, s0: ArrayLike, radius: ArrayLike) -> tuple[Array, Array]:
+        """Centre ``q = p(s0) + R nu(phi(s0))`` of a disk of ``radius`` on the left of
+        the rest shape touching it at arc length ``s0``."""
+        p, phi, _, _ = self._point(s0)
+        r = np.asarray(radius, dtype=float)
+        return p[0] - r * np.sin(phi), p[1] + r * np.cos(phi)
+
+    def _node_centres(self, radius: Array) -> tuple[Array, Array]:
+        """Touching centres ``q`` (k, n) at the table's nodes for radii (k,)."""
+        r, phi = radius[:, None], self._phi_nodes
+        p = self._p_nodes * self.length
+        return p[0] - r * np.sin(phi), p[1] + r * np.cos(phi)
+
+    def rotation_touch(self, distance: ArrayLike, radius: ArrayLike) -> Array:
+        """First-touch arc length of a disk met by the whisker turning about its base:
+        the first ``s0`` with ``|q(s0)|^2 = L^2 + R^2`` (:func:`rotation_touch`'s ``L``),
+        by Newton on ``d|q|^2/ds = 2 (1 - kappa0 R) p . t``."""
+        L, r = _flat(distance, radius)
+
+        def f(s: Array) -> tuple[Array, Array]:
+            p, phi, k, _ = self._point(s)
+            qx, qy = p[0] - r * np.sin(phi), p[1] + r * np.cos(phi)
+            slope = 2.0 * (1.0 - k * r) * (p[0] * np.cos(phi) + p[1] * np.sin(phi))
+            return qx * qx + qy * qy, slope
+
+        qx, qy = self._node_centres(r)
+        s0 = _first_root(f, qx * qx + qy * qy, L * L + r * r, self._nodes * self.length)
+        return s0.reshape(np.shape(distance) or np.shape(radius))
+
+    def translation_touch(self, along: ArrayLike, radius: ArrayLike) -> Array:
+        """First-touch arc length of a disk met by the whisker moving across itself: the
+        first ``s0`` with ``q_x(s0) = along``, by Newton on ``dq_x/ds = (1 - kappa0 R)
+        cos phi``."""
+        a, r = _flat(along, radius)
+
+        def f(s: Array) -> tuple[Array, Array]:
+            p, phi, k, _ = self._point(s)
+            return p[0] - r * np.sin(phi), (1.0 - k * r) * np.cos(phi)
+
+        s0 = _first_root(f, self._node_centres(r)[0], a, self._nodes * self.length)
+        return s0.reshape(np.shape(along) or np.shape(radius))
+
+    def gap(self, x: ArrayLike, y: ArrayLike, radius: float, length: float) -> Array:
+        """Distance from disk centres (any shape) to the rest shape over ``[0, length]``, less
+        ``radius`` (negative: they overlap): Newton on ``(p - c) . t = 0`` from the
+        nearest of 513 points, or the nearer end."""
+        x, y = np.broadcast_arrays(np.asarray(x, dtype=float), np.asarray(y, dtype=float))
+        c = np.stack([x.ravel(), y.ravel()])
+        grid = np.linspace(0.0, length, 513)
+        p, _, _, _ = self._point(grid)
+        near = np.argmin(np.hypot(p[0][:, None] - c[0], p[1][:, None] - c[1]), axis=0)
+        s = grid[near]
+        for _ in range(_GAP_NEWTON):
+            q, phi, k, _ = self._point(s)
+            dx, dy = q[0] - c[0], q[1] - c[1]
+            t, n = (np.cos(phi), np.sin(phi)), (-np.sin(phi), np.cos(phi))
+            s = np.clip(s - (dx * t[0] + dy * t[1]) / (1.0 + k * (dx * n[0] + dy * n[1])),
+                        0.0, length)  # fmt: skip
+        q = self._point(s)[0]
+        ends = [np.hypot(e[0] - c[0], e[1] - c[1]) for e in self._point([0.0, length])[0].T]
+        gap = np.minimum(np.hypot(q[0] - c[0], q[1] - c[1]), np.minimum(*ends)) - radius
+        return gap.reshape(x.shape)
+
+
+#: Newton steps of :meth:`RestCurve.gap` from the nearest point of its grid.
+_GAP_NEWTON = 6
+
+
+def _flat(a: ArrayLike, b: ArrayLike) -> tuple[Array, Array]:
+    """``a`` and ``b`` broadcast together and flattened, as floats."""
+    x, y = np.broadcast_arrays(np.asarray(a, dtype=float), np.asarray(b, dtype=float))
+    return x.ravel(), y.ravel()
+
+
+def _first_root(f: Callable[[Array], tuple[Array, Array]], values: Array, target: Array,
+                nodes: Array) -> Array:  # fmt: skip
+    """The first ``s`` (k,) where ``f`` (returning values and slopes, (k,)) reaches
+    ``target`` (k,), from its ``values`` (k, n) at ``nodes`` (n,): Newton's method inside
+    the first interval whose end reaches it (a step out of the interval bisects), to
+    ``1e-15`` of the nodes' span; NaN where no node past the first reaches it."""
+    above = values >= target[:, None]
+    j = np.argmax(above, axis=1)
+    ok = above[np.arange(len(j)), j] & (j > 0)
+    lo, hi = nodes[np.maximum(j - 1, 0)], nodes[j]
+    tol = 1e-15 * nodes[-1]
+    s = 0.5 * (lo + hi)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        for _ in range(_ROOT_STEPS):
+            value, slope = f(s)
+            below = value < target
+            lo, hi = np.where(below, s, lo), np.where(below, hi, s)
+            step = s - (value - target) / slope
+            done = ~ok | (np.abs(step - s) <= tol)
+            s = np.where((step >= lo) & (step <= hi), step, 0.5 * (lo + hi))
+            if np.all(done):
+                break
+    return np.where(ok, s, np.nan)
+
+
+#: Most steps of :func:`_first_root` (bisection of an interval alone needs about 40).
+_ROOT_STEPS = 60

@@ -182,6 +182,16 @@ def check_vector(path: str, value: Any, size: int) -> tuple[float, ...]:
     return tuple(check_real(_index(path, i), v) for i, v in enumerate(value))
 
 
+def _rest_curvature(path: str, value: Any) -> float | tuple[float, ...]:
+    """A whisker's ``rest_curvature``: a number, or a list of at least 2 numbers (samples
+    from base to tip, :class:`tactile.units.Whisker`)."""
+    if isinstance(value, list):
+        if len(value) < 2:
+            raise SceneError(f"{path}: must be a number or a list of >= 2 numbers, got {value!r}")
+        return tuple(check_real(_index(path, i), v) for i, v in enumerate(value))
+    return check_real(path, value)
+
+
 def check_rows(
     path: str, value: Any, width: int, *, min_rows: int
 ) -> tuple[tuple[float, ...], ...]:
@@ -491,8 +501,9 @@ class MountedWhisker:
         if not taper >= 1.0:
             raise SceneError(f"{_key(path, 'taper')}: base/tip radius ratio must be >= 1, "
                              f"got {table['taper']!r}")  # fmt: skip
-        curvature = check_real(_key(path, "rest_curvature"), table.get("rest_curvature", 0.0))
-        whisker = Whisker(whisker.length, whisker.EI, taper, curvature)
+        whisker = Whisker(whisker.length, whisker.EI, taper,
+                          _rest_curvature(_key(path, "rest_curvature"),
+                                          table.get("rest_curvature", 0.0)))  # fmt: skip
         ox, oy = check_vector(_key(path, "offset"), table.get("offset", [0.0, 0.0]), 2)
         return cls(
             name=check_string(_key(path, "name"), table["name"]),

@@ -27,6 +27,24 @@ def _table_cache(tmp_path_factory):
         os.environ["TACTILE_CACHE_DIR"] = old
 
 
+def noise_free_estimate(method, whisker, frames, mu, *, resolution, directory):
+    """The one obstacle ``method`` finds in ``frames`` ``(t, poses, loads)`` of one
+    whisker, with noise 1e-9 of each channel's full scale, the UKF polished and without
+    process noise, its tables at ``resolution`` cached in ``directory``."""
+    from tactile.estimate.methods import MethodConfig, make
+    from tactile.estimate.protocol import Setup, run
+    from tactile.estimate.signals import Frames, Noise
+    from tactile.estimate.ukf import UKFConfig
+
+    t, poses, loads = frames
+    noise = Noise(tuple(float(v) for v in 1e-9 * np.abs(loads).max(axis=0)))
+    config = MethodConfig(ukf=UKFConfig(polish=True, process_noise=(0.0, 0.0, 0.0, 0.0)),
+                          table_resolution=resolution, cache_dir=str(directory))  # fmt: skip
+    data = Frames(t, np.zeros(len(t), dtype=np.int64), poses, loads)
+    (est,) = run(make(method, Setup((whisker,), noise, mu=mu), config), data).obstacles
+    return est
+
+
 def whisk_frames(*, L=0.05, m=0.1, mu=0.3, controls=None, **options):
     """:func:`tactile.estimate.bench.whisked_post` with the tests' defaults."""
     controls = np.linspace(0.004, 0.3, 60) if controls is None else np.asarray(controls)

@@ -27,14 +27,15 @@ from tactile.estimate.model import (
     onset_geometry,
 )
 from tactile.estimate.onset import Anchor
-from tactile.estimate.protocol import Setup, run
-from tactile.estimate.signals import Frames, Noise
+from tactile.estimate.protocol import Setup
+from tactile.estimate.signals import Noise
 from tactile.estimate.suite import single_post
-from tactile.estimate.ukf import UKFConfig
 from tactile.mechanics.profile import Profile
 from tactile.scene.schema import Scene
 from tactile.simulate import sweep_scene
 from tactile.units import Whisker
+
+from .conftest import noise_free_estimate
 
 #: 40 mm, curled counter-clockwise through 1 rad at rest (``kappa0 L_w = 1``).
 CURVED = Whisker(0.04, 1e-6, rest_curvature=25.0)
@@ -122,12 +123,21 @@ def _friction_ratio(centre, radius, mu, poses, side):
 #: arc (within the quarter turn translation reaches), ``kappa0 R`` up to 0.45.
 U = np.array([[math.log(0.6), 0.35, math.log(0.1)], [math.log(0.3), -0.2, math.log(0.02)],
               [math.log(0.9), 0.05, math.log(0.5)]])  # fmt: skip
+#: A sampled rest curvature (1/m): 1.2 to 0.6 per ``L_w`` and back, each side.
+SAMPLED = (30.0, 25.0, 15.0, 20.0)
 ANCHOR_CASES = [(kind, side, curvature) for kind in ("rotation", "translation")
-                for side in (1, -1) for curvature in (25.0, -25.0, 0.0)]  # fmt: skip
+                for side in (1, -1)
+                for curvature in (25.0, -25.0, 0.0, SAMPLED,
+                                  tuple(-k for k in SAMPLED))]  # fmt: skip
+
+
+def _whisker(curvature):
+    return Whisker(CURVED.length, CURVED.EI, rest_curvature=curvature)
 
 
 def _anchor(kind, side, curvature):
-    return Anchor(kind, side, (0.01, -0.02, 0.3), CURVED.length, curvature)
+    rest = _whisker(curvature).rest_shape(side)
+    return Anchor(kind, side, (0.01, -0.02, 0.3), CURVED.length, rest)
 
 
 def _motion_pose(anchor, u, control, L):
@@ -153,7 +163,8 @@ def test_onset_geometry_is_the_first_touch_of_the_rest_arc(kind, side, curvature
     anchor = _anchor(kind, side, curvature)
     centre, radius = anchor.to_world(U)
     base = np.tile(anchor.base, (len(U), 1))
-    L, m, control = onset_geometry(kind, side, centre, radius, base, curvature)
+    whisker = _whisker(curvature)
+    L, m, control = onset_geometry(kind, side, centre, radius, base, whisker.rest_shape(side))
     np.testing.assert_allclose(L, anchor.scale * np.exp(U[:, 0]), rtol=1e-12)
     np.testing.assert_allclose(m, np.exp(U[:, 2]), rtol=1e-12)
     at = anchor.base[2] if kind == "rotation" else 0.0
@@ -162,10 +173,9 @@ def test_onset_geometry_is_the_first_touch_of_the_rest_arc(kind, side, curvature
     np.testing.assert_allclose(direct[2][:, 0], control, rtol=0, atol=1e-12)
     for lam in (-1e-3, 0.0, 1e-3, 0.05):
         poses = _motion_pose(anchor, U, lam, L)
-        L1, m1, c1 = onset_geometry(kind, side, centre, radius, poses, curvature)
+        L1, m1, c1 = onset_geometry(kind, side, centre, radius, poses, whisker.rest_shape(side))
         np.testing.assert_allclose(L1, L, rtol=1e-12)
         np.testing.assert_allclose(c1, lam, rtol=0, atol=1e-12)
-    whisker = Whisker(CURVED.length, CURVED.EI, rest_curvature=curvature)
     for i in range(len(U)):
         gaps = [float(_undeformed_gap(_motion_pose(anchor, U[i : i + 1], lam, L[i : i + 1]),
                                       centre[i], float(radius[i]), whisker)[0])
@@ -390,11 +400,8 @@ def _estimate(method, directory, post, mode, side, end=None):
     its miss (of ``L``) and radius error (of ``R``)."""
     end = BEFORE_SNAP[mode] if end is None else end
     t, poses, loads, centre, radius, controls = post(mode, side, MU, end=end, n=40)
-    noise = Noise(tuple(float(v) for v in 1e-9 * np.abs(loads).max(axis=0)))
-    config = MethodConfig(ukf=UKFConfig(polish=True, process_noise=(0.0, 0.0, 0.0, 0.0)),
-                          table_resolution=RESOLUTION, cache_dir=str(directory))  # fmt: skip
-    frames = Frames(t, np.zeros(len(t), dtype=np.int64), poses, loads)
-    (est,) = run(make(method, Setup((CURVED,), noise, mu=MU), config), frames).obstacles
+    est = noise_free_estimate(method, CURVED, (t, poses, loads), MU, resolution=RESOLUTION,
+                              directory=directory)  # fmt: skip
     miss = math.hypot(est.x - centre[0], est.y - centre[1]) / (DISTANCE * CURVED.length)
     return est, miss, abs(est.radius - radius) / radius
 

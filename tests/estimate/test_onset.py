@@ -5,6 +5,7 @@ import pytest
 
 from tactile.estimate.model import classify_motion, onset_geometry
 from tactile.estimate.onset import Anchor
+from tactile.units import Whisker
 
 from .conftest import WHISKER, whisk_frames
 
@@ -13,12 +14,19 @@ ANCHORS = [
     Anchor("rotation", -1, (0.0, 0.0, -1.2), 0.08),
     Anchor("translation", 1, (0.02, 0.01, 2.5), 0.08),
     Anchor("translation", -1, (-0.01, 0.03, -0.4), 0.08),
-    # curved whiskers (kappa0 L_w = +-1): the first touch on the rest arc, both sides
+    # curved whiskers (kappa0 L_w = +-1, and sampled from 1.2 to 0.4): the first touch on
+    # the rest shape, both sides
     *(
-        Anchor(kind, side, (0.01, -0.02, 0.3), 0.08, curvature)
+        Anchor(
+            kind,
+            side,
+            (0.01, -0.02, 0.3),
+            0.08,
+            Whisker(0.08, 1e-6, rest_curvature=curvature).rest_shape(side),
+        )
         for kind in ("rotation", "translation")
         for side in (1, -1)
-        for curvature in (12.5, -12.5)
+        for curvature in (12.5, -12.5, (15.0, 10.0, 5.0))
     ),
 ]
 U = np.array([[np.log(0.6), 0.35, np.log(0.1)], [np.log(0.3), -0.2, np.log(0.02)],
@@ -33,7 +41,7 @@ def test_round_trip_and_the_lookups_onset_at_the_anchor_pose(anchor):
     # with m = e^u2; the control there is the anchor's own onset.
     base = np.tile(anchor.base, (len(U), 1))
     L, m, control = onset_geometry(anchor.kind, anchor.side, centre, radius, base,
-                                   anchor.curvature)  # fmt: skip
+                                   anchor.rest)  # fmt: skip
     assert np.allclose(L, anchor.scale * np.exp(U[:, 0]), rtol=1e-12)
     assert np.allclose(m, np.exp(U[:, 2]), rtol=1e-12)
     expect = anchor.side * (anchor.base[2] - U[:, 1]) if anchor.kind == "rotation" else (

@@ -43,7 +43,15 @@ def test_uniform_profile_reproduces_the_closed_form_batch(mode):
 
 
 @pytest.mark.parametrize(
-    ("ratio", "kappa0"), [(15.0, 0.0), (math.inf, 0.0), (5.0, 3.0), (1.0, -2.0)]
+    ("ratio", "kappa0"),
+    [
+        (15.0, 0.0),
+        (math.inf, 0.0),
+        (5.0, 3.0),
+        (1.0, -2.0),
+        (5.0, (3.0, 1.0, 2.0, -1.0)),
+        (1.0, (-2.0, 0.5, 1.5)),
+    ],  # fmt: skip
 )
 def test_log_radius_integration_matches_collocation(ratio, kappa0):
     profile = Profile.conical(ratio, kappa0)

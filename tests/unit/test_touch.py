@@ -11,7 +11,10 @@ import numpy as np
 import pytest
 
 from tactile.estimate.onset import Anchor
+from tactile.mechanics.profile import Profile
 from tactile.mechanics.touch import (
+    RestArc,
+    RestCurve,
     arc,
     rest_gap,
     rotation_touch,
@@ -221,8 +224,8 @@ def test_an_anchor_on_the_right_is_the_mirror_of_one_on_the_left(kind, curvature
     angle and the onset coordinate negated: the centres are mirror images and the radii
     equal (to rounding), and the right one reads the mirrored centre back as the mirrored
     coordinates."""
-    left = Anchor(kind, 1, (0.01, 0.02, 0.4), 0.04, curvature)
-    right = Anchor(kind, -1, (0.01, -0.02, -0.4), 0.04, -curvature)
+    left = Anchor(kind, 1, (0.01, 0.02, 0.4), 0.04, RestArc(curvature))
+    right = Anchor(kind, -1, (0.01, -0.02, -0.4), 0.04, RestArc(-curvature).side(-1))
     u = np.array([[math.log(0.6), 0.3, math.log(0.1)], [math.log(0.25), -0.1, math.log(0.4)]])
     mirrored = u * [1.0, -1.0, 1.0]
     c_left, r_left = left.to_world(u)
@@ -231,3 +234,67 @@ def test_an_anchor_on_the_right_is_the_mirror_of_one_on_the_left(kind, curvature
     np.testing.assert_allclose(r_right, r_left, rtol=1e-15)
     np.testing.assert_allclose(right.from_world(c_left * [1.0, -1.0], r_left), mirrored,
                                rtol=0, atol=1e-13)  # fmt: skip
+
+
+# ----------------------------------------------------------------------------------------
+# A rest shape of any curvature (RestCurve): quadratures and Newton inversions
+# ----------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("kappa", [2.5, -2.5, 1e-9])
+def test_a_curve_of_constant_curvature_is_the_arc(kappa):
+    """:class:`RestCurve` of a constant ``kappa0`` against the closed forms of
+    :class:`RestArc`, on a length of 2 units (relative arc lengths, the tip's curvature
+    past it): angles, touching centres, both first touches and the clearance, to
+    rounding (1e-13)."""
+    arc_, curve = RestArc(kappa / 2.0), RestCurve(lambda u: np.full(np.shape(u), kappa), 2.0)
+    s = np.linspace(0.0, 3.0, 13)
+    radius = np.linspace(0.01, 0.15, 13)
+    np.testing.assert_allclose(curve.angle(s), arc_.angle(s), rtol=0, atol=1e-13)
+    np.testing.assert_allclose(curve.curvature(s), arc_.curvature(s), rtol=1e-15)
+    np.testing.assert_allclose(curve.centre(s, radius), arc_.centre(s, radius), rtol=0,
+                               atol=1e-13)  # fmt: skip
+    L = np.linspace(0.05, 1.6, 13)
+    for touch in ("rotation_touch", "translation_touch"):
+        np.testing.assert_allclose(getattr(curve, touch)(L, radius),
+                                   getattr(arc_, touch)(L, radius), rtol=1e-13)  # fmt: skip
+    x, y = np.array([0.3, 1.0, 1.8, 2.4, -0.2]), np.array([0.2, -0.1, 0.4, 0.3, 0.1])
+    np.testing.assert_allclose(curve.gap(x, y, 0.05, 2.0), arc_.gap(x, y, 0.05, 2.0),
+                               rtol=0, atol=1e-14)  # fmt: skip
+
+
+def test_a_parabolas_curve_is_y_equals_a_x_squared_and_its_touches_solve_their_equations():
+    """The rest shape of :meth:`Profile.parabola` lies on ``y = a x^2`` (its touching
+    centres at ``R = 0``), its tangent angle is ``atan(2 a x)``, and its first touches
+    solve their defining equations: ``|q(s0)|^2 = L^2 + R^2`` when turning, ``q_x(s0) =
+    along`` when moving across, where the disk is tangent to the shape (clearance 0).
+    Both sides (the mirror image curls the other way). The parabola's curvature is a
+    spline of 2049 samples, whose error (``h^4``: 3e-13 at the default 513) is below
+    rounding; tolerances 1e-13: the quadratures' rounding."""
+    a = 0.6
+    curve = Profile.parabola(a, n=2049).rest_shape()
+    s = np.linspace(0.0, 1.0, 21)
+    x, y = curve.centre(s, np.zeros_like(s))
+    np.testing.assert_allclose(y, a * x**2, rtol=0, atol=1e-13)
+    np.testing.assert_allclose(curve.angle(s), np.arctan(2.0 * a * x), rtol=0, atol=1e-13)
+    L, R = np.linspace(0.1, 0.9, 9), np.linspace(0.01, 0.2, 9)
+    for side in (1, -1):
+        shape = curve.side(side)
+        s0 = shape.rotation_touch(L, R)
+        qx, qy = shape.centre(s0, R)
+        np.testing.assert_allclose(qx**2 + qy**2, L**2 + R**2, rtol=1e-13)
+        np.testing.assert_allclose(shape.gap(qx, qy, R, 2.0), 0.0, rtol=0, atol=1e-13)
+        s1 = shape.translation_touch(L, R)
+        qx, qy = shape.centre(s1, R)
+        np.testing.assert_allclose(qx, L, rtol=1e-13)
+        np.testing.assert_allclose(shape.gap(qx, qy, R, 2.0), 0.0, rtol=0, atol=1e-13)
+
+
+def test_a_curve_beyond_its_reach_is_nan():
+    """Past twice its length a :class:`RestCurve` has no points, and a first touch beyond
+    that reach (or a disk behind the base in translation) is NaN, not a clipped
+    answer."""
+    curve = Profile.parabola(0.5).rest_shape()
+    assert np.isnan(curve.angle(2.5)) and not np.isnan(curve.angle(1.9))
+    assert np.all(np.isnan(curve.rotation_touch(np.array([5.0]), np.array([0.1]))))
+    assert np.all(np.isnan(curve.translation_touch(np.array([-0.1]), np.array([0.1]))))
