@@ -46,6 +46,9 @@ Rows
     same length and base stiffness curved at 20/m, both solved frame by frame by
     shooting (:mod:`tactile.mechanics.multicontact`), against the uniform straight
     whisker on the closed-form core: time per frame in contact.
+``profile_stiffness``
+    The rat preset's taper given as 65 samples of a general ``EI(s)``
+    (``Whisker.stiffness``, a cubic spline) against the taper's closed form.
 ``profile_sampled``
     The same with the curvature sampled as :data:`SAMPLED_CURVATURE` (25, 20 and 15 per
     metre, base to tip), against the constant 20/m of ``profile_curved``.
@@ -388,14 +391,17 @@ def profile_scene(frames: int, whisker: dict[str, Any]) -> Any:
 
 
 def _profile_rows(config: SweepConfig) -> list[dict[str, Any]]:
-    """Frame-wise solver (tapered, curved, sampled curvature) against the closed-form core
-    (uniform)."""
+    """Frame-wise solver (tapered, curved, sampled stiffness and curvature) against the
+    closed-form core (uniform)."""
     from tactile.simulate import sweep_scene
     from tactile.units import Whisker
 
     rat = Whisker.preset("rat")
     uniform = {"length": rat.length, "EI": rat.EI}
+    a = 1.0 - 1.0 / rat.taper
+    ei = [(1.0 - a * s) ** 4 for s in np.linspace(0.0, 1.0, 65)]  # the taper, sampled
     whiskers = {"taper": {"preset": "rat"}, "uniform": uniform,
+                "stiffness": {**uniform, "stiffness": ei},
                 "curved": {**uniform, "rest_curvature": 20.0},
                 "sampled": {**uniform, "rest_curvature": list(SAMPLED_CURVATURE)}}  # fmt: skip
     scenes = {k: profile_scene(config.profile_frames, w) for k, w in whiskers.items()}
@@ -407,6 +413,9 @@ def _profile_rows(config: SweepConfig) -> list[dict[str, Any]]:
         _row("profile_taper", "tapered whisker (frame-wise)",
              f"rat preset, taper 15; {case.format(config.profile_frames)}", ms["taper"],
              "ms/frame", "uniform (closed-form core)", ms["uniform"]),
+        _row("profile_stiffness", "sampled EI(s) (frame-wise)",
+             f"rat preset's taper as 65 samples; {case.format(config.profile_frames)}",
+             ms["stiffness"], "ms/frame", "the taper's closed-form EI(s)", ms["taper"]),
         _row("profile_curved", "curved whisker (frame-wise)",
              f"kappa0 = 20/m; {case.format(config.profile_frames)}", ms["curved"],
              "ms/frame", "uniform (closed-form core)", ms["uniform"]),
@@ -537,7 +546,8 @@ def sweep_benchmark(config: SweepConfig | None = None, *, quick: bool = False) -
     rows = [*_free_rows(config), *_long_rows(config), *_many_rows(config),
             *_profile_rows(config), *_table_rows(config), *_startup_rows(config)]  # fmt: skip
     order = ["free_frame", "long_sweep", "many_obstacles", "world_build", "recording",
-             "profile_taper", "profile_curved", "profile_sampled", "profile_table",
+             "profile_taper", "profile_stiffness", "profile_curved", "profile_sampled",
+             "profile_table",
              "profile_table_sampled",
              "skip_broad_phase", "skip_shapes", "skip_recording", "skip_imports"]  # fmt: skip
     doc["rows"] = sorted(rows, key=lambda r: order.index(r["key"]))

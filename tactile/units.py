@@ -39,12 +39,17 @@ class Whisker:
         lengths from the base to the tip, interpolated by a cubic spline
         (:func:`tactile.mechanics.profile.spline`). Samples that are all equal are
         stored as their constant, which has closed forms.
+    stiffness : tuple of float
+        A general ``EI(s)``: samples of ``EI(s) / EI`` (``>= 2``, the first ``1``, the
+        spline ``> 0``) at evenly spaced arc lengths from the base to the tip, in place of
+        a linear taper (``taper`` then 1). Empty: the taper's ``EI(s)``.
     """
 
     length: float
     EI: float
     taper: float = 1.0
     rest_curvature: float | tuple[float, ...] = 0.0
+    stiffness: tuple[float, ...] = ()
 
     def __post_init__(self) -> None:
         check_positive("length", self.length)
@@ -55,12 +60,17 @@ class Whisker:
             if len(k) < 2:
                 raise TactileInputError(f"rest_curvature: need >= 2 samples, got {k!r}")
             object.__setattr__(self, "rest_curvature", k[0] if len(set(k)) == 1 else k)
-        self.profile  # noqa: B018 - validates taper and rest_curvature
+        if len(self.stiffness):
+            ei = tuple(float(v) for v in self.stiffness)
+            if len(ei) < 2:
+                raise TactileInputError(f"stiffness: need >= 2 samples, got {ei!r}")
+            object.__setattr__(self, "stiffness", () if set(ei) == {1.0} else ei)
+        self.profile  # noqa: B018 - validates taper, rest_curvature and stiffness
 
     @property
     def uniform(self) -> bool:
         """Uniform and straight: the closed-form contact core applies."""
-        return self.taper == 1.0 and self.rest_curvature == 0.0
+        return self.taper == 1.0 and self.rest_curvature == 0.0 and not self.stiffness
 
     @property
     def sampled(self) -> bool:
@@ -77,9 +87,14 @@ class Whisker:
     @property
     def profile(self):  # type: ignore[no-untyped-def]
         """The nondimensional :class:`tactile.mechanics.profile.Profile` (``s`` in ``L_w``)."""
+        return self.side_profile(1)
+
+    def side_profile(self, side: int):  # type: ignore[no-untyped-def]
+        """:attr:`profile` as an obstacle on ``side`` sees it (``-1``: the curvature
+        negated, the mirror image)."""
         from tactile.mechanics.profile import Profile
 
-        return Profile.conical(self.taper, self.relative_curvature())
+        return Profile.of(self.taper, self.relative_curvature(side), self.stiffness)
 
     def rest_shape(self, side: int = 1):  # type: ignore[no-untyped-def]
         """The unloaded centreline in metres as an obstacle on ``side`` sees it:

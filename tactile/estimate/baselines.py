@@ -341,14 +341,49 @@ def _check_straight(whisker: Whisker) -> None:
         )
 
 
+def _sampled_onset_distance(kind: str, slope: float, var_slope: float,
+                            whisker: Whisker) -> tuple[float, float] | None:  # fmt: skip
+    """:func:`onset_distance` of a sampled stiffness: the root in ``(0, L_w]`` of
+    ``q(d) = 1/|k|`` with ``q = C(d) / d^p`` (``p = 2`` rotation, ``1`` translation;
+    nondimensional, increasing in ``d``) by Brent's method, ``C`` and ``C' = 2 int_0^d
+    (d - s) / EI`` by adaptive quadrature, and the variance through ``dk/dd = -q'/q^2``;
+    ``None`` where ``q(L_w) < 1/|k|`` (beyond the tip)."""
+    from scipy.integrate import quad
+    from scipy.optimize import brentq
+
+    ei = whisker.profile.ei
+    p = 2 if kind == "rotation" else 1
+    scale = whisker.EI / whisker.length ** (3 - p)  # of k: C(d) ~ d^3 / EI
+    k = abs(slope) / scale
+
+    def moments(d: float) -> tuple[float, float]:
+        c = quad(lambda s: (d - s) ** 2 / float(ei(np.asarray(s))), 0.0, d, epsabs=0.0,
+                 epsrel=1e-13, limit=200)[0]  # fmt: skip
+        dc = quad(lambda s: 2.0 * (d - s) / float(ei(np.asarray(s))), 0.0, d, epsabs=0.0,
+                  epsrel=1e-13, limit=200)[0]  # fmt: skip
+        return c, dc
+
+    def excess(d: float) -> float:
+        return moments(d)[0] / d**p - 1.0 / k
+
+    if excess(1.0) < 0.0:
+        return None
+    d = brentq(excess, 1e-9, 1.0, xtol=1e-14, rtol=1e-14)
+    c, dc = moments(d)
+    q, dq = c / d**p, dc / d**p - p * c / d ** (p + 1)
+    dk_dd = -dq / (q * q) * scale / whisker.length  # N·m/rad or N per m
+    return d * whisker.length, var_slope / dk_dd**2
+
+
 def onset_distance(
     kind: str, slope: float, var_slope: float, whisker: Whisker
 ) -> tuple[float, float] | None:
     """Contact distance of a small-deflection onset slope, and its variance.
 
     The slope ``k`` is inverted through the small-deflection stiffness of the linear
-    taper (module docstring), ``a = 1 - 1/taper``. With the uniform whisker's distance
-    ``d_0`` (Solomon & Hartmann):
+    taper (module docstring), ``a = 1 - 1/taper``; a sampled stiffness
+    (``Whisker.stiffness``) numerically (:func:`_sampled_onset_distance`). With the
+    uniform whisker's distance ``d_0`` (Solomon & Hartmann):
 
     * rotation, ``k = 3 EI_0 (1 - a d / L_w) / d``: ``d_0 = 3 EI_0 / |k|`` and
       ``d = d_0 / (1 + a d_0 / L_w)``;
@@ -388,6 +423,10 @@ def onset_distance(
         For another ``kind``, or a whisker with a rest curvature.
     """
     _check_straight(whisker)
+    if kind not in ("rotation", "translation"):
+        raise TactileInputError(f"kind: must be 'rotation' or 'translation', got {kind!r}")
+    if whisker.stiffness:
+        return _sampled_onset_distance(kind, slope, var_slope, whisker)
     EI, L = whisker.EI, whisker.length
     a = 1.0 - 1.0 / whisker.taper  # EI(s) = EI_0 (1 - a s / L_w)^4
     if kind == "rotation":
@@ -395,15 +434,13 @@ def onset_distance(
         var_r0 = r0 * r0 * var_slope / slope**2
         r = r0 / (1.0 + a * r0 / L)
         dr_dr0 = (r / r0) ** 2
-    elif kind == "translation":
+    else:
         r0 = math.sqrt(3.0 * EI / abs(slope))
         var_r0 = 0.25 * r0 * r0 * var_slope / slope**2
         b = 0.5 * a * r0 / L
         root = math.sqrt(1.0 + b * b)
         r = r0 / (b + root)
         dr_dr0 = (r / r0) ** 2 / root
-    else:
-        raise TactileInputError(f"kind: must be 'rotation' or 'translation', got {kind!r}")
     if a > 0.0 and r >= L:
         return None
     return r, dr_dr0 * dr_dr0 * var_r0

@@ -122,6 +122,10 @@ class TableSpec:
         samples at evenly spaced arc lengths from base to tip
         (:meth:`tactile.mechanics.profile.Profile.conical`). ``L`` is then the arc
         length at first touch. ``0``: straight.
+    stiffness : tuple of float
+        A sampled ``EI(s)/EI_0`` from base to tip in place of the taper
+        (:meth:`tactile.mechanics.profile.Profile.tabulated`; ``taper`` then 1); empty:
+        the taper's.
     """
 
     mode: str
@@ -135,6 +139,7 @@ class TableSpec:
     distance_max: float = 0.95
     distance_nodes: int = 20
     curvature: float | tuple[float, ...] = 0.0
+    stiffness: tuple[float, ...] = ()
 
     def __post_init__(self) -> None:
         if self.mode not in ("rotation", "translation"):
@@ -155,25 +160,28 @@ class TableSpec:
         if not (np.all(np.isfinite(k)) and k.ndim == 1 and len(k) >= (2 if sampled else 1)):
             raise TactileInputError(f"curvature: must be a finite number or a tuple of >= 2, "
                                     f"got {self.curvature!r}")  # fmt: skip
+        if self.stiffness:
+            _profile(self)  # validates the samples with the taper
         for name in ("radius_nodes", "mu_nodes", "control_nodes", "distance_nodes"):
             v = getattr(self, name)
             if not (isinstance(v, int) and 4 <= v <= 100_000):
                 raise TactileInputError(f"{name}: must be an integer in [4, 100000], got {v!r}")
 
     @classmethod
-    def shaped(cls, mode: str, taper: float = 1.0,
-               curvature: float | tuple[float, ...] = 0.0) -> TableSpec:  # fmt: skip
+    def shaped(cls, mode: str, taper: float = 1.0, curvature: float | tuple[float, ...] = 0.0,
+               stiffness: tuple[float, ...] = ()) -> TableSpec:  # fmt: skip
         """The standard grid of a tapered or curved whisker's table: 13 ``m``, 7 ``mu``,
         51 control and 20 distance nodes (a quarter of the uniform grid's resolution
         along its three axes: about 9e4 sliding states, solved by shooting)."""
         k = tuple(map(float, curvature)) if isinstance(curvature, tuple) else float(curvature)
         return cls(mode, radius_nodes=13, mu_nodes=7, control_nodes=51, taper=float(taper),
-                   curvature=k)  # fmt: skip
+                   curvature=k, stiffness=tuple(map(float, stiffness)))  # fmt: skip
 
     @property
     def has_distance(self) -> bool:
-        """Whether the table has the distance axis (tapered or curved)."""
-        return self.taper != 1.0 or self.curvature != 0.0
+        """Whether the table has the distance axis (tapered, curved or a sampled
+        stiffness)."""
+        return self.taper != 1.0 or self.curvature != 0.0 or bool(self.stiffness)
 
     @property
     def axes(self) -> tuple[Array, ...]:
@@ -200,7 +208,8 @@ RESOLUTIONS = (0.125, 4.0)
 
 
 def scaled_spec(mode: str, resolution: float, taper: float = 1.0,
-                curvature: float | tuple[float, ...] = 0.0) -> TableSpec:  # fmt: skip
+                curvature: float | tuple[float, ...] = 0.0,
+                stiffness: tuple[float, ...] = ()) -> TableSpec:  # fmt: skip
     """The standard grid of ``mode`` (``TableSpec(mode)``, or
     :meth:`TableSpec.shaped`) with ``resolution`` times as many intervals along every
     axis (rounded, and at least the 4 nodes of a stencil), over the same ranges.
@@ -217,13 +226,15 @@ def scaled_spec(mode: str, resolution: float, taper: float = 1.0,
         The whisker's base/tip radius ratio (``1``: uniform).
     curvature : float or tuple of float
         :attr:`TableSpec.curvature` (``0``: straight).
+    stiffness : tuple of float
+        :attr:`TableSpec.stiffness` (empty: the taper's).
 
     Returns
     -------
     TableSpec
     """
     check_positive("resolution", resolution)
-    standard = TableSpec.shaped(mode, taper, curvature)
+    standard = TableSpec.shaped(mode, taper, curvature, stiffness)
     if not standard.has_distance:
         standard = TableSpec(mode)
 
@@ -667,8 +678,8 @@ def _profile(spec: TableSpec):  # type: ignore[no-untyped-def]
     Profile`, ``s`` in ``L_w``), and its rest shape."""
     from tactile.mechanics.profile import Profile
 
-    profile = Profile.conical(spec.taper, spec.curvature)
-    return profile, profile.rest_shape()
+    return (Profile.of(spec.taper, spec.curvature, spec.stiffness),
+            Profile.conical(1.0, spec.curvature).rest_shape())  # fmt: skip
 
 
 def _polish_shaped(spec: TableSpec, m: Array, mu: Array, control: Array, distance: Array,
@@ -928,7 +939,8 @@ def load_table(spec: TableSpec, *, directory: str | os.PathLike[str] | None = No
 
         k = spec.curvature
         shape = f"curvature {k:g}" if not isinstance(k, tuple) else f"{len(k)} curvature samples"
-        label = f"lookup table ({spec.mode}, taper {spec.taper:g}, {shape})"
+        ei = f", {len(spec.stiffness)} stiffness samples" if spec.stiffness else ""
+        label = f"lookup table ({spec.mode}, taper {spec.taper:g}, {shape}{ei})"
         table = build_table(spec, Progress(label, 0) if spec.has_distance else None)
         folder.mkdir(parents=True, exist_ok=True)
         with atomic_path(path) as tmp:

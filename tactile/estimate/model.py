@@ -239,7 +239,7 @@ class LookupModel:
         self._directory = directory
         self._specs = dict(specs or {})
         self._resolution = resolution
-        self._tables: dict[tuple[str, float, float], Table] = {}
+        self._tables: dict[tuple[Any, ...], Table] = {}
 
     def unpolished(self) -> LookupModel:
         """The same model without the polish, sharing the loaded tables."""
@@ -251,15 +251,16 @@ class LookupModel:
         """The table of ``mode`` for ``whisker`` (default: a uniform one) and obstacles
         on its ``side`` (``+1`` left, ``-1`` right; a curved whisker's table depends on
         it), loaded on first use."""
-        taper = 1.0 if whisker is None else whisker.taper
-        curvature = 0.0 if whisker is None else whisker.relative_curvature(side)
-        key = (mode, taper, curvature)
+        if whisker is None or whisker.uniform:
+            key: tuple[Any, ...] = (mode,)
+        else:
+            key = (mode, whisker.taper, whisker.relative_curvature(side), whisker.stiffness)
         t = self._tables.get(key)
         if t is None:
-            if taper == 1.0 and curvature == 0.0:
+            if len(key) == 1:
                 spec = self._specs.get(mode) or TableSpec(mode)
             else:
-                spec = scaled_spec(mode, self._resolution, taper, curvature)
+                spec = scaled_spec(mode, self._resolution, *key[1:])
             t = self._tables[key] = load_table(spec, directory=self._directory)
         return t
 
@@ -457,7 +458,8 @@ def exact_loads(
     rows = b[first:]
     waypoints = [[float(k), *map(float, pose)] for k, pose in enumerate(rows)]
     entry = {"name": "w", "length": whisker.length, "EI": whisker.EI, "mu": mu,
-             "taper": whisker.taper, "rest_curvature": _listed(whisker.rest_curvature)}  # fmt: skip
+             "taper": whisker.taper, "rest_curvature": _listed(whisker.rest_curvature),
+             "stiffness": list(whisker.stiffness)}  # fmt: skip
     doc = {
         "whiskers": [entry],
         "obstacles": [{"centre": [float(v) for v in np.asarray(centre)], "radius": radius}],

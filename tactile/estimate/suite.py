@@ -468,11 +468,9 @@ def _control_end(mode: str, distance: float, m: float, mu: float, whisker: Whisk
         end = res.detachment.control
     else:
         from tactile.estimate.lookup import trace_from_rest
-        from tactile.mechanics.profile import Profile
 
         grid = np.linspace(0.0, cap / 0.9, 41)
-        profile = Profile.conical(whisker.taper, whisker.relative_curvature(side))
-        res = trace_from_rest(mode, profile, np.array([distance]), np.array([m]),
+        res = trace_from_rest(mode, whisker.side_profile(side), np.array([distance]), np.array([m]),
                               np.array([mu]), grid)  # fmt: skip
         lost = np.flatnonzero(res.status[0] != 0)
         end = grid[lost[0] - 1] if lost.size else None

@@ -12,7 +12,10 @@ steps. In the log-radius ``sigma = -ln(r) / a`` (``sigma = s`` for ``a = 0``), w
     dtheta/dsigma = r kappa0 + m / r^3,  dm/dsigma = r (G_x sin(theta) - G_y cos(theta)),
 
 whose coefficients are exponentials, with no singularity anywhere (a full cone's tip is
-``sigma = inf``). :func:`integrate` takes ``steps`` equal steps of Dormand and Prince's
+``sigma = inf``). A sampled stiffness (no taper, ``sigma = s``) replaces ``m`` by
+``m / EI(s)`` there, its spline evaluated at every stage: a fixed step does not see the
+spline's knots, and tests bound its error against collocation too.
+:func:`integrate` takes ``steps`` equal steps of Dormand and Prince's
 eighth-order Runge-Kutta method (the tableau of :class:`scipy.integrate.DOP853`) in
 ``sigma``, every member of a batch at once. Lookup tables need many millions of such
 integrations (:mod:`tactile.mechanics.sliding`); a fixed step count keeps them in lockstep
@@ -49,8 +52,11 @@ def _tableau():  # type: ignore[no-untyped-def]
 
 
 def integrate(y0: Array, s0: Array, s1: Array, g: Array, slope: float,
-              kappa0: float | Callable[[Array], Array], steps: int = STEPS) -> Array:  # fmt: skip
-    """Integrate a batch of segments of a linearly tapered whisker.
+              kappa0: float | Callable[[Array], Array],
+              stiffness: Callable[[Array], Array] | None = None,
+              steps: int = STEPS) -> Array:  # fmt: skip
+    """Integrate a batch of segments of a linearly tapered whisker (or of a sampled
+    stiffness).
 
     Parameters
     ----------
@@ -66,6 +72,9 @@ def integrate(y0: Array, s0: Array, s1: Array, g: Array, slope: float,
     kappa0 : float or callable
         Rest curvature (``1/L_w``), or its function of ``s`` (arrays, ``L_w``): a
         sampled curvature's spline, evaluated at every stage.
+    stiffness : callable, optional
+        ``EI(s)/EI_0`` of an untapered profile (``slope = 0``, ``sigma = s``): a sampled
+        stiffness's spline, evaluated at every stage. ``None``: the taper's ``r^4``.
     steps : int
         Equal steps in ``sigma``.
 
@@ -86,12 +95,12 @@ def integrate(y0: Array, s0: Array, s1: Array, g: Array, slope: float,
         base = sig0 + i * h
         for j in range(stages):
             arg = y + h * (A[j, :j] @ flat[:j]).reshape(y.shape) if j else y
-            _rates(arg, base + C[j] * h, gx, gy, slope, kappa0, k[j])
+            _rates(arg, base + C[j] * h, gx, gy, slope, kappa0, stiffness, k[j])
         y = y + h * (B @ flat).reshape(y.shape)
     return y
 
 
-def _rates(y, sigma, gx, gy, slope: float, kappa0, out) -> None:  # type: ignore[no-untyped-def]
+def _rates(y, sigma, gx, gy, slope: float, kappa0, stiffness, out) -> None:  # type: ignore[no-untyped-def]
     """Write ``d(x, y, theta, m)/dsigma`` at states ``y`` (4, B) and ``sigma`` (B,) into
     ``out`` (4, B)."""
     cos, sin = np.cos(y[2]), np.sin(y[2])
@@ -107,5 +116,5 @@ def _rates(y, sigma, gx, gy, slope: float, kappa0, out) -> None:  # type: ignore
         if callable(kappa0):
             kappa0 = kappa0(sigma)
         out[0], out[1] = cos, sin
-        out[2] = kappa0 + y[3]
+        out[2] = kappa0 + (y[3] if stiffness is None else y[3] / stiffness(sigma))
         out[3] = gx * sin - gy * cos

@@ -18,6 +18,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -41,17 +42,19 @@ class Profile:
         ``kappa0(s)`` in ``1/L_w``; ``None``: straight (0).
     label : str
         What the profile is, for messages and tables.
-    cone : (float, float or callable) or None
-        ``(a, kappa0)`` when the profile is a linear taper ``EI = (1 - a s)^4``
-        (:meth:`conical`), which :mod:`tactile.mechanics.conical` integrates in
-        closed-form coordinates: ``kappa0`` is the constant rest curvature, or the rest
+    cone : (float, float or callable, callable or None) or None
+        The arguments ``(a, kappa0, stiffness)`` of :func:`tactile.mechanics.conical.
+        integrate`, the fixed-step integrator: for a linear taper ``EI = (1 - a s)^4``
+        (:meth:`conical`, ``stiffness`` ``None``) in closed-form coordinates, and for a
+        sampled stiffness (:meth:`tabulated`, ``a = 0``) in ``s``, its spline evaluated
+        at every stage. ``kappa0`` is the constant rest curvature, or the rest
         curvature's function when it is sampled.
     """
 
     stiffness: Function | None = None
     rest_curvature: Function | None = None
     label: str = "uniform, straight"
-    cone: tuple[float, float | Function] | None = None
+    cone: tuple[float, float | Function, Function | None] | None = None
 
     @property
     def uniform(self) -> bool:
@@ -77,16 +80,46 @@ class Profile:
             raise TactileInputError(f"taper ratio: base/tip radius must be >= 1, got {ratio!r}")
         slope = 1.0 - 1.0 / r
         stiffness = None if slope == 0.0 else (lambda s: (1.0 - slope * np.asarray(s)) ** 4)
-        label = "uniform" if slope == 0.0 else f"taper {r:g}"
-        if not isinstance(rest_curvature, tuple):
-            k0 = check_finite("rest_curvature", rest_curvature)
-            curvature = None if k0 == 0.0 else (lambda s: np.full(np.shape(s), k0))
-            return cls(stiffness, curvature, label + (f", kappa0 {k0:g}" if k0 else ""),
-                       (slope, k0))  # fmt: skip
-        kappa0 = spline("rest_curvature", np.linspace(0.0, 1.0, len(rest_curvature)),
-                        rest_curvature)  # fmt: skip
-        return cls(stiffness, kappa0, f"{label}, kappa0 sampled ({len(rest_curvature)})",
-                   (slope, kappa0))  # fmt: skip
+        kappa0, k0, shape = _curvature(rest_curvature)
+        label = ("uniform" if slope == 0.0 else f"taper {r:g}") + shape
+        return cls(stiffness, kappa0, label, (slope, k0, None))
+
+    @classmethod
+    def tabulated(cls, stiffness: tuple[float, ...],
+                  rest_curvature: float | tuple[float, ...] = 0.0) -> Profile:  # fmt: skip
+        """A stiffness sampled at evenly spaced arc lengths from the base (``s = 0``, the
+        first sample ``1``) to the tip (``s = 1``), interpolated by :func:`spline` (which
+        must stay ``> 0``), with a rest curvature as :meth:`conical` takes it.
+
+        Parameters
+        ----------
+        stiffness : tuple of float
+            ``EI/EI_0`` samples (``>= 2``).
+        rest_curvature : float or tuple of float
+            ``1/L_w``.
+        """
+        if len(stiffness) < 2:
+            raise TactileInputError(f"stiffness: need >= 2 samples, got {stiffness!r}")
+        ei = spline("stiffness", np.linspace(0.0, 1.0, len(stiffness)), stiffness)
+        _check_stiffness(ei)
+        if float(stiffness[0]) != 1.0:
+            raise TactileInputError(f"stiffness: the base's sample must be 1 (EI is the "
+                                    f"base's), got {stiffness[0]!r}")  # fmt: skip
+        kappa0, k0, shape = _curvature(rest_curvature)
+        return cls(ei, kappa0, f"EI sampled ({len(stiffness)}){shape}", (0.0, k0, ei))
+
+    @classmethod
+    def of(cls, taper: float = 1.0, rest_curvature: float | tuple[float, ...] = 0.0,
+           stiffness: tuple[float, ...] = ()) -> Profile:  # fmt: skip
+        """The profile of a whisker's parameters (:class:`tactile.units.Whisker`,
+        :class:`tactile.estimate.lookup.TableSpec`): :meth:`tabulated` when the
+        stiffness is sampled (``taper`` must then be 1), else :meth:`conical`."""
+        if not stiffness:
+            return cls.conical(taper, rest_curvature)
+        if taper != 1.0:
+            raise TactileInputError(f"taper: a sampled stiffness carries its own taper, "
+                                    f"got taper {taper!r}")  # fmt: skip
+        return cls.tabulated(stiffness, rest_curvature)
 
     @classmethod
     def samples(cls, s: ArrayLike, stiffness: ArrayLike | None = None,
@@ -108,9 +141,7 @@ class Profile:
             raise TactileInputError(f"s: must cover [0, 1], got [{grid[0]:g}, {grid[-1]:g}]")
         ei = None if stiffness is None else spline("stiffness", grid, stiffness)
         if ei is not None:
-            low = _least(ei)
-            if not low > 0:
-                raise TactileInputError(f"stiffness: must be > 0, got min {low:g}")
+            _check_stiffness(ei)
         kappa0 = None if rest_curvature is None else spline("rest_curvature", grid, rest_curvature)
         return cls(ei, kappa0, "tabulated")
 
@@ -197,7 +228,22 @@ def _parabola_arc(a: float, x: NDArray[np.float64],
     return 0.5 * (x * root + np.arcsinh(2.0 * a * x) / (2.0 * a))
 
 
-def _least(f: Function) -> float:
-    """The least value of a spline from :func:`spline` on ``[0, 1]``, on a grid fine
-    enough to see a dip between samples (8193 points)."""
-    return float(np.min(f(np.linspace(0.0, 1.0, 8193))))
+def _check_stiffness(ei: Function) -> None:
+    """Refuse a stiffness spline that is not positive on ``[0, 1]`` (checked on a grid
+    fine enough to see a dip between samples, 8193 points)."""
+    low = float(np.min(ei(np.linspace(0.0, 1.0, 8193))))
+    if not low > 0:
+        raise TactileInputError(f"stiffness: must be > 0, got min {low:g}")
+
+
+def _curvature(rest_curvature: float | tuple[float, ...]) -> tuple[Function | None, Any, str]:
+    """A rest curvature as :meth:`Profile.conical` takes it: its function (``None``:
+    straight), the constant or that function (for ``Profile.cone``), and a label."""
+    if isinstance(rest_curvature, tuple):
+        kappa0 = spline("rest_curvature", np.linspace(0.0, 1.0, len(rest_curvature)),
+                        rest_curvature)  # fmt: skip
+        return kappa0, kappa0, f", kappa0 sampled ({len(rest_curvature)})"
+    k0 = check_finite("rest_curvature", rest_curvature)
+    if k0 == 0.0:
+        return None, k0, ""
+    return (lambda s: np.full(np.shape(s), k0)), k0, f", kappa0 {k0:g}"

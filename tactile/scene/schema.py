@@ -463,7 +463,7 @@ class MountedWhisker:
             data,
             required=("name", "mu"),
             optional=("offset", "angle", "length", "EI", "youngs_modulus", "section_radius",
-                      "taper", "rest_curvature", "preset"),
+                      "taper", "rest_curvature", "stiffness", "preset"),
         )  # fmt: skip
         if "preset" in table:
             table = {**_preset(path, table), **table}
@@ -501,9 +501,15 @@ class MountedWhisker:
         if not taper >= 1.0:
             raise SceneError(f"{_key(path, 'taper')}: base/tip radius ratio must be >= 1, "
                              f"got {table['taper']!r}")  # fmt: skip
+        stiffness = table.get("stiffness", [])
+        if not isinstance(stiffness, list):
+            raise SceneError(f"{_key(path, 'stiffness')}: must be a list of >= 2 numbers, "
+                             f"got {stiffness!r}")  # fmt: skip
         whisker = Whisker(whisker.length, whisker.EI, taper,
                           _rest_curvature(_key(path, "rest_curvature"),
-                                          table.get("rest_curvature", 0.0)))  # fmt: skip
+                                          table.get("rest_curvature", 0.0)),
+                          tuple(check_real(_index(_key(path, "stiffness"), i), v)
+                                for i, v in enumerate(stiffness)))  # fmt: skip
         ox, oy = check_vector(_key(path, "offset"), table.get("offset", [0.0, 0.0]), 2)
         return cls(
             name=check_string(_key(path, "name"), table["name"]),

@@ -127,3 +127,74 @@ def test_noise_free_sampled_frames_recover_the_post(directory, post, method):
     miss = math.hypot(est.x - centre[0], est.y - centre[1]) / (DISTANCE * SAMPLED.length)
     assert est.frames == FRAMES
     assert miss <= 1e-6 and abs(est.radius - radius) / radius <= 1e-6
+
+
+# ----------------------------------------------------------------------------------------
+# A general EI(s), sampled: the linear taper given as samples must be the taper
+# ----------------------------------------------------------------------------------------
+
+#: A taper of ratio 3 (``EI = (1 - a s)^4``, ``a = 2/3``), 30 mm, and the same whisker with
+#: its stiffness given as 129 samples of that quartic: the spline's error is about
+#: ``h^4 EI''''/384``, 1.4e-10 of ``EI_0``, 1.2e-8 of the tip's stiffness.
+TAPER = Whisker(0.03, 1e-6, taper=3.0)
+EI_SAMPLES = tuple((1.0 - (2.0 / 3.0) * s) ** 4 for s in np.linspace(0.0, 1.0, 129))
+SAMPLED_EI = Whisker(0.03, 1e-6, stiffness=EI_SAMPLES)
+
+
+def test_a_sampled_stiffness_is_checked_and_named():
+    """``stiffness`` samples: at least two, the base's 1, a positive spline, and no
+    taper besides; all ones is the uniform whisker. Scene files name the key."""
+    assert Whisker(0.03, 1e-6, stiffness=(1.0, 1.0)).uniform
+    for bad, match in [((1.0,), "stiffness: need >= 2"), ((2.0, 1.0), "base's sample must be 1"),
+                       ((1.0, 0.01, -0.5, 1.0), "stiffness: must be > 0")]:  # fmt: skip
+        with pytest.raises(ValueError, match=match):
+            Whisker(0.03, 1e-6, stiffness=bad)
+    with pytest.raises(ValueError, match="taper: a sampled stiffness carries its own taper"):
+        Whisker(0.03, 1e-6, taper=3.0, stiffness=(1.0, 0.5))
+    whisker = {"name": "w", "length": 0.03, "EI": 1e-6, "mu": 0.3, "stiffness": [1.0, "x"]}
+    doc = {"whiskers": [whisker], "sensor": {"rate": 1.0, "frames": 1}}
+    with pytest.raises(SceneError, match=r"whiskers\[0\]\.stiffness\[1\]: must be a number"):
+        Scene.from_dict(doc)
+
+
+@pytest.mark.parametrize("kind", ["rotation", "translation"])
+def test_the_onset_distance_of_a_sampled_taper_is_the_tapers(kind):
+    """The classic inversion of the onset stiffness: numerically for the samples (Brent's
+    method on quadratures), in closed form for the taper. Distances and variances agree
+    to 1e-8 relative (measured 3e-10 and 6e-10: the spline's error)."""
+    from tactile.estimate.baselines import onset_distance
+
+    scale = 1e-6 / 0.03 ** (1 if kind == "rotation" else 2)
+    for k in (3.5, 20.0, 100.0, 300.0):
+        got = onset_distance(kind, k * scale, (0.01 * k * scale) ** 2, SAMPLED_EI)
+        want = onset_distance(kind, k * scale, (0.01 * k * scale) ** 2, TAPER)
+        np.testing.assert_allclose(got, want, rtol=1e-8)
+    assert onset_distance(kind, 0.5 * scale, 0.0, SAMPLED_EI) is None  # beyond the tip
+
+
+@pytest.mark.parametrize("mode", ["rotation", "translation"])
+def test_a_table_of_a_sampled_taper_is_the_tapers(mode):
+    """The table of the sampled stiffness (the fixed-step integrator in ``s``) against the
+    taper's (in the log-radius): to 1e-8 of each field's scale (measured 5.3e-11: the
+    spline's error)."""
+    taper = build_table(TableSpec(mode, taper=3.0, **SMALL))
+    sampled = build_table(TableSpec(mode, stiffness=EI_SAMPLES, **SMALL))
+    assert np.array_equal(np.isfinite(taper.values), np.isfinite(sampled.values))
+    scale = np.nanmax(np.abs(taper.values), axis=(0, 1, 2, 3))
+    assert np.nanmax(np.abs(sampled.values - taper.values) / scale) <= 1e-8
+
+
+@pytest.mark.parametrize("method", ["ukf", "lookup"])
+def test_noise_free_frames_of_a_sampled_stiffness_recover_the_post(directory, method):
+    """The sampled whisker whisked into a post (30 contact frames simulated for it, noise
+    1e-9 of full scale), its table built for its samples: the post is found to the
+    simulator's accuracy, bound 1e-6 of ``L`` and of ``R``."""
+    controls = np.linspace(0.01, 0.3, 30)
+    t, poses, loads, centre, radius = single_post(
+        "rotation", L=0.018, m=M, mu=MU, controls=controls, whisker=SAMPLED_EI
+    )
+    est = noise_free_estimate(method, SAMPLED_EI, (t, poses, loads), MU,
+                              resolution=RESOLUTION, directory=directory)  # fmt: skip
+    assert est.frames == 30
+    assert math.hypot(est.x - centre[0], est.y - centre[1]) / 0.018 <= 1e-6
+    assert abs(est.radius - radius) / radius <= 1e-6

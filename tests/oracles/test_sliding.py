@@ -42,19 +42,27 @@ def test_uniform_profile_reproduces_the_closed_form_batch(mode):
         _assert_close(mine[ok], theirs[ok], 1e-9)
 
 
+#: A general EI(s): 33 samples falling 400-fold along the whisker, not a polynomial.
+SAMPLED_EI = tuple(np.exp(-6.0 * np.linspace(0.0, 1.0, 33) ** 1.5))
+
+
 @pytest.mark.parametrize(
-    ("ratio", "kappa0"),
+    "profile",
     [
-        (15.0, 0.0),
-        (math.inf, 0.0),
-        (5.0, 3.0),
-        (1.0, -2.0),
-        (5.0, (3.0, 1.0, 2.0, -1.0)),
-        (1.0, (-2.0, 0.5, 1.5)),
-    ],  # fmt: skip
+        Profile.conical(15.0),
+        Profile.conical(math.inf),
+        Profile.conical(5.0, 3.0),
+        Profile.conical(1.0, -2.0),
+        Profile.conical(5.0, (3.0, 1.0, 2.0, -1.0)),
+        Profile.conical(1.0, (-2.0, 0.5, 1.5)),
+        Profile.tabulated(SAMPLED_EI),
+        Profile.tabulated(SAMPLED_EI, (2.0, -1.0, 0.5)),
+    ],
+    ids=lambda p: p.label,
 )
-def test_log_radius_integration_matches_collocation(ratio, kappa0):
-    profile = Profile.conical(ratio, kappa0)
+def test_log_radius_integration_matches_collocation(profile):
+    """The fixed-step integrator (the taper's log-radius, or ``s`` for a sampled
+    stiffness) against collocation of the same profile, to 1e-9 on loaded segments."""
     rng = np.random.default_rng(4)
     b = 200
     s_c = rng.uniform(0.05, 0.95, b)

@@ -22,7 +22,8 @@ ROW_KEYS = {
     "target", "target_of", "measured", "met",
 }  # fmt: skip
 ROWS = ["free_frame", "long_sweep", "many_obstacles", "world_build", "recording",
-        "profile_taper", "profile_curved", "profile_table",
+        "profile_taper", "profile_stiffness", "profile_curved", "profile_sampled",
+        "profile_table", "profile_table_sampled",
         "skip_broad_phase", "skip_shapes", "skip_recording", "skip_imports"]  # fmt: skip
 
 
