@@ -60,11 +60,10 @@ class Whisker:
             if len(k) < 2:
                 raise TactileInputError(f"rest_curvature: need >= 2 samples, got {k!r}")
             object.__setattr__(self, "rest_curvature", k[0] if len(set(k)) == 1 else k)
-        if len(self.stiffness):
-            ei = tuple(float(v) for v in self.stiffness)
-            if len(ei) < 2:
-                raise TactileInputError(f"stiffness: need >= 2 samples, got {ei!r}")
-            object.__setattr__(self, "stiffness", () if set(ei) == {1.0} else ei)
+        ei = tuple(float(v) for v in self.stiffness)  # a list (from JSON) as a tuple
+        if len(ei) == 1:
+            raise TactileInputError(f"stiffness: need >= 2 samples, got {ei!r}")
+        object.__setattr__(self, "stiffness", () if set(ei) == {1.0} else ei)
         self.profile  # noqa: B018 - validates taper, rest_curvature and stiffness
 
     @property

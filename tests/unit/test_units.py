@@ -84,3 +84,17 @@ def test_from_material_and_scale():
 def test_bad_si_input_names_the_field(call, field):
     with pytest.raises(TactileInputError, match=field):
         call()
+
+
+def test_a_whisker_read_back_from_json_is_the_same_hashable_whisker():
+    """A whisker's fields through JSON (tuples come back as lists, as in the suite's cache
+    file) make the same whisker, hashable (its rest shape is cached by it), for every
+    kind of profile."""
+    import json
+    from dataclasses import asdict
+
+    sampled = Whisker(0.03, 1e-8, rest_curvature=(20.0, 10.0), stiffness=(1.0, 0.5, 0.2))
+    for w in (Whisker(0.03, 1e-8), Whisker(0.03, 1e-8, taper=15.0, rest_curvature=20.0), sampled):
+        back = Whisker(**json.loads(json.dumps(asdict(w))))
+        assert back == w and hash(back) == hash(w)
+        assert back.rest_shape(-1) is w.rest_shape(-1)
