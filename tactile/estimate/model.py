@@ -203,8 +203,9 @@ def onset_geometry(
 class LookupModel:
     """The lookup measurement model (module docstring) for rotation and translation.
 
-    A tapered or curved whisker (``Whisker.taper > 1``, ``Whisker.rest_curvature != 0``)
-    has its own table, built for its taper and curvature and cached
+    A tapered or curved whisker (``Whisker.taper > 1``, ``Whisker.rest_curvature != 0``,
+    constant or sampled, or a sampled ``Whisker.stiffness``) has its own table, built
+    for its profile and cached
     (:meth:`tactile.estimate.lookup.TableSpec.shaped`): its state depends on the
     first-touch arc length ``L/L_w`` too, which the model passes as the table's fourth
     coordinate. A curved whisker has a table per side, the concave and the convex

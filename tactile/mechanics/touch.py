@@ -1,4 +1,6 @@
-"""Where an unloaded whisker of constant rest curvature first touches a disk.
+"""Where an unloaded whisker's rest shape first touches a disk: closed forms for a
+constant rest curvature (:class:`RestArc`), quadratures and Newton's method for a
+sampled one (:class:`RestCurve`), behind one interface.
 
 A whisker clamped at the origin with tangent ``+x`` and a constant rest curvature
 ``kappa`` (positive: it curls counter-clockwise, toward its left) rests on the arc
