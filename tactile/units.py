@@ -54,16 +54,14 @@ class Whisker:
     def __post_init__(self) -> None:
         check_positive("length", self.length)
         check_positive("EI", self.EI)
-        k = self.rest_curvature
-        if isinstance(k, tuple | list | np.ndarray):
-            k = tuple(float(v) for v in k)
-            if len(k) < 2:
-                raise TactileInputError(f"rest_curvature: need >= 2 samples, got {k!r}")
+        if isinstance(self.rest_curvature, tuple | list | np.ndarray):
+            k = _samples("rest_curvature", self.rest_curvature)
             object.__setattr__(self, "rest_curvature", k[0] if len(set(k)) == 1 else k)
-        ei = tuple(float(v) for v in self.stiffness)  # a list (from JSON) as a tuple
-        if len(ei) == 1:
-            raise TactileInputError(f"stiffness: need >= 2 samples, got {ei!r}")
-        object.__setattr__(self, "stiffness", () if set(ei) == {1.0} else ei)
+        if len(self.stiffness):  # a list (from JSON) becomes a tuple too
+            ei = _samples("stiffness", self.stiffness)
+            object.__setattr__(self, "stiffness", () if set(ei) == {1.0} else ei)
+        else:
+            object.__setattr__(self, "stiffness", ())
         self.profile  # noqa: B018 - validates taper, rest_curvature and stiffness
 
     @property
@@ -131,6 +129,17 @@ class Whisker:
         e, radius, taper, default_length = PRESETS[name]
         return cls.from_material(default_length if length is None else length, e, radius,
                                  taper=taper)  # fmt: skip
+
+
+def _samples(name: str, values: ArrayLike) -> tuple[float, ...]:
+    """``values`` as a tuple of at least 2 floats, or an error naming ``name``."""
+    try:
+        out = tuple(float(v) for v in values)  # type: ignore[union-attr]
+    except (TypeError, ValueError):
+        raise TactileInputError(f"{name}: must be numbers, got {values!r}") from None
+    if len(out) < 2:
+        raise TactileInputError(f"{name}: need >= 2 samples, got {out!r}")
+    return out
 
 
 @lru_cache(maxsize=64)

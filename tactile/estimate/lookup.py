@@ -22,8 +22,9 @@ while a neighbouring node's has folded is still interpolated, and one up to a st
 the last solved node before its fold (where the fold lies) is extrapolated by less than
 a step: a sweep up to near slip-off keeps its last frames. Past that a query is NaN.
 
-A tapered or curved whisker (:attr:`TableSpec.taper`, :attr:`TableSpec.curvature`) has
-a table of its own with a fourth axis, the first-touch arc length ``L/L_w`` (the taper
+A tapered or curved whisker (:attr:`TableSpec.taper`, :attr:`TableSpec.curvature`,
+constant or sampled; or a sampled stiffness, :attr:`TableSpec.stiffness`) has a table of
+its own with a fourth axis, the first-touch arc length ``L/L_w`` (the taper
 and the rest curvature break the scaling), solved by shooting
 (:func:`tactile.mechanics.sliding.solve_sliding`) and polished by Newton on the shooting
 residual (:func:`tactile.mechanics.sliding.refine`). A curved whisker's table is that of

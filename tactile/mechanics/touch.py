@@ -229,9 +229,9 @@ class RestCurve:
     reaches the disk's, found among the table's nodes and then by Newton's method inside
     that interval (:func:`_first_root`): the touch itself while that distance grows with
     the arc length, as for the closed forms (the shape turning less than a half, or a
-    quarter, turn and ``kappa0 R < 1``). Past the tip the shape goes
-    on as the arc of the tip's curvature, up to twice the length (the onset
-    coordinates' Jacobians and trial points may reach there); beyond, NaN.
+    quarter, turn and ``kappa0 R < 1``). Past the tip the shape goes on as the arc of the
+    tip's curvature, up to twice the length (the onset coordinates' Jacobians and trial
+    points may reach there); beyond, NaN.
 
     Parameters
     ----------
@@ -345,7 +345,7 @@ class RestCurve:
 
         qx, qy = self._node_centres(r)
         s0 = _first_root(f, qx * qx + qy * qy, L * L + r * r, self._nodes * self.length)
-        return s0.reshape(np.shape(distance) or np.shape(radius))
+        return s0.reshape(np.broadcast_shapes(np.shape(distance), np.shape(radius)))
 
     def translation_touch(self, along: ArrayLike, radius: ArrayLike) -> Array:
         """First-touch arc length of a disk met by the whisker moving across itself: the
@@ -358,11 +358,11 @@ class RestCurve:
             return p[0] - r * np.sin(phi), (1.0 - k * r) * np.cos(phi)
 
         s0 = _first_root(f, self._node_centres(r)[0], a, self._nodes * self.length)
-        return s0.reshape(np.shape(along) or np.shape(radius))
+        return s0.reshape(np.broadcast_shapes(np.shape(along), np.shape(radius)))
 
     def gap(self, x: ArrayLike, y: ArrayLike, radius: float, length: float) -> Array:
-        """Distance from disk centres (any shape) to the rest shape over ``[0, length]``, less
-        ``radius`` (negative: they overlap): Newton on ``(p - c) . t = 0`` from the
+        """Distance from disk centres (any shape) to the rest shape over ``[0, length]``,
+        less ``radius`` (negative: they overlap): Newton on ``(p - c) . t = 0`` from the
         nearest of 513 points, or the nearer end."""
         x, y = np.broadcast_arrays(np.asarray(x, dtype=float), np.asarray(y, dtype=float))
         c = np.stack([x.ravel(), y.ravel()])
