@@ -505,11 +505,13 @@ class MountedWhisker:
         if not isinstance(stiffness, list):
             raise SceneError(f"{_key(path, 'stiffness')}: must be a list of >= 2 numbers, "
                              f"got {stiffness!r}")  # fmt: skip
-        whisker = Whisker(whisker.length, whisker.EI, taper,
-                          _rest_curvature(_key(path, "rest_curvature"),
-                                          table.get("rest_curvature", 0.0)),
-                          tuple(check_real(_index(_key(path, "stiffness"), i), v)
-                                for i, v in enumerate(stiffness)))  # fmt: skip
+        curvature = _rest_curvature(_key(path, "rest_curvature"), table.get("rest_curvature", 0.0))
+        samples = tuple(check_real(_index(_key(path, "stiffness"), i), v)
+                        for i, v in enumerate(stiffness))  # fmt: skip
+        try:
+            whisker = Whisker(whisker.length, whisker.EI, taper, curvature, samples)
+        except TactileInputError as err:  # a profile's own check, named from here
+            raise SceneError(_key(path, str(err))) from None
         ox, oy = check_vector(_key(path, "offset"), table.get("offset", [0.0, 0.0]), 2)
         return cls(
             name=check_string(_key(path, "name"), table["name"]),

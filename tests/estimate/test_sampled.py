@@ -155,6 +155,9 @@ def test_a_sampled_stiffness_is_checked_and_named():
     doc = {"whiskers": [whisker], "sensor": {"rate": 1.0, "frames": 1}}
     with pytest.raises(SceneError, match=r"whiskers\[0\]\.stiffness\[1\]: must be a number"):
         Scene.from_dict(doc)
+    whisker["stiffness"] = [2.0, 1.0]
+    with pytest.raises(SceneError, match=r"whiskers\[0\]\.stiffness: the base's sample must be 1"):
+        Scene.from_dict(doc)
 
 
 @pytest.mark.parametrize("kind", ["rotation", "translation"])
