@@ -59,9 +59,10 @@ Rows
     the log-radius integration it uses against the same solver with collocation, time
     per sliding state solved.
 ``profile_table_sampled``
-    The same configurations of the rat preset curved as :data:`SAMPLED_CURVATURE`
-    (collocation, and the rest curve's numerical first touches) against it curved at the
-    constant 20/m (log-radius, closed forms): a curved table's cost per state.
+    The same configurations of the rat preset curved as :data:`SAMPLED_CURVATURE` (the
+    log-radius integration evaluating the curvature's spline at every stage, and the rest
+    curve's numerical first touches) against it curved at the constant 20/m (the same
+    integration with a constant, and closed forms): a curved table's cost per state.
 ``skip_broad_phase``
     The free scene with the broad phase bypassed (``World.near``, the sweep's query,
     replaced for the duration by one that returns every obstacle, so each frame checks
