@@ -45,7 +45,7 @@ import os
 import pathlib
 from dataclasses import asdict, dataclass, replace
 from functools import lru_cache
-from itertools import pairwise, product
+from itertools import product
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -353,25 +353,22 @@ class Table:
         # Next to a NaN node (past a fold) the stencil moves back: by one node along
         # ``m`` or ``L/L_w`` (still interpolating), whose larger values fold first, or
         # by one or two along the control or ``L/L_w`` (two: extrapolating less than one
-        # node past the last solved one), or several of these (:func:`_shifts`).
-        # The moves in stages of 1, 1, 2, 4, ... moves, each stage one call for every
-        # query not yet mended; each query takes its first move that holds.
-        shifts = _SHIFTS[len(n)]
-        for start, stop in _STAGES[len(n)]:
-            moves = shifts[start:stop]
-            redo = np.flatnonzero(inside & np.isnan(values[:, 0]))
-            if not redo.size:
-                break
+        # node past the last solved one), or several of these (:func:`_shifts`). Each
+        # query takes its first move whose stencil holds no NaN node (:meth:`_clean`),
+        # and every moved query is read in one more call.
+        redo = np.flatnonzero(inside & np.isnan(values[:, 0]))
+        if redo.size:
+            moves = _SHIFTS[len(n)]
             moved = i[redo, None, :] - moves  # (r, moves, d)
-            row, move = np.nonzero((moved >= 0).all(axis=2))  # by row, then move order
-            if not row.size:
-                continue
-            v, g = self._stencils(moved[row, move], t[redo[row]] + moves[move], gradient)
-            held = np.flatnonzero(~np.isnan(v[:, 0]))
-            rows, first = np.unique(row[held], return_index=True)
-            values[redo[rows]] = v[held[first]]
-            if grad is not None:
-                grad[redo[rows]] = g[held[first]]
+            holds = (moved >= 0).all(axis=2)
+            holds[holds] = self._clean()[tuple(moved[holds].T)]
+            rows = np.flatnonzero(holds.any(axis=1))
+            if rows.size:
+                shift = moves[holds[rows].argmax(axis=1)]
+                v, g = self._stencils(i[redo[rows]] - shift, t[redo[rows]] + shift, gradient)
+                values[redo[rows]] = v
+                if grad is not None:
+                    grad[redo[rows]] = g
         snapped = None
         if values.shape[1] > 4:  # past the snap (with friction): a state it does not hold
             snapped = inside & (x[:, 2] >= values[:, 5]) & (x[:, 1] > 0)
@@ -395,7 +392,8 @@ class Table:
         ``mu`` but not ``m`` and ``L/L_w`` (a known friction: the filter's sigma
         points), ``mu``'s is the memoised plane of :meth:`_slice`; else the shared axes
         are contracted together per call over their four nodes each (a fit's frames
-        share one obstacle). The control's axis never is (every caller varies it).
+        share one obstacle; then only at the control nodes their stencils read). The
+        control's axis never is (every caller varies it).
         """
         k, d = i.shape
         if not k:
@@ -412,6 +410,11 @@ class Table:
         if shared[1] and len(ends) < d - 1:  # the memoised plane: the others' stencils vary
             grid = self._slice(float(t[0, 1]), int(i[0, 1]), gradient)
             left, done, ends = [a for a in left if a != 1], [1], ends[1:]
+        if len(ends) == d - 1:  # every axis but the control: contract only the nodes read
+            first = int(i[:, 2].min())
+            grid = grid[:, :, first : int(i[:, 2].max()) + 4]
+            i = i.copy()
+            i[:, 2] -= first
         if ends:
             w = _weights(t[:1, ends], inv_step[ends] if gradient else None)[0]
             grid = _contract_at(grid, [left.index(a) for a in ends], i[0, ends], w)
@@ -455,6 +458,19 @@ class Table:
             hi = np.array([a[-1] for a in axes])
             memo = (hi, n, (n - 1) / hi)
             object.__setattr__(self, "_layout_memo", memo)
+        return memo
+
+    def _clean(self) -> NDArray[np.bool_]:
+        """Whether each stencil, by its first node (shape: the nodes less 3 per axis),
+        holds no NaN node of the first field, which is what makes its value NaN
+        (memoised)."""
+        memo = self.__dict__.get("_clean_memo")
+        if memo is None:
+            bad = np.isnan(self.values[..., 0])
+            for axis in range(bad.ndim):
+                bad = np.lib.stride_tricks.sliding_window_view(bad, 4, axis=axis).any(axis=-1)
+            memo = ~bad
+            object.__setattr__(self, "_clean_memo", memo)
         return memo
 
     def evaluate(self, *coords: ArrayLike, polish: bool = True) -> NondimLoads:
@@ -529,11 +545,6 @@ def _shifts(d: int) -> NDArray[np.int64]:
 
 
 _SHIFTS = {3: _shifts(3), 4: _shifts(4)}
-
-#: The stages of :meth:`Table._interpolate`'s moves, ``(start, stop)``: moves 0, 1,
-#: 2-3, 4-7, ... (each stage as long as all before it).
-_STAGES = {d: list(pairwise([0, *(2**j for j in range(len(m).bit_length()) if 2**j < len(m)),
-                              len(m)])) for d, m in _SHIFTS.items()}  # fmt: skip
 
 
 @lru_cache(maxsize=32)

@@ -85,8 +85,10 @@ class UKFConfig:
     batch : int
         Contact frames per filter update (``>= 1``): 1 updates on every frame; more
         share filterpy's fixed cost per step, a batch's frames being linearised at the
-        same prior (the estimate lags by at most ``batch - 1`` frames; the estimator's
-        :meth:`estimates` includes the frames still waiting).
+        same prior. The filter's state lags by at most ``batch - 1`` frames, but the
+        estimator's :meth:`estimates` includes the frames still waiting, so what it
+        reports does not lag. The default, 16, is measured against 8 in BENCHMARKS.md
+        ("Session 8").
     init_frames : int
         Contact frames of an episode first inverted by least squares to start a track
         (with a weak prior on ``m = R/L``, :func:`tactile.estimate.fit.fit_episode`);
@@ -123,7 +125,7 @@ class UKFConfig:
     gate: float = 21.1
     kappa: float = 1.0
     sigma_points: str = "simplex"
-    batch: int = 8
+    batch: int = 16
     init_frames: int = 20
     init_evaluations: int = 50
     init_tol: float = 1e-8

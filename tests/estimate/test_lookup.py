@@ -126,3 +126,44 @@ def test_a_scaled_grid_has_that_many_times_the_intervals_and_1_is_the_standard()
     # too coarse for an axis: it keeps the 4 nodes of a stencil
     assert scaled_spec("rotation", 0.05).shape[:3] == (4, 4, 11)
     assert scaled_spec("rotation", 0.25, 15.0).shape[:4] == (4, 4, 13, 6)
+
+
+@pytest.mark.parametrize("gradient", [False, True])
+def test_a_query_next_to_a_nan_node_takes_its_first_move_that_holds(gradient):
+    """The stencil moves of :meth:`Table._interpolate`, against trying every move of
+    ``_SHIFTS`` in order for each query alone: the first whose value is not NaN (none:
+    its own stencil's). A synthetic four-dimensional table, smooth, NaN past a fold
+    that comes sooner at larger ``m`` and ``L/L_w``."""
+    from tactile.estimate.lookup import _SHIFTS, Table
+
+    spec = TableSpec("rotation", radius_nodes=9, mu_nodes=5, control_nodes=21,
+                     distance_nodes=8, taper=3.0)  # fmt: skip
+    m, mu, c, d = np.meshgrid(*spec.axes, indexing="ij")
+    values = np.stack([np.sin(m + c) * (1 + mu), np.cos(c * d), m * c + d, np.exp(-c)], -1)
+    values[c > 1.6 - m - d] = np.nan
+    table = Table(spec, values)
+    rng = np.random.default_rng(11)
+    x = rng.uniform(0, 1, (300, 4)) * [a[-1] for a in spec.axes]
+    got = table._interpolate(x, gradient=gradient)
+    hi, n, inv_step = table._layout()
+    u = x * inv_step
+    i = np.minimum(np.maximum(u.astype(np.int64) - 1, 0), n - 4)
+    t = u - i
+    moved = 0
+    for q in range(len(x)):
+        for move in [np.zeros(4, dtype=np.int64), *_SHIFTS[4]]:
+            if np.any(i[q] - move < 0):
+                continue
+            want = table._stencils(i[q : q + 1] - move, t[q : q + 1] + move, gradient)
+            if not np.isnan(want[0][0, 0]):
+                moved += bool(move.any())
+                break
+        else:
+            want = table._stencils(i[q : q + 1], t[q : q + 1], gradient)
+        for g, w in zip(got, want, strict=True):
+            if g is not None:
+                scale = np.nanmax(np.abs(w), initial=0.0)
+                np.testing.assert_allclose(g[q], w[0], rtol=0, atol=1e-13 * scale)
+                assert np.array_equal(np.isnan(g[q]), np.isnan(w[0]))
+    nan = np.isnan(got[0][:, 0]).sum()
+    assert moved >= 20 and nan >= 20, (moved, nan)  # both kinds of query were tried

@@ -292,8 +292,10 @@ def test_the_onset_gradient_matches_finite_differences(kind, side):
     control = rng.uniform(0.03, 0.25, k)
     loads, grad = model.gradient_onset(motion, L, m, mu, control, RAT)
     assert np.all(np.isfinite(grad))
+    # The same numbers to rounding, of each load's largest (a stencil moved off a NaN
+    # node is read in a call of other queries, whose contraction order may differ).
     np.testing.assert_allclose(loads, model.loads_onset(motion, L, m, mu, control, RAT),
-                               rtol=1e-14, atol=1e-30)  # fmt: skip
+                               rtol=0, atol=1e-14 * np.abs(loads).max())  # fmt: skip
     h = 1e-5
     x = np.stack([np.log(L), m, mu, control])
     for j in range(4):
