@@ -379,6 +379,32 @@ def test_the_simulators_first_concave_translation_frame_slides_toward_the_tip(mo
 
 
 @pytest.mark.parametrize("mode", ["rotation", "translation"])
+def test_past_the_snap_the_sliding_state_is_the_same_at_any_frame_rate(post, mode):
+    """What a table past the snap would have to hold (docs/mechanics.md, "What the tables
+    hold"). The simulator at 45 and at 180 frames over the same sweep: once the contact
+    slides toward the tip again, each frame's state is a function of its pose alone, the
+    same at both rates to 1e-9 of full scale (measured 6e-11, as before the snap: 8e-11).
+    The sticking frames between the snap and that frame depend on where the jump landed,
+    which the frame rate moves (measured 2% of full scale in rotation, 32% in
+    translation)."""
+    coarse, fine = post(mode, 1, MU), post(mode, 1, MU, n=4 * FRAMES)
+    free, fine_free = len(coarse[1]) - FRAMES, len(fine[1]) - 4 * FRAMES
+    ratio = _friction_ratio(coarse[3], coarse[4], MU, coarse[1], 1)[free:]
+    toward_base = np.abs(ratio + MU) <= 1e-9
+    snap = int(np.argmin(toward_base[1:])) + 1  # the first frame whose slip has turned
+    tip = snap + int(np.argmax(np.abs(ratio[snap:] - MU) <= 1e-9))
+    assert toward_base[1:snap].all() and snap <= tip <= FRAMES - 5
+    assert np.all(np.abs(ratio[tip:] - MU) <= 1e-9)  # and it goes on sliding toward the tip
+    at = slice(fine_free + 3, None, 4)  # the fine sweep at the coarse sweep's poses
+    assert np.allclose(fine[1][at], coarse[1][free:], rtol=0, atol=1e-15)
+    err = np.max(np.abs(fine[2][at] - coarse[2][free:]) / _full_scale(coarse[2]), axis=1)
+    # The finer sweep notices the turn up to a coarse frame sooner (the frame-wise check
+    # above): from the coarse frame before, the jump's frames.
+    assert np.max(err[: snap - 1]) <= 1e-9 and np.max(err[tip:]) <= 1e-9, err
+    assert np.max(err[snap - 1 : tip]) > 1e-3  # the sticking frames: not the same
+
+
+@pytest.mark.parametrize("mode", ["rotation", "translation"])
 def test_a_frictionless_concave_contact_never_snaps(model, post, mode):
     """Without friction there is no friction mode to change: the sliding solver's branch
     goes on past the slip's minimum (above), and so does the simulator; the table should
