@@ -43,8 +43,10 @@ A run **fails**, and is reported so while the benchmark carries on, when the est
 * overruns its budget, :data:`DEFAULT_TIMEOUT` seconds per run unless told otherwise
   (``timeout``): checked between frames against a deadline and, on Unix in the main
   thread, also enforced inside a call by ``SIGALRM`` (an estimator stuck in Python code
-  is interrupted; one stuck inside a C call returns first). The warm-up has the same
-  budget, and its outcome is not recorded.
+  is interrupted; one stuck inside a C call returns first). The warm-up has
+  :data:`WARMUP_FACTOR` times that budget (a one-time table build may take longer than
+  a run: cut off, it would be cached by none of the runs, and each would try again), and
+  its outcome is not recorded.
 
 A failed run counts in ``failed`` and nowhere else.
 
@@ -135,6 +137,7 @@ from tactile.estimate.suite import (
 __all__ = [
     "METHOD_ORDER",
     "DEFAULT_TIMEOUT",
+    "WARMUP_FACTOR",
     "MATCH_GATE",
     "BELIEF_SAMPLES",
     "KNOBS",
@@ -157,6 +160,11 @@ METHOD_ORDER = ("ukf", "lookup", "inverse", "classic")
 #: to 1-2 ms per frame on a loaded 2-core machine, so 20 s leaves a margin of 10 or more
 #: for the suite's longest sweeps (1000 frames), and room for a Python estimator.
 DEFAULT_TIMEOUT = 20.0
+
+#: The warm-up run's budget, in run budgets (module docstring, "Runs"): on this 2-core
+#: machine the translation table at resolution 2 took 24 s to build (session 8), more
+#: than a run's 20 s.
+WARMUP_FACTOR = 10.0
 
 #: Largest distance of a matched estimate's centre from the obstacle's boundary, in
 #: whisker lengths.
@@ -728,7 +736,8 @@ def estimator_benchmark(
             if v not in _swept(rows_of, first):
                 continue
             run_estimator(v.factory, _setup(first, spec.levels[0]),
-                          first.noisy(spec.levels[0], 0), timeout=timeout)  # fmt: skip
+                          first.noisy(spec.levels[0], 0),
+                          timeout=WARMUP_FACTOR * timeout)  # fmt: skip
         doc["warmup"].append({**v.key, "label": v.label, "seconds": time.perf_counter() - t1})
     progress = Progress("bench estimator", len(sweeps) * len(spec.levels) * spec.draws)
     runs = []

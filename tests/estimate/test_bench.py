@@ -345,6 +345,36 @@ def test_failing_estimators_are_reported_and_the_other_rows_stay_intact(tiny):
     assert "Failed runs: 7" in text and "spins on field-00 (noise 1%, draw 0): timeout" in text
 
 
+class BuildsOnce(_Quiet):
+    """Its first construction takes 0.5 s (a table built and cached, once); an
+    interrupted build leaves nothing cached, so the next construction builds again."""
+
+    name = "builds-once"
+    built = False
+
+    def __init__(self, setup):
+        super().__init__(setup)
+        if not BuildsOnce.built:
+            time.sleep(0.5)
+            BuildsOnce.built = True
+
+
+def test_a_one_time_cost_longer_than_a_run_is_paid_in_the_warm_up(tiny):
+    """The warm-up has :data:`WARMUP_FACTOR` run budgets: a build that takes longer than
+    one run (0.5 s against 0.3 s) completes there, so no timed run pays for it or times
+    out. Within one run's budget the build would be cut off, and so would every run
+    after it."""
+    from tactile.estimate.bench import WARMUP_FACTOR
+
+    assert WARMUP_FACTOR * 0.3 > 0.5
+    BuildsOnce.built = False
+    doc = estimator_benchmark({"builds-once": BuildsOnce}, suite=TINY, builtins=(),
+                              timeout=0.3, directory=tiny[1])  # fmt: skip
+    assert BuildsOnce.built
+    assert [r["status"] for r in doc["runs"]] == ["ok"] * 3
+    assert doc["warmup"][0]["seconds"] >= 0.5
+
+
 # ----------------------------------------------------------------------------------------
 # the knobs: rows as a run-time-versus-error front
 # ----------------------------------------------------------------------------------------
