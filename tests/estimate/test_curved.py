@@ -405,6 +405,51 @@ def test_past_the_snap_the_sliding_state_is_the_same_at_any_frame_rate(post, mod
 
 
 @pytest.mark.parametrize("mode", ["rotation", "translation"])
+def test_past_the_snap_the_simulator_sticks_then_slides_on_the_tip_branch(post, mode):
+    """Where the simulator goes after the snap, in terms a table could hold (docs/
+    mechanics.md, "What a table past the snap would hold"): the two branches of one
+    friction mode traced from first touch (``trace_from_rest(fixed=True)``, sliding toward
+    the base with ``-mu`` and toward the tip with ``+mu``), on a fine grid of controls.
+
+    * The snap is where the base branch's slip coordinate ``xi`` is least. The contact
+      then sticks there, at ``xi_snap``, until the tip branch's ``xi``, past its own
+      least, is back at ``xi_snap``; from that control on it slides on the tip branch.
+      That control lies between the simulator's last sticking frame and its first
+      sliding one (measured 0.3844 rad and 0.2916 L; frames every 0.01 rad, 0.0078 L).
+    * From there every frame is the tip branch's state, to 1e-9 of full scale (the
+      moment and the force's magnitude; measured below 1e-14)."""
+    t, poses, loads, centre, radius, controls = post(mode, 1, MU)
+    free = len(poses) - len(controls)
+    ratio = _friction_ratio(centre, radius, MU, poses, 1)[free:]
+    turned = int(np.argmax(np.abs(ratio[1:] + MU) > 1e-9)) + 1
+    first = turned + int(np.argmax(np.abs(ratio[turned:] - MU) <= 1e-9))
+    assert np.all(np.abs(ratio[first:] - MU) <= 1e-9) and first <= FRAMES - 5
+    grid = np.union1d(np.linspace(0.0, END[mode], 4 * FRAMES + 1), controls)
+    at = np.searchsorted(grid, controls)  # the frames' controls in the fine grid
+    profile = Profile.conical(1.0, CURVED.rest_curvature * CURVED.length)
+    turn = -grid if mode == "rotation" else 0.0
+    xi, tip = {}, None
+    for f in (-MU, MU):
+        res = trace_from_rest(mode, profile, np.array([DISTANCE]), np.array([M]),
+                              np.array([f]), grid, fixed=True)  # fmt: skip
+        xi[f] = (res.contact_arc_length - M * DISTANCE * (res.contact_angle - turn))[0]
+        assert np.all(np.isfinite(xi[f][1:]))
+        tip = res if f > 0 else tip
+    snap = np.nanmin(xi[-MU])
+    low = int(np.nanargmin(xi[MU]))
+    k = low + int(np.argmax(xi[MU][low:] >= snap))
+    resume = np.interp(snap, xi[MU][k - 1 : k + 1], grid[k - 1 : k + 1])
+    assert controls[first - 1] < resume <= controls[first], (controls[first - 1 :], resume)
+    unit = CURVED.EI / CURVED.length
+    moment = tip.M[0, at] * unit
+    force = np.hypot(tip.Fx[0, at], tip.Fy[0, at]) * unit / CURVED.length
+    scale = _full_scale(loads[free:])
+    assert np.max(np.abs(moment[first:] - loads[free + first :, 2])) <= 1e-9 * scale[2]
+    got = np.hypot(loads[free + first :, 0], loads[free + first :, 1])
+    assert np.max(np.abs(force[first:] - got)) <= 1e-9 * np.hypot(scale[0], scale[1])
+
+
+@pytest.mark.parametrize("mode", ["rotation", "translation"])
 def test_a_frictionless_concave_contact_never_snaps(model, post, mode):
     """Without friction there is no friction mode to change: the sliding solver's branch
     goes on past the slip's minimum (above), and so does the simulator; the table should
