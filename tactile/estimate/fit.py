@@ -308,7 +308,7 @@ class Residuals:
         """The residuals (k, residuals) of whitened predictions ``h`` (k, frames * 3) at
         the rows of ``u`` (k, n)."""
         # Where the model does not apply (NaN), predict no contact: a finite, bounded
-        # residual; where it does not hold the state (+inf: past a snap), nothing.
+        # residual; where it does not hold the state (+inf: sticking after a snap), nothing.
         res = np.where(np.isfinite(h), h - self._y, np.where(np.isnan(h), -self._y, 0.0))
         if self._prior_mean is None:
             return res

@@ -69,7 +69,7 @@ __all__ = [
 ]
 
 #: Version of the table's layout; part of the cache key.
-TABLE_FORMAT = 3
+TABLE_FORMAT = 4
 
 #: Whisker length used to build the table (units of ``L``): long enough that no state
 #: of the grid pulls off; callers check ``s_c < L_w/L`` themselves.
@@ -278,15 +278,19 @@ class Table:
     ----------
     spec : TableSpec
         The grid.
-    values : ndarray, shape ``spec.shape`` (or last axis 6)
+    values : ndarray, shape ``spec.shape`` (or last axis 11)
         ``(fx, fy, M, s_c)`` per node (see :class:`NondimLoads`); NaN past slip-off,
         pull-off, or a change of the contact's friction mode. A table whose contacts
         first slide toward the base (a curved whisker's concave side, until their slip
-        turns and they snap) has two more fields: the friction sign of each node's
-        branch (``-1`` toward the base, ``+1`` toward the tip), which the polish uses,
-        and the control of its snap (past the grid where there is none); its nodes
-        continue the branch past the snap, but a query at or past the snap is ``+inf``,
-        not modelled (with friction: a frictionless contact has no mode to change).
+        turns and they snap) has seven more fields: the friction sign of each node's
+        branch (``-1`` toward the base, ``+1`` toward the tip), which the polish uses;
+        the control of its snap, and the control from which it slides toward the tip
+        again (both past the grid where there is none); and the four of the branch
+        sliding toward the tip, traced from first touch like the first one. The first
+        branch's nodes go on past the snap. A query from the snap until the contact
+        slides again, where it sticks, is ``+inf``, not modelled (with friction: a
+        frictionless contact has no mode to change); past that it reads the tip
+        branch's nodes (docs/mechanics.md, "What the tables hold").
     """
 
     spec: TableSpec
@@ -305,9 +309,11 @@ class Table:
         Returns
         -------
         ndarray, shape (k, fields)
-            :attr:`values`' fields, ``(fx, fy, M, s_c[, sign, snap])``; NaN outside the
-            grid or next to a NaN node; ``+inf`` (the four loads and ``s_c``) at or past
-            the snap, where the contact goes on in a state the table does not hold.
+            :attr:`values`' fields, ``(fx, fy, M, s_c[, sign, snap, resume, ...])``
+            (past the resumption, the tip branch's loads and ``sign = +1``); NaN outside the
+            grid or next to a NaN node; ``+inf`` (the four loads and ``s_c``) from the
+            snap until the contact slides again, where it sticks in a state the table
+            does not hold.
         """
         x = np.stack(np.broadcast_arrays(*(np.atleast_1d(np.asarray(a, dtype=float))
                                            for a in coords)), axis=1)  # fmt: skip
@@ -372,6 +378,15 @@ class Table:
         snapped = None
         if values.shape[1] > 4:  # past the snap (with friction): a state it does not hold
             snapped = inside & (x[:, 2] >= values[:, 5]) & (x[:, 1] > 0)
+            resumed = np.flatnonzero(snapped & (x[:, 2] >= values[:, 6]))
+            if resumed.size:  # sliding toward the tip again: the tip branch's nodes
+                v, g = self._tip()._interpolate(x[resumed], gradient=gradient)
+                held = np.isfinite(v[:, 0])
+                rows = resumed[held]
+                values[rows, :4], values[rows, 4] = v[held], 1.0
+                if grad is not None and g is not None:
+                    grad[rows, :, :4] = g[held]
+                snapped[rows] = False
             inside &= ~snapped
             everywhere = bool(inside.all())
         if not everywhere:
@@ -458,6 +473,15 @@ class Table:
             hi = np.array([a[-1] for a in axes])
             memo = (hi, n, (n - 1) / hi)
             object.__setattr__(self, "_layout_memo", memo)
+        return memo
+
+    def _tip(self) -> Table:
+        """The branch sliding toward the tip of a table with snaps, fields
+        ``(fx, fy, M, s_c)`` (:class:`Table`; memoised)."""
+        memo = self.__dict__.get("_tip_memo")
+        if memo is None:
+            memo = Table(self.spec, np.ascontiguousarray(self.values[..., 7:]))
+            object.__setattr__(self, "_tip_memo", memo)
         return memo
 
     def _clean(self) -> NDArray[np.bool_]:
@@ -774,20 +798,24 @@ def _uniform_values(spec: TableSpec) -> Array:
 
 def _shaped_values(spec: TableSpec, progress: Any) -> Array:
     """Node values of a tapered or curved table (:func:`build_table`), shape
-    ``spec.shape``, or with the snap fields, last axis 6 (which of the contacts first slide
-    toward the base follows from a first step of :data:`_PROBE` of the control range).
+    ``spec.shape``, or with the snap fields, last axis 11 (which of the contacts first
+    slide toward the base follows from a first step of :data:`_PROBE` of the control
+    range).
 
     Every configuration is traced from first touch (where the contact's tangent angle
     is the rest arc's, ``kappa0 L``) by :func:`trace_from_rest`, which chooses its
     friction mode and ends its branch where the mode changes. A contact on a curved
     whisker's concave side first slides toward the base, until its slip turns and it
     snaps (docs/mechanics.md): such a configuration is traced with that mode kept past
-    the snap instead (so that its branch is smooth for the stencils), and the table
-    carries two more fields, the branch's friction sign (``-1``; ``+1`` toward the tip)
-    and the snap's control (:func:`_reversal`; past the grid where there is none), at
-    and past which a query is ``+inf``, not modelled. Its slice ``L/L_w = 0`` is the
-    straight whisker sliding toward the base, which snaps at first touch. A contact that
-    sticks at first touch is NaN (none does on the standard grids).
+    the snap instead (so that its branch is smooth for the stencils), and traced again
+    sliding toward the tip, the branch it slides on after the snap. The table carries
+    seven more fields (:class:`Table`): the first branch's friction sign (``-1``; ``+1``
+    toward the tip), the snap's control and the control from which it slides toward the
+    tip again (:func:`_resumption`; past the grid where there is none), and the tip
+    branch's four. Its slice ``L/L_w = 0`` is the straight whisker sliding toward the
+    base, which snaps at first touch and slides toward the tip at once (its tip branch
+    is the uniform solution). A contact that sticks at first touch is NaN (none does on
+    the standard grids).
     """
     m_axis, mu_axis, c_axis, d_axis = spec.axes
     mm, uu, dd = (a.ravel() for a in np.meshgrid(m_axis, mu_axis, d_axis[1:], indexing="ij"))
@@ -800,7 +828,7 @@ def _shaped_values(spec: TableSpec, progress: Any) -> Array:
     back = xi[:, 1] < xi[:, 0]
     ahead, rows = np.flatnonzero(~back), np.flatnonzero(back)
     if progress is not None:
-        progress.total = len(c_axis) * (int(ahead.size > 0) + int(rows.size > 0))
+        progress.total = len(c_axis) * (int(ahead.size > 0) + 2 * int(rows.size > 0))
     first = np.empty((len(dd), len(c_axis), 4))
     first[ahead] = _fields(trace_from_rest(spec.mode, profile, dd[ahead], mm[ahead], uu[ahead],
                                            c_axis, progress), dd[ahead])  # fmt: skip
@@ -808,20 +836,25 @@ def _shaped_values(spec: TableSpec, progress: Any) -> Array:
     grid = (len(m_axis), len(mu_axis), len(d_axis), len(c_axis))
     if not back.any():
         return _assemble(grid, _uniform_values(spec), first)
-    kept = trace_from_rest(spec.mode, profile, dd[rows], mm[rows], -uu[rows], c_axis,
-                           progress, fixed=True)  # fmt: skip
+    kept, tip = (trace_from_rest(spec.mode, profile, dd[rows], mm[rows], sign * uu[rows],
+                                 c_axis, progress, fixed=True) for sign in (-1.0, 1.0))  # fmt: skip
     first[rows] = _fields(kept, dd[rows])
+    after = np.full_like(first, np.nan)
+    after[rows] = _fields(tip, dd[rows])
     snap = np.full(len(dd), 2.0 * spec.control_max)  # none: past the grid
-    found = _reversal(_slip_coordinates(spec.mode, kept, mm[rows] * dd[rows], c_axis), c_axis)
-    snap[rows] = np.where(np.isfinite(found), found, snap[rows])
-    lines = np.stack([np.where(back, -1.0, 1.0), snap], axis=1)[:, None, :]
+    resume = snap.copy()
+    found = _resumption(*(_slip_coordinates(spec.mode, r, mm[rows] * dd[rows], c_axis)
+                          for r in (kept, tip)), c_axis)  # fmt: skip
+    snap[rows] = np.where(np.isfinite(found[0]), found[0], snap[rows])
+    resume[rows] = np.where(np.isfinite(found[1]), found[1], resume[rows])
+    lines = np.stack([np.where(back, -1.0, 1.0), snap, resume], axis=1)[:, None, :]
+    lines = np.broadcast_to(lines, (*first.shape[:2], 3))
+    # The straight whisker (the slice L/L_w = 0) snaps at first touch and slides toward
+    # the tip at once: its tip branch is the uniform solution.
     straight = np.concatenate(
-        [_straight_toward_base(spec), np.broadcast_to([-1.0, 0.0], (*grid[:2], grid[3], 2))],
-        axis=-1,
-    )
-    return _assemble(grid, straight,
-                     np.concatenate([first, np.broadcast_to(lines, (*first.shape[:2], 2))],
-                                    axis=-1))  # fmt: skip
+        [_straight_toward_base(spec), np.broadcast_to([-1.0, 0.0, 0.0], (*grid[:2], grid[3], 3)),
+         _uniform_values(spec)], axis=-1)  # fmt: skip
+    return _assemble(grid, straight, np.concatenate([first, lines, after], axis=-1))
 
 
 def _fields(res: Any, distance: Array) -> Array:
@@ -850,6 +883,14 @@ def _reversal(xi: Array, controls: Array) -> Array:
     first touch, has its first minimum: the vertex of the parabola through the lowest
     node and its neighbours (uniform ``controls``; a minimum before the second node
     from the first three, at least 0); NaN where it has none."""
+    return np.maximum(_vertex(xi, controls)[0], 0.0)
+
+
+def _vertex(xi: Array, controls: Array) -> tuple[Array, Array, Array]:
+    """The parabola through each row's lowest node of its first minimum and its
+    neighbours (:func:`_reversal`): its vertex's control and value and its curvature
+    ``c`` in ``xi_min + c (lambda - lambda_min)^2``, each (n,), NaN where the row has no
+    minimum."""
     up = np.diff(xi, axis=1) > 0
     j = np.argmax(up, axis=1)  # the lowest node
     found = up[np.arange(len(xi)), j]
@@ -857,8 +898,31 @@ def _reversal(xi: Array, controls: Array) -> Array:
     a, b, c = (xi[np.arange(len(xi)), j + k] for k in (-1, 0, 1))
     h = controls[1] - controls[0]
     with np.errstate(all="ignore"):
-        vertex = controls[j] + 0.5 * h * (a - c) / (a - 2.0 * b + c)
-    return np.where(found, np.maximum(vertex, 0.0), np.nan)
+        bend = a - 2.0 * b + c
+        vertex = controls[j] + 0.5 * h * (a - c) / bend
+        value = b - (a - c) ** 2 / (8.0 * bend)
+        nan = np.where(found, 1.0, np.nan)
+        return vertex * nan, value * nan, 0.5 * bend / h**2 * nan
+
+
+def _resumption(base: Array, tip: Array, controls: Array) -> tuple[Array, Array]:
+    """The snap (n,) and where the contact slides again (n,), from the slip coordinates
+    (n, k) of the branch sliding toward the base and of the one sliding toward the tip,
+    both traced from first touch over ``controls`` (uniform; NaN where none).
+
+    The snap is the base branch's first minimum (:func:`_reversal`). The contact then
+    sticks at that slip coordinate ``xi_snap`` (the parabola's value at its vertex) until
+    the tip branch's, past its own first minimum, is back at ``xi_snap``: from the
+    parabola through the tip branch's lowest node and its neighbours, ``xi = xi_min +
+    c (lambda - lambda_min)^2``. Where the tip branch's minimum lies above ``xi_snap``,
+    the contact slides again at once (at the snap).
+    """
+    snap = _reversal(base, controls)
+    at_snap = _vertex(base, controls)[1]
+    low, xi_low, c = _vertex(tip, controls)
+    with np.errstate(all="ignore"):
+        resume = low + np.sqrt(np.maximum(at_snap - xi_low, 0.0) / c)
+    return snap, np.maximum(np.where(np.isfinite(c) & (c > 0), resume, np.nan), snap)
 
 
 def _straight_toward_base(spec: TableSpec) -> Array:

@@ -296,8 +296,8 @@ class LookupModel:
             where the table does not apply (past slip-off or pull-off, a first touch
             beyond the tip, outside the table's ``m`` or ``mu`` range), which the fits
             read as no contact; ``+inf`` where the contact goes on in a state the table
-            does not hold (past the snap on a curved whisker's concave side), which the
-            fits and the filter leave out.
+            does not hold (on a curved whisker's concave side, from the snap until the
+            contact slides again), which the fits and the filter leave out.
         """
         if motion.kind not in ("rotation", "translation"):
             raise TactileInputError(f"motion: the lookup needs rotation or translation, "
@@ -393,7 +393,7 @@ class LookupModel:
         out = values[:, :3] * scale
         length = whisker.length
         invalid = (touching & ~((values[:, 3] * L < length) & (L < length))) | ~(L > 0)
-        if table.values.shape[-1] > 4:  # a table with snaps: +inf past them (:class:`Table`)
+        if table.values.shape[-1] > 4:  # a table with snaps: +inf after them (:class:`Table`)
             unmodelled = np.isposinf(values[:, 3]) & (L < length)
             invalid &= ~unmodelled
             out[unmodelled] = np.inf

@@ -303,8 +303,9 @@ def test_the_polished_table_is_the_simulator(model, post, mode, side, mu):
     in both. The convex side (``side = -1``: the whisker curls away from the post) is
     covered throughout, and so is a frictionless contact (no friction mode to change); on
     the concave side with friction the model says "not modelled" (``+inf``) from the snap
-    on (checked against the simulator below), which these sweeps pass (at 0.37 rad,
-    0.28 L), and it covers every frame before it."""
+    (at 0.37 rad, 0.28 L) to where the contact slides toward the tip again (0.384 rad,
+    0.292 L), checked against the simulator below, and covers every frame before and
+    after that window (on the tip branch past it: measured 1e-11)."""
     t, poses, loads, centre, radius, controls = post(mode, side, mu)
     motion = classify_motion(poses, CURVED.length)
     assert (motion.kind, motion.side) == (mode, side)
@@ -315,8 +316,10 @@ def test_the_polished_table_is_the_simulator(model, post, mode, side, mu):
     covered = np.isfinite(got[free:]).all(axis=1)
     if side == -1 or mu == 0.0:
         assert covered.all()
-    else:  # a prefix, of 36 frames here
-        assert not covered[np.argmin(covered) :].any() and covered.sum() >= 30
+    else:  # all but one window of 1-2 frames here
+        gap = np.flatnonzero(~covered)
+        assert 1 <= len(gap) <= 3 and np.all(np.diff(gap) == 1), gap
+        assert covered[gap[-1] + 1 :].all() and gap[-1] <= len(covered) - 5
     err = np.abs(got[free:][covered] - loads[free:][covered]) / _full_scale(loads)
     assert np.max(err) <= 1e-9
 
@@ -331,8 +334,9 @@ def test_the_concave_table_ends_where_the_simulator_stops_sliding_toward_the_bas
     slides toward the tip, and ends sliding toward the tip (docs/mechanics.md). The table's
     snap is the slip's minimum, and the simulator's frame-wise check notices the turn at
     the first frame past the minimum by more than half a frame: so the model's first
-    unmodelled frame (``+inf``) is that frame or the one before, and every later frame is
-    unmodelled too."""
+    unmodelled frame (``+inf``) is that frame or the one before. The model covers the
+    frames again from the simulator's first one sliding toward the tip (the tip branch,
+    above), and every frame after it."""
     t, poses, loads, centre, radius, controls = post(mode, 1, MU)
     free = len(poses) - len(controls)
     ratio = _friction_ratio(centre, radius, MU, poses, 1)[free:]
@@ -344,8 +348,12 @@ def test_the_concave_table_ends_where_the_simulator_stops_sliding_toward_the_bas
     got = model.loads(motion, np.tile(centre, (len(poses), 1)), radius, MU, poses, CURVED)
     nan = np.isposinf(got[free:, 0])
     first = int(np.argmax(nan))
-    assert nan[first] and nan[first:].all() and np.isfinite(got[free : free + first]).all()
+    assert nan[first] and np.isfinite(got[free : free + first]).all()
     assert switch - 1 <= first <= switch, (controls[first], controls[switch])
+    back = first + int(np.argmin(nan[first:]))  # the first modelled frame again
+    tip = np.abs(ratio - MU) <= 1e-9
+    assert not nan[back:].any() and np.isfinite(got[free + back :]).all()
+    assert tip[back] and not tip[first:back].any(), (controls[first], controls[back])
 
 
 def test_the_simulators_first_concave_translation_frame_slides_toward_the_tip(model, post):
@@ -380,8 +388,8 @@ def test_the_simulators_first_concave_translation_frame_slides_toward_the_tip(mo
 
 @pytest.mark.parametrize("mode", ["rotation", "translation"])
 def test_past_the_snap_the_sliding_state_is_the_same_at_any_frame_rate(post, mode):
-    """What a table past the snap would have to hold (docs/mechanics.md, "What the tables
-    hold"). The simulator at 45 and at 180 frames over the same sweep: once the contact
+    """Why the table past the snap reads the tip branch (docs/mechanics.md, "After the
+    snap"). The simulator at 45 and at 180 frames over the same sweep: once the contact
     slides toward the tip again, each frame's state is a function of its pose alone, the
     same at both rates to 1e-9 of full scale (measured 6e-11, as before the snap: 8e-11).
     The sticking frames between the snap and that frame depend on where the jump landed,
@@ -406,8 +414,8 @@ def test_past_the_snap_the_sliding_state_is_the_same_at_any_frame_rate(post, mod
 
 @pytest.mark.parametrize("mode", ["rotation", "translation"])
 def test_past_the_snap_the_simulator_sticks_then_slides_on_the_tip_branch(post, mode):
-    """Where the simulator goes after the snap, in terms a table could hold (docs/
-    mechanics.md, "What a table past the snap would hold"): the two branches of one
+    """Where the simulator goes after the snap, in the terms the table holds (docs/
+    mechanics.md, "After the snap"): the two branches of one
     friction mode traced from first touch (``trace_from_rest(fixed=True)``, sliding toward
     the base with ``-mu`` and toward the tip with ``+mu``), on a fine grid of controls.
 
@@ -495,16 +503,18 @@ def test_noise_free_curved_frames_recover_the_post(directory, post, method, mode
 def test_frames_past_the_snap_are_left_out_not_read_as_no_contact(
     model, directory, post, method, mode
 ):
-    """Past the concave side's snap the contact goes on in a state the table does not
-    hold: the model says ``+inf`` there (not NaN, which the fits read as no contact), the
-    fits' residuals are zero there, and the filter skips those frames, so a sweep past the
-    snap (:data:`END`) still gives the post from the frames before it (bound as above).
-    Reading them as no contact, the fit would move the post to push the snap later."""
+    """From the concave side's snap until the contact slides toward the tip again it
+    sticks, in a state the table does not hold: the model says ``+inf`` there (not NaN,
+    which the fits read as no contact), the fits' residuals are zero there, and the filter
+    skips those frames, so a sweep past the snap (:data:`END`) gives the post from the
+    frames before and after them (bound as above). Reading them as no contact, the fit
+    would move the post to push the snap later."""
     t, poses, loads, centre, radius, controls = post(mode, 1, MU, end=END[mode], n=40)
     motion = classify_motion(poses, CURVED.length)
     got = model.loads(motion, np.tile(centre, (len(poses), 1)), radius, MU, poses, CURVED)
     past = np.isposinf(got).all(axis=1)
-    assert 3 <= past.sum() and np.isfinite(got[~past]).all() and np.all(loads[past] != 0.0)
+    assert 1 <= past.sum() <= 3 and np.isfinite(got[~past]).all()
+    assert np.all(loads[past] != 0.0) and np.flatnonzero(past)[-1] <= len(past) - 5
     est, miss, radius_error = _estimate(method, directory, post, mode, 1, end=END[mode])
     assert miss <= 1e-6 and radius_error <= 1e-6
 
