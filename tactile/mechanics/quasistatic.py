@@ -352,8 +352,9 @@ def sweep(
             break
         if ev in ("tip-wrap", "tip-stick") and len(res.points) <= 2:
             # The tip branch is inadmissible from its first point: no quasi-static tip
-            # contact exists, so the whisker springs free at pull-off.
-            release = lam
+            # contact exists, so the whisker springs free at pull-off (its control: the
+            # tip phase's first point re-derives it from the tip's unknowns, to rounding).
+            release = outcome.control
             message = (
                 "no admissible tip contact after pull-off (the tip would "
                 + ("cut into the obstacle" if ev == "tip-wrap" else "stick")
