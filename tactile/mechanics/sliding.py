@@ -68,6 +68,11 @@ _MAX_NEWTON = 8
 #: one loses 0.8% of the states next to folds against four, at 1/8 of the cost (the
 #: lost nodes are NaN, never wrong; docs/mechanics.md).
 _MAX_HALVINGS = 1
+#: Halvings of a failed first step from the unloaded onset, whose guess is the onset
+#: itself: a large disk near the tip loads its contact so fast that a table's first
+#: step of 0.04 fails from there, and one halving left its whole branch NaN (docs/
+#: mechanics.md). Only the rows that fail retry, once per branch.
+_FIRST_HALVINGS = 4
 #: A converged state whose unknowns moved farther than this from the extrapolation
 #: (relative to ``1 + |u|``) jumped to another branch: treated as not converged.
 _JUMP = 0.2
@@ -468,7 +473,8 @@ class _March:
 
     def advance(self, x, moment, hist, alive, lam, lam_new, j):  # type: ignore[no-untyped-def]
         """One control step of the live configurations. One that fails is retried from
-        its last state in 2, ..., 2^:data:`_MAX_HALVINGS` substeps; what still fails is
+        its last state in 2, ..., 2^:data:`_MAX_HALVINGS` substeps (the first step from
+        the onset in up to 2^:data:`_FIRST_HALVINGS`); what still fails is
         past its fold (status 1), or past the tip (2); one whose friction mode changed
         ends its branch (status 3)."""
         rows = np.flatnonzero(alive)
@@ -480,7 +486,7 @@ class _March:
         x[:, rows[ok]], moment[rows[ok]] = new[:, ok], m0[ok]
         ended = rows[changed]
         bad = rows[~ok & ~changed]
-        for halving in range(1, _MAX_HALVINGS + 1):
+        for halving in range(1, (_FIRST_HALVINGS if first else _MAX_HALVINGS) + 1):
             if not bad.size:
                 break
             cur = prev = x[:, bad].copy()

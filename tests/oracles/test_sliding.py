@@ -108,3 +108,25 @@ def test_a_steep_taper_slips_off_sooner_and_is_flagged_past_its_fold():
     last = [int(np.flatnonzero(r.status[0] == 0)[-1]) for r in (tapered, uniform)]
     assert tapered.status[0, -1] == 1 and last[0] < last[1]
     assert np.all(np.isnan(tapered.M[0, last[0] + 1 :]))
+
+
+@pytest.mark.parametrize(
+    ("mode", "curvature", "d", "m", "mu"),
+    [("rotation", 1.0, 0.75, 0.917, -0.833),  # the concave side, sliding toward the base
+     ("translation", 1.0, 0.8, 0.667, -0.5),
+     ("rotation", -1.0, 0.95, 1.0, 0.5),  # the convex side
+     ("rotation", 0.0, 0.9, 0.833, 0.5)],  # the straight rat taper
+)  # fmt: skip
+def test_a_large_disk_near_the_tip_holds_a_tables_first_step(mode, curvature, d, m, mu):
+    """A table's first step from the unloaded onset (0.04 of control, the standard grid's)
+    on the rat presets, where a large disk near the tip loads its contact fast: it
+    converges, as the same branch traced in steps of 0.002 does, to the same state (1e-9).
+    With one halving of that step these whole lines were NaN, read as no contact
+    (docs/mechanics.md, "Newton and continuation")."""
+    profile = Profile.conical(15.0, curvature)
+    args = np.array([d]), np.array([m]), np.array([mu])
+    coarse = trace_from_rest(mode, profile, *args, np.array([0.0, 0.04]), fixed=True)
+    fine = trace_from_rest(mode, profile, *args, np.linspace(0.0, 0.04, 21), fixed=True)
+    assert np.all(fine.status == 0) and np.all(coarse.status == 0)
+    for name in ("Fx", "Fy", "M", "contact_arc_length"):
+        _assert_close(getattr(coarse, name)[0, -1], getattr(fine, name)[0, -1], 1e-9)
