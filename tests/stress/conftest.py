@@ -8,7 +8,8 @@ conftest files it loads first, so give the option with this folder,
 variable.
 
 Every outcome a test records through the ``stress_report`` fixture is counted, and the
-counts table of each run (:func:`tactile.stress.summarise`) is printed at the end.
+counts table of each run (:func:`tactile.stress.summarise`) is printed at the end
+(:mod:`tests.stress.tables`).
 """
 
 from __future__ import annotations
@@ -18,9 +19,9 @@ from collections.abc import Callable
 
 import pytest
 
-from tactile.stress import Outcome, summarise
+from tactile.stress import Outcome
 
-_OUTCOMES = pytest.StashKey[dict[str, list[Outcome]]]()
+from . import tables
 
 
 def pytest_addoption(parser: pytest.Parser) -> None:
@@ -39,7 +40,6 @@ def pytest_configure(config: pytest.Config) -> None:
     config.addinivalue_line(
         "markers", "stress: numerical-stability stress suite (deselect with -m 'not stress')"
     )
-    config.stash[_OUTCOMES] = {}
 
 
 def _full_enabled(config: pytest.Config) -> bool:
@@ -60,19 +60,7 @@ def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item
             item.add_marker(skip)
 
 
-@pytest.fixture(scope="session")
+@pytest.fixture
 def stress_report(request: pytest.FixtureRequest) -> Callable[[str, Outcome], None]:
     """``record(run_name, outcome)``: count an outcome in the named run's table."""
-    runs = request.config.stash[_OUTCOMES]
-
-    def record(run: str, outcome: Outcome) -> None:
-        runs.setdefault(run, []).append(outcome)
-
-    return record
-
-
-def pytest_terminal_summary(terminalreporter, exitstatus, config):  # type: ignore[no-untyped-def]
-    for run, outcomes in config.stash.get(_OUTCOMES, {}).items():
-        summary = summarise(outcomes)
-        terminalreporter.section(f"stress run: {run}")
-        terminalreporter.write_line(summary.table())
+    return lambda run, outcome: tables.record(request.node, run, outcome)
