@@ -878,19 +878,12 @@ def _slip_coordinates(mode: str, res: Any, radius: Array, controls: Array) -> Ar
                            _SPIN[mode] * controls[None, :])  # fmt: skip
 
 
-def _reversal(xi: Array, controls: Array) -> Array:
-    """The control (n,) where each row of slip coordinates ``xi`` (n, k), decreasing from
-    first touch, has its first minimum: the vertex of the parabola through the lowest
-    node and its neighbours (uniform ``controls``; a minimum before the second node
-    from the first three, at least 0); NaN where it has none."""
-    return np.maximum(_vertex(xi, controls)[0], 0.0)
-
-
 def _vertex(xi: Array, controls: Array) -> tuple[Array, Array, Array]:
-    """The parabola through each row's lowest node of its first minimum and its
-    neighbours (:func:`_reversal`): its vertex's control and value and its curvature
-    ``c`` in ``xi_min + c (lambda - lambda_min)^2``, each (n,), NaN where the row has no
-    minimum."""
+    """The parabola through the lowest node of each row's first minimum of slip
+    coordinates ``xi`` (n, k), decreasing from first touch, and its neighbours (uniform
+    ``controls``; a minimum before the second node from the first three): its vertex's
+    control and value, and its curvature ``c`` in ``xi_min + c (lambda - lambda_min)^2``,
+    each (n,), NaN where the row has no minimum."""
     up = np.diff(xi, axis=1) > 0
     j = np.argmax(up, axis=1)  # the lowest node
     found = up[np.arange(len(xi)), j]
@@ -910,15 +903,15 @@ def _resumption(base: Array, tip: Array, controls: Array) -> tuple[Array, Array]
     (n, k) of the branch sliding toward the base and of the one sliding toward the tip,
     both traced from first touch over ``controls`` (uniform; NaN where none).
 
-    The snap is the base branch's first minimum (:func:`_reversal`). The contact then
-    sticks at that slip coordinate ``xi_snap`` (the parabola's value at its vertex) until
-    the tip branch's, past its own first minimum, is back at ``xi_snap``: from the
-    parabola through the tip branch's lowest node and its neighbours, ``xi = xi_min +
-    c (lambda - lambda_min)^2``. Where the tip branch's minimum lies above ``xi_snap``,
-    the contact slides again at once (at the snap).
+    The snap is the base branch's first minimum (:func:`_vertex`, at least 0). The
+    contact then sticks at that slip coordinate ``xi_snap`` (the parabola's value at its
+    vertex) until the tip branch's, past its own first minimum, is back at ``xi_snap``:
+    from the parabola through the tip branch's lowest node and its neighbours, ``xi =
+    xi_min + c (lambda - lambda_min)^2``. Where the tip branch's minimum lies above
+    ``xi_snap``, the contact slides again at once (at the snap; docs/mechanics.md).
     """
-    snap = _reversal(base, controls)
-    at_snap = _vertex(base, controls)[1]
+    turn, at_snap, _ = _vertex(base, controls)
+    snap = np.maximum(turn, 0.0)
     low, xi_low, c = _vertex(tip, controls)
     with np.errstate(all="ignore"):
         resume = low + np.sqrt(np.maximum(at_snap - xi_low, 0.0) / c)
