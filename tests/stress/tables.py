@@ -16,9 +16,15 @@ _PROPERTY = "stress-outcome"
 
 
 def record(item: pytest.Item, run: str, outcome: Outcome) -> None:
-    """Attach ``outcome`` of the named run to the test ``item``'s reports."""
-    fields = json.dumps([run, dataclasses.asdict(outcome)], default=float)
+    """Attach ``outcome`` of the named run to the test ``item``'s reports (numpy scalars
+    as the Python numbers they hold)."""
+    fields = json.dumps([run, dataclasses.asdict(outcome)], default=lambda v: v.item())
     item.user_properties.append((_PROPERTY, fields))
+
+
+def _tuples(fields: dict) -> dict:  # type: ignore[type-arg]
+    """A dataclass's fields read back from JSON: its tuples came back as lists."""
+    return {k: tuple(v) if isinstance(v, list) else v for k, v in fields.items()}
 
 
 class Tables:
@@ -34,8 +40,8 @@ class Tables:
         for name, fields in report.user_properties:
             if name == _PROPERTY:
                 run, d = json.loads(fields)
-                case = {k: tuple(v) if isinstance(v, list) else v for k, v in d.pop("case").items()}
-                self.runs.setdefault(run, []).append(Outcome(case=Case(**case), **d))
+                case = Case(**_tuples(d.pop("case")))
+                self.runs.setdefault(run, []).append(Outcome(case=case, **_tuples(d)))
 
     def pytest_terminal_summary(self, terminalreporter):  # type: ignore[no-untyped-def]
         for run, outcomes in self.runs.items():

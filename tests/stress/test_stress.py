@@ -43,6 +43,8 @@ from tactile.stress import (
 from tactile.units import Whisker
 from tests import strategies
 
+from . import tables
+
 DEFAULT_N, DEFAULT_SEED = 60, 0
 FULL_N, FULL_SEED = 2000, 1
 
@@ -356,3 +358,21 @@ def test_tip_phase_starts_on_a_long_whisker():
     forward-difference Jacobian, see tests/unit/test_regressions.py)."""
     res = sweep(ContactProblem(Translation(0.3), 120.0, 1.6))
     assert res.success, res.message
+
+
+def test_an_outcome_reaches_the_counts_tables_whole_from_a_worker():
+    """Under pytest-xdist an outcome travels to the reporting process as JSON in its
+    test's report (tests/stress/tables.py): it comes back equal, numpy scalars, tuples
+    and an infinite gap included, and only from the call's report."""
+    case = random_cases(1, 0)[0]
+    sent = Outcome(case=case, category="blocked", message="wrap: the whisker meets it",
+                   solves=np.int64(7), elapsed=np.float64(0.25), warnings=("a", "b"),
+                   min_gap=math.inf)  # fmt: skip
+    report = type("Report", (), {"when": "call", "user_properties": []})()
+    tables.record(report, "run", sent)
+    got = tables.Tables()
+    got.pytest_runtest_logreport(report)
+    report.when = "teardown"
+    got.pytest_runtest_logreport(report)
+    assert got.runs == {"run": [sent]}
+    assert type(got.runs["run"][0].solves) is int
