@@ -6,7 +6,9 @@ minimising the whitened residual
 
     sum_k sum_c ((h_c(u; frame_k) - y_kc) / sigma_c)^2
 
-with :func:`scipy.optimize.least_squares` (trust-region reflective). The parameters
+with :func:`scipy.optimize.least_squares` (trust-region reflective) from rough starts,
+and with the damped Gauss-Newton steps of :mod:`tactile.estimate.lsq` from a start
+already at the minimum to within its spread (:func:`refine`). The parameters
 are onset coordinates ``u = (log(L / l), onset, log m[, mu])`` relative to an anchor
 (:class:`tactile.estimate.onset.Anchor`: the first episode's base pose and motion),
 which straighten the long valley that the first frames leave in ``(x, y, R)``; ``log``
@@ -37,6 +39,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from tactile.errors import TactileInputError
+from tactile.estimate.lsq import levenberg_marquardt
 from tactile.estimate.model import LookupModel, Motion, exact_loads
 from tactile.estimate.onset import Anchor
 from tactile.estimate.signals import Noise
@@ -374,9 +377,19 @@ class Residuals:
             return res, J
         return res, np.concatenate([J, self._prior_whiten])
 
-    def solve(self, starts: list[Array], max_nfev: int, tol: float = 1e-10) -> Any:
-        """The best of trust-region least-squares runs from ``starts`` (scipy's result;
-        ``tol`` is its ``xtol``, ``ftol`` and ``gtol``).
+    def solve(self, starts: list[Array], max_nfev: int, tol: float = 1e-10, *,
+              near: bool = False) -> Any:  # fmt: skip
+        """The best of least-squares runs from ``starts`` (an optimiser's result: ``x``,
+        ``cost``, ``jac``, ``status``, ``message``; ``tol`` is its ``xtol``, ``ftol`` and
+        ``gtol``).
+
+        From rough starts (the default) each run is scipy's trust-region reflective
+        solver; with ``near`` (a start at the minimum to within its spread: a filter's
+        state) the damped Gauss-Newton steps of
+        :func:`tactile.estimate.lsq.levenberg_marquardt`, which reach the same minimum
+        for a fraction of the bookkeeping. From rough starts the trust region stays: there
+        the damped steps can leave the minimum's basin for points where the model holds
+        no frame (BENCHMARKS.md, "Session 10").
 
         With a polishing model the runs first use the model's interpolation alone
         (:meth:`tactile.estimate.model.LookupModel.unpolished`), and one polished run
@@ -387,15 +400,15 @@ class Residuals:
             raise TactileInputError("guesses: need at least one starting point, got none")
         polished = self.model
         if not polished.polish:
-            return self._solve(starts, max_nfev, tol)
+            return self._solve(starts, max_nfev, tol, near)
         try:
             self.model = polished.unpolished()
-            rough = self._solve(starts, max_nfev, tol)
+            rough = self._solve(starts, max_nfev, tol, near)
         finally:
             self.model = polished
-        return self._solve([rough.x], max_nfev, tol)
+        return self._solve([rough.x], max_nfev, tol, True)
 
-    def _solve(self, starts: list[Array], max_nfev: int, tol: float) -> Any:
+    def _solve(self, starts: list[Array], max_nfev: int, tol: float, near: bool) -> Any:
         from scipy.optimize import least_squares
 
         n = self.size
@@ -411,16 +424,21 @@ class Residuals:
             memo[u.tobytes()] = (r, J)
             return r
 
-        def jac(u: Array) -> Array:
-            r, J = memo.get(u.tobytes(), (None, None))
+        def jac(u: Array, r: Array | None = None) -> Array:
+            J = memo.get(u.tobytes(), (None, None))[1]
             return J if J is not None else self.jacobian(u, r)
 
         best: Any = None
         for u0 in starts:
             x0 = np.clip(np.nan_to_num(np.asarray(u0, dtype=float)[:n]), lo, hi)
-            sol = least_squares(fun, x0, jac=jac, bounds=(lo, hi), method="trf",
-                                x_scale=_X_SCALE[:n], max_nfev=max_nfev, xtol=tol,
-                                ftol=tol, gtol=tol)  # fmt: skip
+            if near:
+                sol = levenberg_marquardt(fun, jac, x0, lo, hi, scale=_X_SCALE[:n],
+                                          max_nfev=max_nfev, xtol=tol, ftol=tol,
+                                          gtol=tol)  # fmt: skip
+            else:
+                sol = least_squares(fun, x0, jac=jac, bounds=(lo, hi), method="trf",
+                                    x_scale=_X_SCALE[:n], max_nfev=max_nfev, xtol=tol,
+                                    ftol=tol, gtol=tol)  # fmt: skip
             if best is None or sol.cost < best.cost:
                 best = sol
         return best
@@ -531,7 +549,7 @@ def refine(
         The maximum a posteriori and the posterior covariance (Gauss-Newton).
     """
     problem = Residuals(observations, noise, model, anchor, mu, prior_sd, prior)
-    return _result(problem.solve([start], max_nfev, tol), problem)
+    return _result(problem.solve([start], max_nfev, tol, near=True), problem)
 
 
 def fit_episode(

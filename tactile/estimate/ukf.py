@@ -107,14 +107,22 @@ class UKFConfig:
     init_evaluations : int
         Most iterations of that inversion.
     init_tol : float
-        Its relative tolerance (the filter refines the start; an episode that ends before
-        its track starts keeps it as its estimate).
+        The relative tolerance of that inversion and of the relinearisation at an
+        episode's end (:func:`tactile.estimate.fit.refine`): the filter refines the
+        start, and an episode that ends before its track starts keeps it as its
+        estimate. At the default, 1e-6 (1e-8 until session 10), the relinearisation
+        stops when its Gauss-Newton step promises less than 1e-6 of the cost, a step of
+        a few hundredths of the posterior's standard deviation over a few hundred
+        frames; BENCHMARKS.md ("Session 10") has the errors and times of both.
     prior_inflation : float
         Factor on the covariance of that inversion when it becomes the filter's prior.
     progressive : float
         Largest factor by which one step of a measurement update may shrink the spread
         of the prediction (``> 0``; :meth:`ObstacleFilter._progressive`): an update
-        that says more takes several steps, relinearised in between.
+        that says more takes several steps, relinearised in between. The default, 8
+        (a factor of 9; 3 until session 10), took 100 steps for the tapered family's 85
+        updates at 1% noise where 3 took 129, with the same errors (BENCHMARKS.md,
+        "Session 10").
     max_steps : int
         Most steps of one measurement update.
     polish : bool
@@ -128,12 +136,12 @@ class UKFConfig:
     batch: int = 16
     init_frames: int = 20
     init_evaluations: int = 50
-    init_tol: float = 1e-8
+    init_tol: float = 1e-6
     init_log_m_sd: float = 1.0
     init_max_chi2: float = 4.0
     prior_sd: float = 1.0
     prior_inflation: float = 1.0
-    progressive: float = 3.0
+    progressive: float = 8.0
     max_steps: int = 8
     polish: bool = False
 

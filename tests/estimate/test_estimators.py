@@ -197,6 +197,30 @@ def test_crlb_equals_the_gauss_newton_covariance_at_the_optimum():
     assert np.all(np.linalg.eigvalsh(bound) > 0)
 
 
+@pytest.mark.parametrize("mu", [0.3, None])
+def test_the_relinearisations_damped_steps_reach_the_trust_regions_minimum(mu):
+    """A fit from a start near its minimum (the relinearisation's, ``near``) takes damped
+    Gauss-Newton steps (tactile.estimate.lsq); from the same start scipy's trust region
+    finds the same minimum, to a thousandth of its standard deviations."""
+    from tactile.estimate.fit import Residuals, anchor_for
+
+    t, base, y, centre, R = whisk_frames(m=0.1, controls=np.linspace(0.004, 0.3, 150))
+    noise = _noise(y, 0.01)
+    noisy = y + noise.array * np.random.default_rng(5).standard_normal(y.shape)
+    obs = Observation(classify_motion(base, WHISKER.length), WHISKER, t, base, noisy)
+    anchor = anchor_for(obs)
+    problem = Residuals([obs], noise, LookupModel(), anchor, mu, prior_sd=1.0)
+    start = anchor.from_world(centre, R)[0] + [0.01, 0.003, 0.2]
+    if mu is None:
+        start = np.append(start, 0.25)
+    trust = problem.solve([start], 100, 1e-10)
+    damped = problem.solve([start], 100, 1e-10, near=True)
+    assert trust.success and damped.success, (trust.message, damped.message)
+    sd = np.sqrt(np.diag(np.linalg.inv(damped.jac.T @ damped.jac)))
+    assert np.all(np.abs(damped.x - trust.x) <= 1e-3 * sd), (damped.x - trust.x) / sd
+    assert damped.cost <= trust.cost * (1 + 1e-9)
+
+
 def test_ukf_covariance_stays_spd_with_outliers_dropouts_and_process_noise():
     t, base, y, centre, R = whisk_frames(m=0.1, controls=np.linspace(0.004, 0.5, 300))
     noise = _noise(y, 0.003)
@@ -292,7 +316,12 @@ def test_a_progressive_update_adds_up_to_the_kalman_update_of_a_linear_measureme
     filt._update = lambda *a: (steps.append(1), original(*a))  # count the steps
     assert filt.fuse(anchor, z, R, frames=0)
     K = P0 @ np.linalg.inv(P0 + R)
-    assert len(steps) == UKFConfig().max_steps
+    # The spread of the prediction in units of the noise, trace(R^-1 P0) = 48000, sets
+    # the steps: each shrinks it by at most 1 + progressive.
+    cfg = UKFConfig()
+    lam = np.trace(np.linalg.solve(R, P0))
+    expected = min(cfg.max_steps, math.ceil(math.log1p(lam) / math.log1p(cfg.progressive)))
+    assert len(steps) == expected > 1
     assert np.allclose(filt.u, x0 + K @ (z - x0), rtol=0, atol=1e-10)
     assert np.allclose(filt.covariance, P0 - K @ P0, rtol=1e-6, atol=1e-14)
 
