@@ -117,8 +117,9 @@ class UKFConfig:
     prior_inflation : float
         Factor on the covariance of that inversion when it becomes the filter's prior.
     progressive : float
-        Largest factor by which one step of a measurement update may shrink the spread
-        of the prediction (``> 0``; :meth:`ObstacleFilter._progressive`): an update
+        One less than the largest factor by which one step of a measurement update may
+        shrink the spread of the prediction (``> 0``;
+        :meth:`ObstacleFilter._progressive`): an update
         that says more takes several steps, relinearised in between. The default, 8
         (a factor of 9; 3 until session 10), took 100 steps for the tapered family's 85
         updates at 1% noise where 3 took 129, with the same errors (BENCHMARKS.md,
