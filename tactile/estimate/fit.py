@@ -288,6 +288,8 @@ class Residuals:
                        else anchor.coordinates(o.base) for o in observations]  # fmt: skip
         self.step = _STEP["exact" if any(o.exact for o in observations) else "lookup"]
         self.evaluations = 0
+        #: Frames the model held (predicted finite) at the last point evaluated.
+        self.held = 0
 
     @property
     def size(self) -> int:
@@ -312,7 +314,9 @@ class Residuals:
         the rows of ``u`` (k, n)."""
         # Where the model does not apply (NaN), predict no contact: a finite, bounded
         # residual; where it does not hold the state (+inf: sticking after a snap), nothing.
-        res = np.where(np.isfinite(h), h - self._y, np.where(np.isnan(h), -self._y, 0.0))
+        finite = np.isfinite(h)
+        self.held = int(finite[-1].reshape(-1, 3).all(axis=1).sum())
+        res = np.where(finite, h - self._y, np.where(np.isnan(h), -self._y, 0.0))
         if self._prior_mean is None:
             return res
         prior = (u - self._prior_mean) @ self._prior_whiten.T
@@ -378,18 +382,19 @@ class Residuals:
         return res, np.concatenate([J, self._prior_whiten])
 
     def solve(self, starts: list[Array], max_nfev: int, tol: float = 1e-10, *,
-              near: bool = False) -> Any:  # fmt: skip
+              damped: bool = False) -> Any:  # fmt: skip
         """The best of least-squares runs from ``starts`` (an optimiser's result: ``x``,
         ``cost``, ``jac``, ``status``, ``message``; ``tol`` is its ``xtol``, ``ftol`` and
         ``gtol``).
 
-        From rough starts (the default) each run is scipy's trust-region reflective
-        solver; with ``near`` (a start at the minimum to within its spread: a filter's
-        state) the damped Gauss-Newton steps of
-        :func:`tactile.estimate.lsq.levenberg_marquardt`, which reach the same minimum
-        for a fraction of the bookkeeping. From rough starts the trust region stays: there
-        the damped steps can leave the minimum's basin for points where the model holds
-        no frame (BENCHMARKS.md, "Session 10").
+        By default each run is scipy's trust-region reflective solver. With ``damped``
+        each run first takes the damped Gauss-Newton steps of
+        :func:`tactile.estimate.lsq.levenberg_marquardt`, which reach the trust region's
+        minimum for a fraction of its bookkeeping, and is redone by the trust region from
+        the same start when they fail or end where the model holds fewer frames than at
+        the start: from a rough start the damped steps can leave the minimum's basin for
+        a point where the model holds no frame, whose cost is then nearly zero
+        (BENCHMARKS.md, "Session 10" and "Session 11").
 
         With a polishing model the runs first use the model's interpolation alone
         (:meth:`tactile.estimate.model.LookupModel.unpolished`), and one polished run
@@ -400,15 +405,15 @@ class Residuals:
             raise TactileInputError("guesses: need at least one starting point, got none")
         polished = self.model
         if not polished.polish:
-            return self._solve(starts, max_nfev, tol, near)
+            return self._solve(starts, max_nfev, tol, damped)
         try:
             self.model = polished.unpolished()
-            rough = self._solve(starts, max_nfev, tol, near)
+            rough = self._solve(starts, max_nfev, tol, damped)
         finally:
             self.model = polished
         return self._solve([rough.x], max_nfev, tol, True)
 
-    def _solve(self, starts: list[Array], max_nfev: int, tol: float, near: bool) -> Any:
+    def _solve(self, starts: list[Array], max_nfev: int, tol: float, damped: bool) -> Any:
         from scipy.optimize import least_squares
 
         n = self.size
@@ -416,12 +421,14 @@ class Residuals:
         # The residuals and, where analytic, their Jacobian in one read of the table:
         # the optimiser asks for the Jacobian at nearly every point it evaluates.
         memo: dict[bytes, tuple[Array, Array | None]] = {}
+        held: dict[bytes, int] = {}  # the frames the model holds at each point evaluated
 
         def fun(u: Array) -> Array:
             both = self._analytic(u)
             r, J = both if both is not None else (self.batch(u[None, :])[0], None)
             memo.clear()
             memo[u.tobytes()] = (r, J)
+            held[u.tobytes()] = self.held
             return r
 
         def jac(u: Array, r: Array | None = None) -> Array:
@@ -431,11 +438,16 @@ class Residuals:
         best: Any = None
         for u0 in starts:
             x0 = np.clip(np.nan_to_num(np.asarray(u0, dtype=float)[:n]), lo, hi)
-            if near:
+            sol = None
+            if damped:
+                held.clear()
                 sol = levenberg_marquardt(fun, jac, x0, lo, hi, scale=_X_SCALE[:n],
                                           max_nfev=max_nfev, xtol=tol, ftol=tol,
                                           gtol=tol)  # fmt: skip
-            else:
+                start = held.get(x0.tobytes(), 0)
+                if sol.status <= 0 or held.get(sol.x.tobytes(), 0) < start:
+                    sol = None  # the trust region from the same start
+            if sol is None:
                 sol = least_squares(fun, x0, jac=jac, bounds=(lo, hi), method="trf",
                                     x_scale=_X_SCALE[:n], max_nfev=max_nfev, xtol=tol,
                                     ftol=tol, gtol=tol)  # fmt: skip
@@ -549,7 +561,7 @@ def refine(
         The maximum a posteriori and the posterior covariance (Gauss-Newton).
     """
     problem = Residuals(observations, noise, model, anchor, mu, prior_sd, prior)
-    return _result(problem.solve([start], max_nfev, tol, near=True), problem)
+    return _result(problem.solve([start], max_nfev, tol, damped=True), problem)
 
 
 def fit_episode(
@@ -563,6 +575,7 @@ def fit_episode(
     guesses_m: tuple[float, ...] = GUESS_M,
     warm: FitResult | None = None,
     tol: float = 1e-10,
+    damped: bool = False,
 ) -> FitResult:
     """Least-squares obstacle from one episode, in its own onset coordinates.
 
@@ -593,6 +606,9 @@ def fit_episode(
         An earlier fit of the same episode (on fewer frames): the one start instead.
     tol : float
         Relative tolerance of the optimiser (its ``xtol``, ``ftol`` and ``gtol``).
+    damped : bool
+        Damped Gauss-Newton steps first, the trust region where they fail
+        (:meth:`Residuals.solve`).
 
     Returns
     -------
@@ -609,7 +625,7 @@ def fit_episode(
         L0, onset0 = _onset_start(obs, anchor)
         starts = [np.array([math.log(L0 / anchor.scale), onset0, math.log(m), *extra])
                   for m in guesses_m]  # fmt: skip
-    return _result(problem.solve(starts, max_nfev, tol), problem)
+    return _result(problem.solve(starts, max_nfev, tol, damped=damped), problem)
 
 
 def _onset_start(obs: Observation, anchor: Anchor) -> tuple[float, float]:

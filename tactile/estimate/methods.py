@@ -456,7 +456,8 @@ class UKFEstimator(_EpisodeMethod):
         cfg = self.config.ukf
         res = fit_episode(obs, self.setup.noise, self._model, mu=self.setup.mu,
                           prior_sd=cfg.prior_sd, max_nfev=cfg.init_evaluations,
-                          guesses_m=(PRIOR_M,), warm=st.warm, tol=cfg.init_tol)  # fmt: skip
+                          guesses_m=(PRIOR_M,), warm=st.warm, tol=cfg.init_tol,
+                          damped=True)  # fmt: skip
         # A start need not have converged (the first frames' valley is long and flat):
         # the filter refines it. It needs a finite covariance, ``log m`` known to within
         # init_log_m_sd unless the episode has ended, and residuals that look like noise

@@ -214,11 +214,49 @@ def test_the_relinearisations_damped_steps_reach_the_trust_regions_minimum(mu):
     if mu is None:
         start = np.append(start, 0.25)
     trust = problem.solve([start], 100, 1e-10)
-    damped = problem.solve([start], 100, 1e-10, near=True)
+    damped = problem.solve([start], 100, 1e-10, damped=True)
     assert trust.success and damped.success, (trust.message, damped.message)
     sd = np.sqrt(np.diag(np.linalg.inv(damped.jac.T @ damped.jac)))
     assert np.all(np.abs(damped.x - trust.x) <= 1e-3 * sd), (damped.x - trust.x) / sd
     assert damped.cost <= trust.cost * (1 + 1e-9)
+
+
+def test_damped_steps_that_end_where_the_model_holds_fewer_frames_are_redone(monkeypatch):
+    """A damped run that ends where the model holds fewer frames than at its start (the
+    defect of a rough start: a point past the tip, whose frames the model does not
+    hold) is redone by the trust region from the same start, whose minimum is the
+    result; the count of frames held is the model's own."""
+    from tactile.estimate import fit as fit_module
+    from tactile.estimate.fit import Residuals, anchor_for
+
+    t, base, y, centre, R = whisk_frames(m=0.1, controls=np.linspace(0.004, 0.3, 60))
+    noise = _noise(y, 0.01)
+    obs = Observation(classify_motion(base, WHISKER.length), WHISKER, t, base, y)
+    anchor = anchor_for(obs)
+    problem = Residuals([obs], noise, LookupModel(), anchor, 0.3, prior_sd=1.0)
+    truth = anchor.from_world(centre, R)[0]
+    problem.batch(truth[None, :])
+    assert problem.held == len(t)
+    tip = truth.copy()
+    tip[0] = 0.0  # L = l: the first touch at the tip, past which the model holds nothing
+    problem.batch(tip[None, :])
+    touching = int(np.sum(np.abs(y).sum(axis=1) > 0))
+    assert problem.held == len(t) - touching and touching > 50
+
+    real = fit_module.levenberg_marquardt
+
+    def to_the_tip(fun, jac, x0, lower, upper, **kw):  # type: ignore[no-untyped-def]
+        out = real(fun, jac, x0, lower, upper, **kw)
+        fun(x0)
+        r = fun(tip)
+        return type(out)(x=tip, cost=0.5 * float(r @ r), fun=r, jac=out.jac, status=1,
+                         message="moved", nfev=out.nfev, njev=out.njev)  # fmt: skip
+
+    start = truth + [0.01, 0.003, 0.2]
+    trust = problem.solve([start], 100, 1e-10)
+    monkeypatch.setattr(fit_module, "levenberg_marquardt", to_the_tip)
+    redone = problem.solve([start], 100, 1e-10, damped=True)
+    assert np.array_equal(redone.x, trust.x) and redone.cost == trust.cost
 
 
 def test_ukf_covariance_stays_spd_with_outliers_dropouts_and_process_noise():
