@@ -77,6 +77,7 @@ Times are in the units their keys name (``_us``: microseconds, ``_ms``: millisec
 
 from __future__ import annotations
 
+import contextlib
 import gc
 import json
 import math
@@ -84,7 +85,7 @@ import os
 import platform
 import sys
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import asdict, dataclass, replace
 from datetime import UTC, datetime
 from typing import Any
@@ -223,24 +224,35 @@ def _progress(message: str) -> None:
     note("bench", message)
 
 
-def _clear_caches() -> None:
-    """Forget the fast path's memoised evaluations, so a timed repeat starts cold, and
-    collect the garbage of what ran before, so a repeat does not pay for it (the cyclic
-    collector's passes grow with every object still alive from earlier rows)."""
-    from tactile.mechanics.contact import clear_cache
-
-    clear_cache()
+@contextlib.contextmanager
+def settled_heap() -> Iterator[None]:
+    """Around a timed call: the garbage of what ran before is collected first, and what
+    survives is frozen (:func:`gc.freeze`) until the call ends, so the call pays neither
+    for that garbage nor for the cyclic collector's passes over every object the
+    benchmark still holds (earlier rows and runs, the suite, other methods' caches),
+    which would otherwise grow as the benchmark goes on. The call's own objects are
+    collected as usual."""
     gc.collect()
+    gc.freeze()
+    try:
+        yield
+    finally:
+        gc.unfreeze()
 
 
 def _timed(fn: Callable[[], Any], repeats: int) -> tuple[float, Any]:
-    """Median wall time (s) of ``repeats`` cold calls, and the last result."""
+    """Median wall time (s) of ``repeats`` cold calls (the fast path's memoised
+    evaluations forgotten before each, :func:`settled_heap` around it), and the last
+    result."""
+    from tactile.mechanics.contact import clear_cache
+
     times, out = [], None
     for _ in range(max(1, repeats)):
-        _clear_caches()
-        t0 = time.perf_counter()
-        out = fn()
-        times.append(time.perf_counter() - t0)
+        clear_cache()
+        with settled_heap():
+            t0 = time.perf_counter()
+            out = fn()
+            times.append(time.perf_counter() - t0)
     return float(np.median(times)), out
 
 
@@ -364,10 +376,7 @@ def _fast_steps(config: Config) -> dict[str, Any]:
             sweep_s[r, i] = _timed(lambda p=problem: sweep(p), 1)[0]
             fun, steps = replays[i]
             for j, args in enumerate(steps):
-                _clear_caches()
-                t0 = time.perf_counter()
-                out = correct(fun, *args)
-                step_s[i][r, j] = time.perf_counter() - t0
+                step_s[i][r, j], out = _timed(lambda f=fun, a=args: correct(f, *a), 1)
                 if r == 0:
                     newton[i].append(int(out[4]))
     rows = []
