@@ -77,7 +77,6 @@ Times are in the units their keys name (``_us``: microseconds, ``_ms``: millisec
 
 from __future__ import annotations
 
-import contextlib
 import gc
 import json
 import math
@@ -85,7 +84,7 @@ import os
 import platform
 import sys
 import time
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, replace
 from datetime import UTC, datetime
 from typing import Any
@@ -224,35 +223,24 @@ def _progress(message: str) -> None:
     note("bench", message)
 
 
-@contextlib.contextmanager
-def settled_heap() -> Iterator[None]:
-    """Around a timed call: the garbage of what ran before is collected first, and what
-    survives is frozen (:func:`gc.freeze`) until the call ends, so the call pays neither
-    for that garbage nor for the cyclic collector's passes over every object the
-    benchmark still holds (earlier rows and runs, the suite, other methods' caches),
-    which would otherwise grow as the benchmark goes on. The call's own objects are
-    collected as usual."""
+def _clear_caches() -> None:
+    """Forget the fast path's memoised evaluations, so a timed repeat starts cold, and
+    collect the garbage of what ran before, so a repeat does not pay for it (the cyclic
+    collector's passes grow with every object still alive from earlier rows)."""
+    from tactile.mechanics.contact import clear_cache
+
+    clear_cache()
     gc.collect()
-    gc.freeze()
-    try:
-        yield
-    finally:
-        gc.unfreeze()
 
 
 def _timed(fn: Callable[[], Any], repeats: int) -> tuple[float, Any]:
-    """Median wall time (s) of ``repeats`` cold calls (the fast path's memoised
-    evaluations forgotten before each, :func:`settled_heap` around it), and the last
-    result."""
-    from tactile.mechanics.contact import clear_cache
-
+    """Median wall time (s) of ``repeats`` cold calls, and the last result."""
     times, out = [], None
     for _ in range(max(1, repeats)):
-        clear_cache()
-        with settled_heap():
-            t0 = time.perf_counter()
-            out = fn()
-            times.append(time.perf_counter() - t0)
+        _clear_caches()
+        t0 = time.perf_counter()
+        out = fn()
+        times.append(time.perf_counter() - t0)
     return float(np.median(times)), out
 
 
@@ -376,7 +364,10 @@ def _fast_steps(config: Config) -> dict[str, Any]:
             sweep_s[r, i] = _timed(lambda p=problem: sweep(p), 1)[0]
             fun, steps = replays[i]
             for j, args in enumerate(steps):
-                step_s[i][r, j], out = _timed(lambda f=fun, a=args: correct(f, *a), 1)
+                _clear_caches()
+                t0 = time.perf_counter()
+                out = correct(fun, *args)
+                step_s[i][r, j] = time.perf_counter() - t0
                 if r == 0:
                     newton[i].append(int(out[4]))
     rows = []

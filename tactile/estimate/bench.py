@@ -10,12 +10,9 @@ Runs
 ----
 A *run* is one estimator on one sweep at one noise level and draw. Its time is that of
 feeding the frames and asking for the final estimates (the factory call is not
-included), divided by the frames, free frames included. The garbage of earlier runs is
-collected before it starts, and what survives is frozen while it runs
-(:func:`tactile.bench.settled_heap`): the cyclic collector's passes over all that the
-benchmark holds (the suite, earlier runs' results, other methods' caches) would
-otherwise grow as the benchmark goes on (until session 11 only the collection was done;
-BENCHMARKS.md, "Session 11"). Before the suite each estimator
+included), divided by the frames, free frames included; the garbage of earlier runs is
+collected before it starts (the cyclic collector's passes would otherwise grow with all
+that the benchmark holds). Before the suite each estimator
 has one untimed, unscored *warm-up* run on the first sweep of each family, so one-time
 costs (loading or building each motion's lookup tables) are not charged to a sweep;
 their time is recorded.
@@ -110,6 +107,7 @@ its :meth:`~tactile.estimate.protocol.Estimator.estimates` sampled about
 from __future__ import annotations
 
 import contextlib
+import gc
 import importlib
 import math
 import os
@@ -454,14 +452,13 @@ def run_estimator(
     RunOutcome
         Never raises for what the estimator does (``KeyboardInterrupt`` passes through).
     """
-    from tactile.bench import settled_heap
-
     feed = [frames.frame(k) for k in range(len(frames))]
     beliefs: list[tuple[float, tuple[Any, ...]]] = []
     done, stage = 0, 0  # stage: 0 the factory, 1 the frames, 2 the final estimates
+    gc.collect()  # the earlier runs' garbage is theirs to pay for, not this run's
     deadline = time.perf_counter() + timeout
     try:
-        with _alarm(timeout), settled_heap():
+        with _alarm(timeout):
             estimator = factory(setup)
             stage = 1
             t0 = time.perf_counter()

@@ -134,36 +134,3 @@ def test_bench_all_runs_the_three_benchmarks_into_one_document(monkeypatch):
     with contextlib.redirect_stdout(out):
         assert main(["bench", "all"]) == 0
     assert out.getvalue() == "report contact\n\nreport sweep\n\nreport estimator\n"
-
-
-def test_a_timed_call_starts_after_the_garbage_is_collected_and_with_the_rest_frozen():
-    """settled_heap: earlier garbage collected first, what survives frozen for the call
-    (the collector's passes skip it), everything unfrozen after; the call's own cycles
-    are still collected."""
-    import gc
-    import weakref
-
-    from tactile.bench import settled_heap
-
-    class Node:
-        pass
-
-    def cycle() -> weakref.ref:  # type: ignore[type-arg]
-        node = Node()
-        node.self = node  # type: ignore[attr-defined]
-        return weakref.ref(node)
-
-    before = cycle()
-    assert gc.get_freeze_count() == 0
-    with settled_heap():
-        assert before() is None
-        frozen = gc.get_freeze_count()
-        assert frozen > 0
-        during = cycle()
-        gc.collect()
-        assert during() is None
-    assert gc.get_freeze_count() == 0
-    with pytest.raises(KeyError):
-        with settled_heap():
-            raise KeyError("inside")
-    assert gc.get_freeze_count() == 0
