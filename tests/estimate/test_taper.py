@@ -329,6 +329,26 @@ def test_shared_coordinates_are_contracted_once_to_the_same_numbers(shared):
                                atol=1e-11)  # fmt: skip
 
 
+def test_the_memoised_friction_plane_serves_queries_anywhere_to_the_same_numbers():
+    """A known ``mu``'s plane of the table is memoised (:meth:`Table._slice`): queries
+    in one region of it, then in another, then in the first again, and then spanning
+    both, read the same numbers as queries that share nothing."""
+    table = LookupModel(resolution=RESOLUTION).table("rotation", RAT)
+    rng = np.random.default_rng(8)
+
+    def queries(m: float, distance: float) -> np.ndarray:
+        spread = rng.uniform(0.0, 0.02, (6, 3))
+        return np.column_stack([m + spread[:, 0], np.full(6, 0.27), 0.03 + 10 * spread[:, 1],
+                                distance + spread[:, 2]])  # fmt: skip
+
+    first, other = queries(0.05, 0.2), queries(0.25, 0.6)
+    for x in (first, other, first, np.vstack([first, other])):
+        apart = np.vstack([x, x[:1] + [1e-3, 1e-3, 0.0, 1e-3]])
+        np.testing.assert_allclose(table.interpolate_points(x),
+                                   table.interpolate_points(apart)[: len(x)], rtol=1e-13,
+                                   atol=1e-13)  # fmt: skip
+
+
 # ----------------------------------------------------------------------------------------
 # 6. input errors
 # ----------------------------------------------------------------------------------------
