@@ -93,7 +93,13 @@ class UKFConfig:
         Contact frames of an episode first inverted by least squares to start a track
         (with a weak prior on ``m = R/L``, :func:`tactile.estimate.fit.fit_episode`);
         the inversion is repeated on twice as many frames until ``log m`` is known
-        within ``init_log_m_sd`` and the residuals look like noise.
+        within ``init_log_m_sd`` and the residuals look like noise. Until then the
+        belief (:meth:`tactile.estimate.methods.UKFEstimator.estimates`) is that
+        inversion of the frames so far, made when asked. The default, 40 (20 until
+        session 11): an evaluation of the model costs about as much on 40 frames as on
+        20, so the inversion costs the same, and the 20 frames between would have cost a
+        filter update and the several steps of its first one from the start's wide
+        spread; the errors are the same (BENCHMARKS.md, "Session 11").
     init_log_m_sd : float
         Largest standard deviation of ``log m`` a track starts with (the default, 1,
         is the prior's: any good fit starts it; the relinearisation at the episode's end
@@ -135,7 +141,7 @@ class UKFConfig:
     kappa: float = 1.0
     sigma_points: str = "simplex"
     batch: int = 16
-    init_frames: int = 20
+    init_frames: int = 40
     init_evaluations: int = 50
     init_tol: float = 1e-6
     init_log_m_sd: float = 1.0
