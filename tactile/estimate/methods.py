@@ -399,21 +399,46 @@ class UKFEstimator(_EpisodeMethod):
         the track's state before the episode with all of them is the posterior a single
         pass cannot reach where the model bends over the prior's spread (the radius of a
         first whisk, poorly known, seen again). Only when no other episode fed the track
-        meanwhile; the filter restarts from the result.
+        meanwhile; the filter restarts from the result. The episode's frames still
+        waiting for a batch update go into the relinearisation only (it takes all the
+        episode's frames, and its result replaces the filter's state); they update the
+        filter when it does not apply or fails.
         """
-        self._flush(tr.filt, tr)
+        if any(f[5] != id(ep) for f in tr.pending):
+            self._flush(tr.filt, tr)  # another episode's frames wait too: in order
+        res, frames = self._refit(ep, st, tr)
+        if res is None:
+            self._flush(tr.filt, tr)
+            return
+        waiting, tr.pending = tr.pending, []
+        for f in waiting:
+            tr.frames += 1
+            tr.t_first, tr.t_last = min(tr.t_first, f[4]), max(tr.t_last, f[4])
+        counts = tr.filt.counts
+        tr.filt = ObstacleFilter(self.config.ukf, res.u, res.u_covariance,
+                                 anchor=tr.filt.anchor, mu=self.setup.mu, model=self._model,
+                                 noise=self.setup.noise)  # fmt: skip
+        tr.filt.counts = dict(counts)
+        tr.history.append(id(ep))
+        tr.last = (frames[-1], st.prior, len(tr.history))
+
+    def _refit(self, ep: EpisodeFrames, st: _Open,
+               tr: _Track) -> tuple[FitResult | None, list[Observation]]:  # fmt: skip
+        """The relinearisation of ``ep``'s frames into ``tr`` and the frames it took, or
+        ``None`` where it does not apply (no frames taken, another episode fed the track
+        since, a path episode) or failed; kept per episode, frame count and starting
+        state (repeated :meth:`estimates` cost nothing)."""
         if not st.used or any(h != id(ep) for h in tr.history[st.joined :]):
-            return  # nothing to do, or another episode fed the track meanwhile
+            return None, []
         _, obs = observation(ep, self.setup.whisker(ep.whisker))
         if obs is None or obs.exact:
-            return
+            return None, []
         frames, prior = [obs.head(st.used)], st.prior
         if tr.last is not None and st.prior is not None and tr.last[2] == st.joined:
             # The episode before was relinearised just before this one joined: both
             # together from the prior before that one (the first whisk's poorly known
             # radius is then not summarised by a Gaussian before it is seen again).
             frames, prior = [tr.last[0], *frames], tr.last[1]
-        # Kept per episode, frames and starting state (repeated estimates() cost nothing).
         key = (id(ep), st.used, tr.filt.u.tobytes(), tr.filt.covariance.tobytes())
         if key not in self._refits:
             cfg = self.config.ukf
@@ -422,15 +447,7 @@ class UKFEstimator(_EpisodeMethod):
                          start=tr.filt.u, tol=cfg.init_tol)  # fmt: skip
             ok = res.success and _positive_definite(res.u_covariance)
             self._refits[key] = res if ok else None
-        res = self._refits[key]
-        if res is not None:
-            counts = tr.filt.counts
-            tr.filt = ObstacleFilter(self.config.ukf, res.u, res.u_covariance,
-                                     anchor=tr.filt.anchor, mu=self.setup.mu,
-                                     model=self._model, noise=self.setup.noise)  # fmt: skip
-            tr.filt.counts = dict(counts)
-            tr.history.append(id(ep))
-            tr.last = (frames[-1], st.prior, len(tr.history))
+        return self._refits[key], frames
 
     def _start(self, ep: EpisodeFrames, st: _Open, tracks: list[_Track], *,
                final: bool) -> None:  # fmt: skip

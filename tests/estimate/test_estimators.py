@@ -119,6 +119,38 @@ def test_asking_for_the_estimates_every_frame_changes_nothing():
     assert seen.index(1) < first_contact + UKFConfig().init_frames
 
 
+def test_the_frames_waiting_at_an_episodes_end_go_into_its_relinearisation(monkeypatch):
+    """At an episode's end the frames still waiting for a batch enter the
+    relinearisation only (its result replaces the filter's state) and count as the
+    track's; when it fails, they update the filter instead."""
+    from tactile.estimate import methods
+
+    t, base, y, centre, R = whisk_frames(m=0.1, controls=np.linspace(0.004, 0.3, 95))
+    noise = _noise(y, 0.01)
+    noisy = y + noise.array * np.random.default_rng(9).standard_normal(y.shape)
+    frames = _frames(*_then_free(t, base, noisy))
+    setup = Setup((WHISKER,), noise, mu=0.3)
+    cfg = UKFConfig()
+
+    def after(estimator):  # type: ignore[no-untyped-def]
+        (ob,) = run(estimator, frames).obstacles
+        counts = estimator.filters[0].counts
+        return ob, counts, ob.frames - cfg.init_frames - counts["updated"]
+
+    ob, counts, waiting = after(make("ukf", setup))
+    assert 0 < waiting < cfg.batch, waiting
+    real = methods.refine
+
+    def failing(*args, **kwargs):  # type: ignore[no-untyped-def]
+        return dataclasses.replace(real(*args, **kwargs), success=False)
+
+    monkeypatch.setattr(methods, "refine", failing)
+    failed, failed_counts, none_waiting = after(make("ukf", setup))
+    assert none_waiting == 0
+    assert sum(failed_counts.values()) == sum(counts.values()) + waiting
+    assert abs(failed.x - centre[0]) < 0.01 * WHISKER.length
+
+
 def test_several_whiskers_touching_one_post_feed_one_track():
     a = whisk_frames(L=0.05, m=0.1, onset=0.2)
     centre, R = a[3], a[4]
