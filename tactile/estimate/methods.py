@@ -288,6 +288,11 @@ class _Track:
     history: list[int] = field(default_factory=list)
     last: tuple[Observation, tuple[Array, Array] | None, int] | None = None
 
+    def took(self, frames: int, t_first: float, t_last: float) -> None:
+        """Count ``frames`` more frames of the track, from ``t_first`` to ``t_last`` (s)."""
+        self.frames += frames
+        self.t_first, self.t_last = min(self.t_first, t_first), max(self.t_last, t_last)
+
     def centre(self) -> tuple[Array, Array]:
         c, _, _, cov = self.filt.world()
         return c, cov[:2, :2]
@@ -380,8 +385,7 @@ class UKFEstimator(_EpisodeMethod):
                                  np.array([f[3] for f in batch]))  # fmt: skip
             for f, st in zip(batch, status, strict=True):
                 if st == "updated":
-                    tr.frames += 1
-                    tr.t_first, tr.t_last = min(tr.t_first, f[4]), max(tr.t_last, f[4])
+                    tr.took(1, f[4], f[4])
 
     def _finish(self, ep: EpisodeFrames) -> None:
         st = self._state.pop(id(ep), _Open())
@@ -410,10 +414,9 @@ class UKFEstimator(_EpisodeMethod):
         if res is None:
             self._flush(tr.filt, tr)
             return
-        waiting, tr.pending = tr.pending, []
-        for f in waiting:
-            tr.frames += 1
-            tr.t_first, tr.t_last = min(tr.t_first, f[4]), max(tr.t_last, f[4])
+        if tr.pending:
+            tr.took(len(tr.pending), tr.pending[0][4], tr.pending[-1][4])
+            tr.pending = []
         counts = tr.filt.counts
         tr.filt = ObstacleFilter(self.config.ukf, res.u, res.u_covariance,
                                  anchor=tr.filt.anchor, mu=self.setup.mu, model=self._model,
@@ -540,8 +543,7 @@ class UKFEstimator(_EpisodeMethod):
             self._flush(tr.filt, tr)
             tr.history.append(id(ep))
             if tr.filt.fuse(res.anchor, res.u, res.u_covariance, res.frames):
-                tr.frames += res.frames
-                tr.t_first, tr.t_last = min(tr.t_first, t[0]), max(tr.t_last, t[-1])
+                tr.took(res.frames, t[0], t[-1])
                 tr.models.add(res.model)
             return
         cfg = self.config.ukf
