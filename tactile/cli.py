@@ -15,7 +15,7 @@ from collections.abc import Sequence
 from typing import Any, NoReturn
 
 from tactile import __version__
-from tactile.errors import TactileInputError
+from tactile.errors import SolverStalled, TactileInputError
 
 __all__ = ["main", "contact_json"]
 
@@ -98,6 +98,8 @@ def _parser() -> _Parser:
     w.add_argument("--frames", type=_number("--frames", int), help="only the first N frames")
     w.add_argument("--no-noise", action="store_true", help="write the clean signals")
     w.add_argument("--rrd", help="also write a rerun recording of the sweep (.rrd)")
+    w.add_argument("--strict", action="store_true",
+                   help="exit 1 if any frame is unsolved (status 1 in the CSV)")  # fmt: skip
 
     v = sub.add_parser(
         "view",
@@ -265,8 +267,16 @@ def _sweep(args: argparse.Namespace) -> int:
     kinds: dict[str, int] = {}
     for e in signals.events:
         kinds[e.kind] = kinds.get(e.kind, 0) + 1
-    summary = {"out": args.out, "rrd": args.rrd, "rows": int(len(signals.t)), "events": kinds}
+    unsolved = int((signals.status != 0).sum())
+    summary = {"out": args.out, "rrd": args.rrd, "rows": int(len(signals.t)),
+               "unsolved": unsolved, "events": kinds}  # fmt: skip
     sys.stdout.write(json.dumps(summary) + "\n")
+    if unsolved:
+        first = next(e for e in signals.events if e.kind == "solver-failure")
+        print(f"tactile: sweep: {unsolved} of {len(signals.t)} rows unsolved (status 1, loads "
+              f"empty); the first at t = {first.t:.6g} s, whisker {first.whisker}, obstacle "
+              f"{first.obstacle}: {first.message}", file=sys.stderr)  # fmt: skip
+        return 1 if args.strict else 0
     return 0
 
 
@@ -374,6 +384,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except TactileInputError as exc:
         print(f"tactile: error: {exc}", file=sys.stderr)
         return 2
+    except SolverStalled as exc:
+        print(f"tactile: solver stalled: {exc}", file=sys.stderr)
+        return 1
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -150,7 +150,7 @@ def run_demo(
     signals = measured(sweep_scene(scene, detail=out is not None), scene.sensor)
     seconds = {"sweep": time.perf_counter() - t0}
     columns = signals.columns()
-    frames = Frames.from_columns({name: columns[name] for name in INPUTS})
+    frames = Frames.from_columns({name: columns[name] for name in (*INPUTS, "status")})
     setup, frames = setup_for(frames, scene=scene)
     truth = tuple((float(o.centre[0]), float(o.centre[1]), float(o.radius))
                   for o in scene.obstacles)  # fmt: skip

@@ -2,18 +2,27 @@
 
 Every error that a user can cause is a subclass of :class:`ValueError` whose message names
 the offending field and the value that arrived. Non-convergence is never an exception:
-solvers return results with ``success``, ``status`` and ``message``.
+solvers return results with ``success``, ``status`` and ``message``. The one exception is
+:class:`SolverStalled`: a frame that takes longer than its wall-clock budget ends the
+sweep, so that no input can make it spin.
 """
 
 from __future__ import annotations
 
 import math
 
-__all__ = ["TactileInputError", "check_finite", "check_positive", "check_nonnegative"]
+__all__ = [
+    "TactileInputError", "SolverStalled", "check_finite", "check_positive", "check_nonnegative",
+]  # fmt: skip
 
 
 class TactileInputError(ValueError):
     """Invalid user input: the message names the field and the value."""
+
+
+class SolverStalled(RuntimeError):
+    """A solver spent longer than its documented wall-clock budget on one frame: the
+    message names the whisker, the frame and the obstacle."""
 
 
 def check_finite(name: str, value: float) -> float:

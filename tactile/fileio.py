@@ -82,7 +82,7 @@ def write_text(path: str | os.PathLike[str], text: str) -> pathlib.Path:
 
 def _cell(value: Any) -> Any:
     if isinstance(value, float | np.floating):
-        return repr(float(value))
+        return "" if value != value else repr(float(value))  # NaN: an empty cell
     if isinstance(value, bool | np.bool_):
         return str(bool(value)).lower()
     return value
@@ -98,7 +98,8 @@ def write_csv(
     path : str or path-like
         Destination.
     table : dict of sequences, or structured ndarray
-        Columns by name. Floats are written with full precision (``repr``).
+        Columns by name. Floats are written with full precision (``repr``); NaN (no
+        value) as an empty cell.
 
     Returns
     -------

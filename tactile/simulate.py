@@ -24,24 +24,37 @@ the moment about the base point (counter-clockwise positive), SI units.
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass, replace
 
 import numpy as np
 from numpy.typing import NDArray
 from scipy.optimize import brentq
 
-from tactile.errors import TactileInputError
+from tactile.errors import SolverStalled, TactileInputError
+from tactile.scene import motion, program
 
 __all__ = [
     "Event", "Signals", "ContactTable", "sweep_scene", "measured", "write_signals", "COLUMNS",
-    "SHAPE_POINTS",
+    "SHAPE_POINTS", "SOLVED", "UNSOLVED", "FRAME_BUDGET",
 ]  # fmt: skip
 
-#: Columns of the signals CSV, in order (units: s, -, m, m, rad, N, N, N·m, -, -, m, m).
+#: Columns of the signals CSV, in order (units: s, -, m, m, rad, N, N, N·m, -, -, m, m, -).
 COLUMNS = (
     "t", "whisker", "base_x", "base_y", "base_angle", "fx", "fy", "m",
-    "contact", "obstacle", "contact_x", "contact_y",
+    "contact", "obstacle", "contact_x", "contact_y", "status",
 )  # fmt: skip
+
+#: ``status`` of a frame whose state was solved to tolerance.
+SOLVED = 0
+#: ``status`` of a frame that no solver could solve: its loads and contact point are NaN
+#: (empty cells in the CSV), never numbers that look measured.
+UNSOLVED = 1
+
+#: Wall-clock seconds one frame of the frame-wise solver may take before the sweep fails
+#: with :class:`tactile.errors.SolverStalled` (every solver loop is bounded in its
+#: iterations as well; this is the guarantee that a sweep never spins).
+FRAME_BUDGET = 10.0
 
 
 @dataclass(frozen=True)
@@ -57,9 +70,11 @@ class Event:
     obstacle : int
         Obstacle index (``-1`` if none).
     kind : str
-        ``onset``, ``pull-off``, ``slip-off``, ``release``, ``blocked``, ``solver-failure``,
-        or one of the unmodelled situations ``multi-contact``, ``tip-touch``,
-        ``base-touch``, ``snap``.
+        ``onset``, ``pull-off``, ``slip-off``, ``release``, ``blocked``, ``handover`` (the
+        contact core stopped short and the frame-wise solver goes on from its last
+        state), ``solver-failure`` (the first of a run of unsolved frames), or one of
+        ``multi-contact``, ``tip-wrap``, ``base-touch``, ``snap`` (a detachment onto a
+        state the whisker reaches dynamically).
     message : str
         Detail.
     """
@@ -83,6 +98,9 @@ class Signals:
         SI, as :data:`COLUMNS`. ``contact_x, contact_y`` are NaN without contact.
     whisker, contact, obstacle : ndarray of int
         Whisker index; 1 in contact, else 0; obstacle index or -1.
+    status : ndarray of int
+        :data:`SOLVED` or :data:`UNSOLVED` (loads and contact point NaN; ``contact`` 1
+        and ``obstacle`` the obstacle the whisker meets).
     events : tuple of Event
         What happened, in time order per whisker.
     shapes : ndarray, shape (rows, SHAPE_POINTS, 2), or None
@@ -105,6 +123,7 @@ class Signals:
     obstacle: NDArray[np.int64]
     contact_x: NDArray[np.float64]
     contact_y: NDArray[np.float64]
+    status: NDArray[np.int64]
     events: tuple[Event, ...]
     shapes: NDArray[np.float64] | None = None
     contacts: ContactTable | None = None
@@ -171,18 +190,24 @@ def _clearance(points: NDArray[np.float64], centre, radius: float) -> float:  # 
 class _Whisker:
     """The sweep of one whisker: frames, episodes and the output columns.
 
-    Frames are free (no solve), single-contact episodes traced by the contact core, or
-    multi-contact frames solved one by one by :mod:`tactile.mechanics.multicontact`
-    (which also takes first touches at the tip and snaps onto an obstacle).
+    Frames are free (no solve), single-contact episodes traced by the contact core along
+    the motion program itself (:class:`tactile.mechanics.drive.TimedPath`), or solved one
+    by one by :mod:`tactile.mechanics.multicontact` (several contacts, a first touch at
+    the tip or the base, a snap onto an obstacle, tapered and curved whiskers, and
+    whatever the contact core hands over). A frame that no solver can solve is marked
+    unsolved (:attr:`status`), never stored as a plausible state.
     """
 
-    def __init__(self, scene, w: int, times, poses, world, detail: bool) -> None:  # type: ignore[no-untyped-def]
+    def __init__(self, scene, w: int, times, poses, world, detail: bool, reach) -> None:  # type: ignore[no-untyped-def]
         self.scene, self.w, self.times, self.poses, self.world = scene, w, times, poses, world
         mounted = scene.whiskers[w]
         self.length, self.EI = mounted.length, mounted.EI
         self.uniform = mounted.whisker.uniform
         self.profile = mounted.whisker.profile
         self.rest_shape = mounted.whisker.rest_shape()
+        self.program = program.whisker_program(scene, w)
+        self.reach = reach  # (largest base speed m/s, largest turn rate rad/s)
+        self._obstacle_programs: dict[int, object] = {}
         # The unloaded shape in the clamp's frame, m (straight unless curved).
         if self.rest_shape.straight:
             s = np.linspace(0.0, self.length, SHAPE_POINTS)
@@ -195,11 +220,11 @@ class _Whisker:
         self.load = np.zeros((n, 3))
         self.contact = np.zeros(n, dtype=np.int64)
         self.obstacle = np.full(n, -1, dtype=np.int64)
+        self.status = np.zeros(n, dtype=np.int64)
         self.point = np.full((n, 2), np.nan)
         self.shapes = self._rest_shapes(np.arange(n)) if detail else None
         self.touches: list[tuple[int, int, float, float, float, float]] = []
         self.events: list[Event] = []
-        self.ignored: set[int] = set()  # obstacles in a failed state until they clear
         self._last_near: tuple[tuple[float, float], NDArray[np.intp]] | None = None
 
     def _rest_shapes(self, rows: NDArray[np.intp]) -> NDArray[np.float64]:
@@ -213,10 +238,15 @@ class _Whisker:
         self.events.append(Event(float(t), self.w, j, kind, message))
 
     def _centres(self, j: int, frames: slice) -> NDArray[np.float64]:
-        from tactile.scene import motion
-
         obstacle = self.scene.obstacles[j]
         return motion.obstacle_centres([obstacle], self.times[frames])[:, 0, :]
+
+    def _centre_at(self, j: int, t: float) -> tuple[float, float]:
+        """Obstacle ``j``'s centre at time ``t`` (between frames too), m."""
+        prog = self._obstacle_programs.get(j)
+        if prog is None:
+            prog = self._obstacle_programs[j] = program.obstacle_program(self.scene.obstacles[j])
+        return prog(t)[0]  # type: ignore[operator]
 
     def run(self, progress=None) -> None:  # type: ignore[no-untyped-def]
         i, n = 0, len(self.times)
@@ -225,28 +255,28 @@ class _Whisker:
                 progress.update(self.w * n + i, f"whisker {self.w}")
             near = self._near(i)
             if not near.size:  # nothing in reach: a free frame, no solver
-                self.ignored.clear()
                 i += 1
                 continue
-            touching = self._touching(i, near)
-            if not touching:
-                i += 1
-                continue
-            j, _ = touching[0]
+            hits = self._touching(i, near)
+            if not hits:
+                hits = self._crossed(i, near)
+                if not hits:
+                    i += 1
+                    continue
             if not self.uniform:  # tapered or curved: no closed form, every contact by shooting
                 i = self._multi(i, None)
                 continue
-            onset = self._onset(i, j) if i > 0 and len(touching) == 1 else None
+            j, end = hits[0]
+            onset = self._onset(j, float(self.times[i - 1]), end) if i > 0 and len(hits) == 1 else None
             if onset is not None and 0.0 < onset[3] < self.length:
                 i = self._episode(i, j, onset)
-            elif onset is not None and onset[3] <= 0.0:
-                message = "the obstacle first touches the whisker at its base: not modelled"
-                self._event(self.times[i], j, "base-touch", message)
-                self.ignored.add(j)
-                i += 1
             else:
-                # A first touch at the tip, several obstacles at once, or an obstacle the
-                # whisker already meets (a snap after a detachment, or at the start).
+                # A first touch at the tip or the base, several obstacles at once, or an
+                # obstacle the whisker already meets (a snap after a detachment, or at the
+                # start): frame by frame.
+                if onset is not None:
+                    self._event(onset[0], j, "base-touch", "the obstacle first touches the "
+                                "whisker at its base")  # fmt: skip
                 i = self._multi(i, None)
 
     def _near(self, row: int) -> NDArray[np.intp]:
@@ -263,67 +293,114 @@ class _Whisker:
         self._last_near = (point, found)
         return found
 
-    def _touching(self, i: int, near) -> list[tuple[int, float]]:  # type: ignore[no-untyped-def]
-        """Obstacles of ``near`` the undeformed whisker meets at frame ``i``, deepest first
-        (a curved whisker's rest shape exactly: :meth:`tactile.mechanics.touch.RestArc.gap`
+    def _rest_gap(self, pose, centre, radius: float) -> float:  # type: ignore[no-untyped-def]
+        """Signed clearance of the undeformed whisker at base ``pose`` from a disk, m (a
+        curved whisker's rest shape exactly: :meth:`tactile.mechanics.touch.RestArc.gap`
         or :meth:`tactile.mechanics.touch.RestCurve.gap`; its sampled shape's chords would
         meet a post on the concave side early)."""
-        found = []
-        pose = self.poses[i]
+        if self.rest_shape.straight:
+            return _gap(pose, centre, radius, self.length)[0]
         c, s = math.cos(pose[2]), math.sin(pose[2])
+        dx, dy = centre[0] - pose[0], centre[1] - pose[1]
+        return float(self.rest_shape.gap(c * dx + s * dy, -s * dx + c * dy, radius, self.length))
+
+    def _touching(self, i: int, near) -> list[tuple[int, float]]:  # type: ignore[no-untyped-def]
+        """Obstacles of ``near`` the undeformed whisker meets at frame ``i``, deepest first,
+        each with the frame's time."""
+        found = []
         for j in near:
-            j = int(j)
-            state = self.world.obstacle_state(j)
-            if self.rest_shape.straight:
-                gap, _ = _gap(pose, state.centre, state.radius, self.length)
-            else:
-                dx, dy = state.centre[0] - pose[0], state.centre[1] - pose[1]
-                gap = float(self.rest_shape.gap(c * dx + s * dy, -s * dx + c * dy,
-                                                state.radius, self.length))  # fmt: skip
+            state = self.world.obstacle_state(int(j))
+            gap = self._rest_gap(self.poses[i], state.centre, state.radius)
             if gap < 0:
-                found.append((j, gap))
-            else:
-                self.ignored.discard(j)
-        found = [(j, g) for j, g in found if j not in self.ignored]
-        return sorted(found, key=lambda jg: jg[1])
+                found.append((gap, int(j)))
+        return [(j, float(self.times[i])) for _, j in sorted(found)]
 
-    def _onset(self, i: int, j: int):  # type: ignore[no-untyped-def]
-        """Exact first touch between frames ``i - 1`` and ``i``: (fraction, pose, centre, s)."""
+    def _across(self, j: int, t: float) -> float:
+        """Signed distance of obstacle ``j``'s centre from the undeformed straight
+        whisker's line at time ``t`` (positive on its left), m."""
+        (x, y, a), _ = self.program(t)
+        cx, cy = self._centre_at(j, t)
+        return -math.sin(a) * (cx - x) + math.cos(a) * (cy - y)
+
+    def _crossings(self, ta: float, tb: float, ids) -> list[tuple[float, int]]:  # type: ignore[no-untyped-def]
+        """Obstacles of ``ids`` that the undeformed straight whisker sweeps across between
+        times ``ta`` and ``tb`` (a fast whisk past a thin post), as ``(t, obstacle)`` with
+        a time at which it meets each, earliest first.
+
+        The obstacle's centre changes sides of the whisker's line; where the line passes
+        it, the whisker meets the disk unless that is beyond the tip or behind the base.
+        """
+        found = []
+        for j in map(int, ids):
+            if self._across(j, ta) * self._across(j, tb) >= 0.0:
+                continue
+            t = brentq(lambda t, j=j: self._across(j, t), ta, tb, xtol=1e-15, rtol=1e-15)
+            radius = self.scene.obstacles[j].radius
+            if _gap(self.program(t)[0], self._centre_at(j, t), radius, self.length)[0] < 0:
+                found.append((t, j))
+        return sorted(found)
+
+    def _crossed(self, i: int, near) -> list[tuple[int, float]]:  # type: ignore[no-untyped-def]
+        """:meth:`_crossings` between frames ``i - 1`` and ``i`` of a straight whisker
+        free at both, as ``(obstacle, t)``."""
+        if i == 0 or not self.rest_shape.straight or self.contact[i - 1] or self.status[i - 1]:
+            return []
+        found = self._crossings(float(self.times[i - 1]), float(self.times[i]), near)
+        return [(j, t) for t, j in found]
+
+    def _onset(self, j: int, ta: float, tb: float):  # type: ignore[no-untyped-def]
+        """Exact first touch of obstacle ``j`` in ``[ta, tb]`` along the motion program,
+        given that the undeformed whisker meets it at ``tb``: ``(t, pose, centre, s)``, or
+        ``None`` if it met it at ``ta`` already (no first touch to start from)."""
         radius = self.scene.obstacles[j].radius
-        c = self._centres(j, slice(i - 1, i + 1))
-        p = self.poses[i - 1 : i + 1]
 
-        def at(f: float):  # type: ignore[no-untyped-def]
-            pose = p[0] + f * (p[1] - p[0])
-            centre = c[0] + f * (c[1] - c[0])
+        def at(t: float):  # type: ignore[no-untyped-def]
+            pose = self.program(t)[0]
+            centre = self._centre_at(j, t)
             return pose, centre, _gap(pose, centre, radius, self.length)
 
-        g0 = at(0.0)[2][0]
+        g0 = at(ta)[2][0]
         if g0 < -1e-12 * self.length:
-            return None  # already inside at the previous frame: no first touch to start from
-        f = 0.0 if g0 <= 0.0 else brentq(lambda f: at(f)[2][0], 0.0, 1.0, xtol=1e-15, rtol=1e-15)
-        pose, centre, (_, s) = at(f)
-        return f, pose, centre, s
+            return None
+        t = ta if g0 <= 0.0 else brentq(lambda t: at(t)[2][0], ta, tb, xtol=1e-16, rtol=1e-15)
+        pose, centre, (_, s) = at(t)
+        return t, np.asarray(pose), np.asarray(centre), s
+
+    def _speed(self, j: int, scale_l: float) -> float:
+        """A bound on the relative motion's rate in units of ``scale_l`` (``L/s`` plus
+        rad/s): the continuation's path parameter per second (a step scale only)."""
+        base, turn = self.reach
+        obstacle = self.scene.obstacles[j]
+        mover = 0.0
+        if obstacle.velocity is not None:
+            mover = math.hypot(*obstacle.velocity)
+        elif obstacle.path is not None:
+            p = np.asarray(obstacle.path.values)
+            mover = float(np.max(np.hypot(*np.diff(p, axis=0).T) / np.diff(obstacle.path.times)))
+        return max((base + mover) / scale_l + turn, 1e-9)
 
     def _episode(self, i: int, j: int, onset) -> int:  # type: ignore[no-untyped-def]
-        """Trace one single-contact episode starting before frame ``i``; return the next
-        frame to look at. Hands over to :meth:`_multi` where the deformed whisker meets
-        another obstacle."""
-        from tactile.mechanics.drive import PosePath
+        """Trace one single-contact episode that starts before frame ``i`` along the
+        motion program; return the next frame to look at (always past ``i``). Hands over
+        to :meth:`_multi` where the deformed whisker meets another obstacle, and where the
+        contact core stops short (a continuation that fails, a contact it does not model).
+        """
+        from tactile.mechanics.drive import TimedPath
         from tactile.mechanics.quasistatic import ContactProblem, sweep
 
-        t = self.times
-        f, pose0, centre0, s0 = onset
-        t0 = t[i - 1] + f * (t[i] - t[i - 1])
+        t0, _, _, s0 = onset
         scale_l = s0
         centres = self._centres(j, slice(i, None))
-        rel = np.concatenate([[pose0[:2] - centre0], self.poses[i:, :2] - centres]) / scale_l
-        angles = np.concatenate([[pose0[2]], self.poses[i:, 2]])
-        poses = tuple(zip(rel[:, 0], rel[:, 1], angles, strict=True))
-        radius = self.scene.obstacles[j].radius / scale_l
-        drive = PosePath(radius, poses=poses, center=(0.0, 0.0))
+        drive = TimedPath(
+            self.scene.obstacles[j].radius / scale_l,
+            motion=program.relative_program(self.scene, self.w, j, scale_l),
+            start=t0,
+            end=float(self.times[-1]),
+            speed=self._speed(j, scale_l),
+            kinks=program.kinks(self.scene, j),
+        )
         problem = ContactProblem(drive, self.length / scale_l, self.scene.contact_mu(self.w, j))
-        res = sweep(problem, at=np.arange(1, len(poses)), energies=False)
+        res = sweep(problem, at=self.times[i:] - t0, energies=False)
         self._event(t0, j, "onset", f"contact at arc length {s0:.6g} m")
         points = res.points
         for k, p in enumerate(points):
@@ -340,12 +417,25 @@ class _Whisker:
                     )
                 return self._multi(row, start)
             self._store_single(row, j, p, scale_l, shape)
-        self._report_end(res, j, i, scale_l)
-        return i + len(points)
+        self._report_end(res, j, t0)
+        row = i + len(points)
+        if res.status == 0 and (points or not self._touching_now(i)):
+            # To the program's end or to a detachment: the frames after it are looked
+            # at afresh (none solved: the contact began and ended before frame ``i``).
+            return row if points else i + 1
+        # The core stopped short of its frames: frame by frame from its last state.
+        start = None
+        if points:
+            start = self._handover(points[-1], problem, centres[len(points) - 1], scale_l, j,
+                                   row - 1)  # fmt: skip
+        if row < len(self.times):
+            self._event(self.times[row], j, "handover",
+                        f"frame-wise solver from here: {res.message}")  # fmt: skip
+        return self._multi(row, start)
 
     def _others(self, row: int, j: int) -> list[int]:
         """Obstacles other than ``j`` within reach of the whisker at frame ``row``."""
-        return [int(k) for k in self._near(row) if k != j and k not in self.ignored]
+        return [int(k) for k in self._near(row) if k != j]
 
     def _hit(self, others: list[int], shape: NDArray[np.float64]) -> bool:
         """Whether the deformed ``shape`` penetrates any of the obstacles ``others``."""
@@ -380,6 +470,16 @@ class _Whisker:
         if self.shapes is not None and shape is not None:
             self.shapes[row] = shape
 
+    def _unsolved(self, row: int, j: int) -> None:
+        """Mark frame ``row`` unsolved: no loads, no contact point, no shape."""
+        self.status[row] = UNSOLVED
+        self.load[row] = np.nan
+        self.contact[row] = 1
+        self.obstacle[row] = j
+        self.point[row] = np.nan
+        if self.shapes is not None:
+            self.shapes[row] = np.nan
+
     def _handover(self, p, problem, centre, scale_l: float, j: int, row: int):  # type: ignore[no-untyped-def]
         """The single-contact state ``p`` (frame ``row``) as a multi-contact state."""
         from tactile.mechanics import multicontact as mc
@@ -406,43 +506,102 @@ class _Whisker:
             slip = arc - side * radius * th
         return mc.MultiState(base, state.base_moment, (replace(contact, slip=slip),))
 
-    def _disks(self, row: int, keep) -> dict:  # type: ignore[no-untyped-def]
-        """Disks in reach at frame ``row`` (plus ``keep``), nondimensional by ``L_w``."""
+    def _disk(self, k: int, centre) -> object:  # type: ignore[no-untyped-def]
         from tactile.mechanics.multicontact import Disk
 
-        ids = {int(k) for k in self._near(row)} - self.ignored | set(keep)
-        out = {}
-        for k in sorted(ids):
-            st = self.world.obstacle_state(k)
-            out[k] = Disk((st.centre[0] / self.length, st.centre[1] / self.length),
-                          st.radius / self.length, self.scene.contact_mu(self.w, k))  # fmt: skip
-        return out
+        lw = self.length
+        return Disk((centre[0] / lw, centre[1] / lw), self.scene.obstacles[k].radius / lw,
+                    self.scene.contact_mu(self.w, k))  # fmt: skip
+
+    def _disks(self, row: int, keep) -> dict:  # type: ignore[no-untyped-def]
+        """Disks in reach at frame ``row`` (plus ``keep``), nondimensional by ``L_w``."""
+        ids = {int(k) for k in self._near(row)} | set(keep)
+        return {k: self._disk(k, self.world.obstacle_state(k).centre) for k in sorted(ids)}
+
+    def _stations(self, ta: float, tb: float, state, ids) -> list[float]:  # type: ignore[no-untyped-def]
+        """Times strictly between frames ``ta`` and ``tb`` that the frame-wise solver
+        visits on the motion program: its kinks (waypoints), the turning points of the
+        whisker's angle (a whisk's peak: where a sliding contact comes to rest and sticks)
+        and, for a free whisker, the times it meets an obstacle it sweeps across."""
+        times = {t for t in program.kinks(self.scene) if ta < t < tb}
+        for k in ids:
+            path = self.scene.obstacles[k].path
+            if path is not None:
+                times.update(t for t in path.times if ta < t < tb)
+        rate = lambda t: self.program(t)[1][2]  # noqa: E731
+        if rate(ta) * rate(tb) < 0.0:
+            times.add(brentq(rate, ta, tb, xtol=1e-15, rtol=1e-15))
+        if not state.contacts and self.rest_shape.straight:
+            times.update(t for t, _ in self._crossings(ta, tb, ids))
+        return sorted(times)
+
+    def _advance(self, state, row: int, disks, before):  # type: ignore[no-untyped-def]
+        """Frame-wise solve from ``state`` (at frame ``row - 1``, with disks ``before``) to
+        frame ``row`` (``disks``), through the program's :meth:`_stations` between them."""
+        from tactile.mechanics import multicontact as mc
+
+        lw = self.length
+        pose = (self.poses[row, 0] / lw, self.poses[row, 1] / lw, float(self.poses[row, 2]))
+        if row == 0:
+            return mc.advance(state, pose, disks, start_disks=before)
+        ta, tb = float(self.times[row - 1]), float(self.times[row])
+        events: list[str] = []
+        nfev = 0
+        for t in self._stations(ta, tb, state, disks):
+            (x, y, a), _ = self.program(t)
+            here = {k: self._disk(k, self._centre_at(k, t)) for k in disks}
+            res = mc.advance(state, (x / lw, y / lw, a), here, start_disks=before)
+            if not res.success:
+                return res
+            events.extend(res.events)
+            nfev += res.nfev
+            state, before = res.state, here
+        res = mc.advance(state, pose, disks, start_disks=before)
+        return replace(res, events=(*events, *res.events), nfev=nfev + res.nfev)
 
     def _multi(self, row: int, state) -> int:  # type: ignore[no-untyped-def]
         """Solve frames one by one from ``row`` until the whisker is free; return the next
-        frame. ``state`` is the equilibrium at ``row - 1`` (``None``: the free whisker)."""
+        frame (always past ``row``, or the end). ``state`` is the equilibrium at
+        ``row - 1`` (``None``: the free whisker).
+
+        A frame that no equilibrium is found for is marked unsolved, and the next one is
+        tried from the last state solved, until one is solved or the undeformed whisker
+        is clear of every obstacle (it is then free).
+        """
         from tactile.mechanics import multicontact as mc
 
         lw = self.length
         n = len(self.times)
-
-        def base(r: int) -> tuple[float, float, float]:
-            return (self.poses[r, 0] / lw, self.poses[r, 1] / lw, float(self.poses[r, 2]))
-
         start = max(row - 1, 0)
         if state is None:
-            state = mc.free_state(base(start), self.profile)
+            base = (self.poses[start, 0] / lw, self.poses[start, 1] / lw, float(self.poses[start, 2]))
+            state = mc.free_state(base, self.profile)
         before = self._disks(start, [c.disk for c in state.contacts])
         snapped = state.contacts == () and row > 0 and self._touching_now(row - 1)
+        failing = False
         while row < n:
             disks = self._disks(row, [c.disk for c in state.contacts])
-            res = mc.advance(state, base(row), disks, start_disks=before)
+            clock = time.perf_counter()
+            res = self._advance(state, row, disks, before)
+            if time.perf_counter() - clock > FRAME_BUDGET:
+                involved = [c.disk for c in res.state.contacts] or list(disks)
+                raise SweepStalled(
+                    f"whisker {self.w}, frame {row} (t = {self.times[row]:.6g} s), obstacle "
+                    f"{involved[0] if involved else -1}: one frame took more than "
+                    f"{FRAME_BUDGET:g} s to solve"
+                )
             if not res.success:
                 involved = [c.disk for c in res.state.contacts] or list(disks)
-                self._event(self.times[row], involved[0] if involved else -1, "solver-failure",
-                            f"multi-contact: {res.message}")  # fmt: skip
-                self.ignored.update(involved)
-                return row + 1
+                j = involved[0] if involved else -1
+                if not failing:
+                    self._event(self.times[row], j, "solver-failure", f"unsolved: {res.message}")
+                failing = True
+                self._unsolved(row, j)
+                row += 1
+                if row < n and not self._touching_now(row):
+                    break  # the undeformed whisker is clear: free from here
+                continue  # the next frame, from the last state solved
+            failing = False
             self._multi_events(row, state, res, snapped)
             snapped = False
             state, before = res.state, disks
@@ -476,22 +635,15 @@ class _Whisker:
         self._store(row, (total[0] * force, total[1] * force), state.moment * moment, touches,
                     shape)  # fmt: skip
 
-    def _report_end(self, res, j: int, i: int, scale_l: float) -> None:  # type: ignore[no-untyped-def]
-        """Events for how the episode ended (frames index from ``i``)."""
+    def _report_end(self, res, j: int, t0: float) -> None:  # type: ignore[no-untyped-def]
+        """Events for how the episode that began at ``t0`` ended (controls are the time
+        since ``t0``)."""
 
         def time_of(control: float | None) -> float:
-            if control is None:
-                return float("nan")
-            k = min(max(control - 1.0, 0.0), len(self.times) - 1 - i)
-            lo = i + int(math.floor(k))
-            hi = min(lo + 1, len(self.times) - 1)
-            return float(self.times[lo] + (k - math.floor(k)) * (self.times[hi] - self.times[lo]))
+            return float("nan") if control is None else t0 + control
 
         det = res.detachment
-        if not res.success:
-            self._event(time_of(res.points[-1].control if res.points else None), j,
-                        "solver-failure", res.message)  # fmt: skip
-        elif det.kind in ("pull-off", "slip-off", "blocked"):
+        if det.kind in ("pull-off", "slip-off", "blocked"):
             self._event(time_of(det.control), j, det.kind, det.message or "")
         if res.release_control is not None:
             self._event(time_of(res.release_control), j, "release", res.message)
@@ -519,7 +671,7 @@ def sweep_scene(
     Signals
         Noise-free loads; apply :func:`tactile.sensing.measure` for the sensor's reading.
     """
-    from tactile.scene import World, motion
+    from tactile.scene import World
 
     times = scene.sensor.times()
     if frames is not None:
@@ -529,11 +681,12 @@ def sweep_scene(
     poses = motion.whisker_base_poses(scene, times)  # (n, w, 3)
     world = World.from_scene(scene)
     world.prepare(times)
+    reach = _reach(scene, float(times[-1]))
     runs = []
     if progress is not None:
         progress.total = len(times) * len(scene.whiskers)
     for w in range(len(scene.whiskers)):
-        sim = _Whisker(scene, w, times, poses[:, w, :], world, detail)
+        sim = _Whisker(scene, w, times, poses[:, w, :], world, detail, reach[w])
         sim.run(progress)
         runs.append(sim)
     if progress is not None:
@@ -554,10 +707,26 @@ def sweep_scene(
         contact=interleave(lambda r: r.contact),
         obstacle=interleave(lambda r: r.obstacle),
         contact_x=point[:, 0], contact_y=point[:, 1],
+        status=interleave(lambda r: r.status),
         events=tuple(e for r in runs for e in r.events),
         shapes=interleave(lambda r: r.shapes) if detail else None,
         contacts=_contact_table(runs, nw) if detail else None,
     )  # fmt: skip
+
+
+#: Samples of the motion program over a sweep's span for :func:`_reach` (independent of
+#: the frame rate, so that no step of a sweep depends on it).
+_REACH_SAMPLES = 4097
+
+
+def _reach(scene, end: float) -> list[tuple[float, float]]:  # type: ignore[no-untyped-def]
+    """Per whisker, the largest speed of its base (m/s) and turn rate (rad/s) over
+    ``[0, end]``, from the program on a fixed grid: the continuation's step scale."""
+    grid = np.linspace(0.0, max(end, 0.0), _REACH_SAMPLES)
+    rates = motion.whisker_base_rates(scene, grid)  # (k, w, 3)
+    speed = np.max(np.hypot(rates[..., 0], rates[..., 1]), axis=0)
+    turn = np.max(np.abs(rates[..., 2]), axis=0)
+    return [(float(v), float(r)) for v, r in zip(speed, turn, strict=True)]
 
 
 def _contact_table(runs, nw: int) -> ContactTable:  # type: ignore[no-untyped-def]

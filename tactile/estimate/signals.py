@@ -129,7 +129,9 @@ class Frames:
 
     @classmethod
     def from_columns(cls, columns: dict[str, ArrayLike]) -> Frames:
-        """Validated frames from ``{column: values}`` (extra columns are ignored).
+        """Validated frames from ``{column: values}`` (extra columns are ignored, except
+        ``status``: rows whose status is not 0, frames the simulator could not solve, are
+        left out).
 
         Raises
         ------
@@ -140,6 +142,9 @@ class Frames:
         if missing:
             raise SignalsError(f"{missing[0]}: required column missing")
         values = {c: np.asarray(columns[c], dtype=float) for c in INPUTS}
+        if "status" in columns:
+            solved = np.asarray(columns["status"]) == 0
+            values = {c: v[solved] for c, v in values.items()}
         return check_frames(values)
 
 
@@ -194,7 +199,9 @@ def check_frames(values: dict[str, Array]) -> Frames:
 
 
 def read_signals(path: str | os.PathLike[str]) -> Frames:
-    """Read the signals CSV: only the columns :data:`INPUTS`; any others are ignored.
+    """Read the signals CSV: only the columns :data:`INPUTS`; any others are ignored,
+    except ``status``: a row whose status is not 0 (a frame the simulator could not
+    solve, its loads empty) is left out.
 
     Parameters
     ----------
@@ -230,13 +237,18 @@ def read_signals(path: str | os.PathLike[str]) -> Frames:
             raise SignalsError(f"{c}: required column missing (header: {', '.join(header)})")
         where[c] = header.index(c)
     data = rows[1:]
+    status = header.index("status") if "status" in header else None
     values = {c: np.empty(len(data)) for c in INPUTS}
+    kept = np.ones(len(data), dtype=bool)
     for k, row in enumerate(data):
         if len(row) != len(header):
             raise SignalsError(f"row {k + 1}: expected {len(header)} fields, got {len(row)}")
+        if status is not None and _number("status", row[status], k) != 0:
+            kept[k] = False  # a frame the simulator could not solve: no loads to read
+            continue
         for c, j in where.items():
             values[c][k] = _number(c, row[j], k)
-    return check_frames(values)
+    return check_frames({c: v[kept] for c, v in values.items()})
 
 
 def _number(column: str, text: str, k: int) -> float:

@@ -27,6 +27,7 @@ __all__ = [
     "Translation",
     "Rotation",
     "PosePath",
+    "TimedPath",
     "MODES",
     "OFFSETS",
     "translation_offset",
@@ -311,15 +312,136 @@ class PosePath(Drive):
         return (a[0] + f * slope[0], a[1] + f * slope[1], a[2] + f * slope[2]), slope
 
     def _offset(self, lam: float) -> tuple[Vec, Vec]:
-        pose, dpose = self._pose(lam)
-        th, dth = pose[2], dpose[2]
-        c, s = math.cos(th), math.sin(th)
-        rx, ry = self.center[0] - pose[0], self.center[1] - pose[1]
-        cbx, cby = c * rx + s * ry, -s * rx + c * ry
-        # d/dtau of Rot(-th) (c - b) = Rot(-th) (-db) - dth J^T Rot(-th)(c - b)
-        dcx = -(c * dpose[0] + s * dpose[1]) + dth * cby
-        dcy = -(-s * dpose[0] + c * dpose[1]) - dth * cbx
-        return (cbx - 1.0, cby - self.radius), (dcx, dcy)
+        return _centre_offset(*self._pose(lam), self.center, self.radius)
+
+
+def _centre_offset(pose: Vec, dpose: Vec, center: Vec, radius: float) -> tuple[Vec, Vec]:
+    """The deviation ``delta = c_base - (1, R)`` of a world-frame ``center`` seen from the
+    base ``pose``, and its derivative along ``dpose`` (the pose's rate)."""
+    th, dth = pose[2], dpose[2]
+    c, s = math.cos(th), math.sin(th)
+    rx, ry = center[0] - pose[0], center[1] - pose[1]
+    cbx, cby = c * rx + s * ry, -s * rx + c * ry
+    # d/dtau of Rot(-th) (c - b) = Rot(-th) (-db) - dth J^T Rot(-th)(c - b)
+    dcx = -(c * dpose[0] + s * dpose[1]) + dth * cby
+    dcy = -(-s * dpose[0] + c * dpose[1]) - dth * cbx
+    return (cbx - 1.0, cby - radius), (dcx, dcy)
+
+
+@dataclass(frozen=True)
+class TimedPath(Drive):
+    """The base pose relative to the obstacle as a function of time, traced as written.
+
+    Parameters
+    ----------
+    radius : float
+        Obstacle radius ``R`` (units of ``L``).
+    motion : callable
+        ``motion(t, left=False) -> ((x_b, y_b, theta_b), (dx_b, dy_b, dtheta_b))``: the
+        base pose relative to the obstacle's centre at time ``t`` (``L``, ``L``, rad) and
+        its time derivative (per s; ``left=True``: the left limit at a kink). The
+        obstacle's centre is the origin, so it may translate but not turn.
+    start : float
+        Time of first contact, s: the undeformed whisker touches the obstacle at arc
+        length 1 there.
+    end : float
+        Time at which the program ends, s (``inf``: it runs to detachment).
+    speed : float
+        Path parameter per second, ``> 0``: a step scale, about the largest rate of the
+        relative motion (``L/s`` and rad/s), so that a continuation step is a step of
+        physical motion. The states do not depend on it.
+    kinks : tuple of float
+        Times after ``start`` at which the motion's velocity jumps (a waypoint's corner):
+        the continuation stops at each and chooses the friction phase afresh.
+
+    Notes
+    -----
+    The control is the time since first contact, ``t - start`` (s), and the path
+    parameter ``tau = speed (t - start)``. A turning point of the motion (a whisk's peak)
+    is no kink: the slip rate passes through zero there and the continuation's ``stick``
+    event locates it on the branch, so the state at any time depends on the motion alone,
+    not on which times are requested. An obstacle on the right is solved as the mirror
+    image, as for :class:`PosePath`.
+    """
+
+    motion: object = None
+    start: float = 0.0
+    end: float = math.inf
+    speed: float = 1.0
+    kinks: tuple[float, ...] = ()
+    mirrored: bool = field(default=False, init=False)
+    #: Path parameters of the :attr:`kinks` between ``start`` and ``end``, sorted.
+    breaks: tuple[float, ...] = field(default=(), init=False)
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if not callable(self.motion):
+            raise TactileInputError(f"motion: must be callable, got {self.motion!r}")
+        check_finite("start", self.start)
+        if not self.speed > 0 or not math.isfinite(self.speed):
+            raise TactileInputError(f"speed: must be finite and > 0, got {self.speed!r}")
+        if not self.end > self.start:
+            raise TactileInputError(f"end: must be after start {self.start!r}, got {self.end!r}")
+        taus = sorted(self.speed * (k - self.start) for k in self.kinks
+                      if self.start < k < self.end)  # fmt: skip
+        object.__setattr__(self, "breaks", tuple(taus))
+        (_, dy), (_, rate) = self._offset(0.0)
+        if (dy < -self.radius) if self.radius > 0 else (rate > 0):
+            object.__setattr__(self, "mirrored", True)
+        gap = self._offset(0.0)[0]
+        # The rounding of ``start`` moves the pose by up to ``speed`` times it.
+        tol = 1e-9 + 1e-14 * self.speed * (1.0 + abs(self.start))
+        if not (abs(gap[0]) <= tol and abs(gap[1]) <= tol):
+            raise TactileInputError(
+                "start: the undeformed whisker must touch the obstacle at arc length 1 "
+                f"(centre at (1, R) in the base frame), off by {gap}"
+            )
+
+    def control(self, tau: float, left: bool = False) -> tuple[float, float]:
+        """The time since first contact at ``tau``, s, and its rate ``1 / speed``."""
+        return tau / self.speed, 1.0 / self.speed
+
+    def next_breakpoint(self, tau: float) -> float | None:
+        """The next kink of the motion after ``tau``."""
+        j = bisect_right(self.breaks, tau + 1e-9)
+        return self.breaks[j] if j < len(self.breaks) else None
+
+    def next_corner(self, tau: float) -> float | None:
+        """Every kink is a corner: a waypoint may turn the motion back."""
+        return self.next_breakpoint(tau)
+
+    def is_breakpoint(self, tau: float) -> bool:
+        """Whether ``tau`` is a kink (to 1e-12)."""
+        j = bisect_right(self.breaks, tau + 1e-12) - 1
+        return j >= 0 and abs(tau - self.breaks[j]) < 1e-12
+
+    def path_end(self, until: float | None) -> float:
+        """The path ends with the program, or where the time since contact is ``until``."""
+        span = self.end - self.start
+        return self.speed * (span if until is None else min(until, span))
+
+    def path_at(self, control: float) -> float:
+        """The path parameter at ``control`` seconds after first contact."""
+        return self.speed * control
+
+    def path_in(self, control: float, lo: float, hi: float) -> float:
+        """As :meth:`path_at`: time only grows."""
+        return self.path_at(control)
+
+    def base_pose(self, tau: float, left: bool = False) -> tuple[Vec, Vec]:
+        """The relative pose at ``tau`` and its ``tau`` derivative."""
+        pose, rate = self._pose(tau / self.speed, left)
+        k = 1.0 / self.speed
+        return pose, (rate[0] * k, rate[1] * k, rate[2] * k)
+
+    def _pose(self, lam: float, left: bool = False) -> tuple[Vec, Vec]:
+        pose, rate = self.motion(self.start + lam, left)  # type: ignore[operator]
+        if self.mirrored:
+            return (pose[0], -pose[1], -pose[2]), (rate[0], -rate[1], -rate[2])
+        return pose, rate
+
+    def _offset(self, lam: float) -> tuple[Vec, Vec]:
+        return _centre_offset(*self._pose(lam), (0.0, 0.0), self.radius)
 
 
 #: Turn of a pose path (radians, in the metric of :attr:`PosePath.knots`) above which an

@@ -62,6 +62,9 @@ STATUS = {
 #: Continuation settings used when none are given.
 DEFAULT_OPTIONS = Options()
 
+#: Load magnitude (``EI/L^2``) at or below which a slip that comes to rest is a release.
+_UNLOADED = 1e-12
+
 #: Loaded length (units of ``L``) beyond which continuation steps grow with it.
 LONG_SCALE = 10.0
 
@@ -312,6 +315,15 @@ def sweep(
                 outcome = Detachment(
                     "none", None, None, f"contact released as N -> 0 at control {lam:.10g}"
                 )
+            break
+        if ev == "stick" and math.sinh(abs(float(last.x[0]))) <= _UNLOADED:
+            # The slip comes to rest as the load vanishes: the whisker leaves the
+            # obstacle there (a stick with no normal force has no friction cone).
+            release = lam
+            outcome = Detachment(
+                "none", None, None, f"contact released as N -> 0 at control {lam:.10g}"
+            )
+            res.points[-1] = last._replace(event="release")
             break
         if ev == "stick":
             phase, x = Stick(loads.slip_coordinate), _stick_start(phase, last.x)

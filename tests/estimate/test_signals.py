@@ -39,7 +39,7 @@ def test_reads_only_the_inputs_and_ignores_truth_columns(tmp_path):
     ("edit", "expected"),
     [
         (lambda c: c.pop("fy"), "fy: required column missing"),
-        (lambda c: c["m"].__setitem__(3, np.nan), "m: must be finite, got nan at row 4"),
+        (lambda c: c["m"].__setitem__(3, np.nan), "m: not a number, got '' at row 4"),
         (lambda c: c["t"].__setitem__(4, c["t"][3]), "t: must increase strictly per whisker"),
         (lambda c: c["whisker"].__setitem__(1, -1), "whisker: must be an integer >= 0"),
     ],
