@@ -113,7 +113,8 @@ def measure(
     ----------
     clean : array_like, shape (..., 3)
         True base loads ``(fx, fy, m)`` per frame (N, N, N·m), e.g. shape (n, 3) for one
-        whisker or (n, w, 3) for ``w`` whiskers sharing the sensor model.
+        whisker or (n, w, 3) for ``w`` whiskers sharing the sensor model. NaN (a frame
+        the simulator could not solve) reads as NaN.
     sensor : Sensor
         Noise, bias and quantisation per channel.
     rng : numpy.random.Generator, optional
@@ -133,8 +134,8 @@ def measure(
     x = np.asarray(clean, dtype=float)
     if x.ndim < 1 or x.shape[-1] != len(CHANNELS):
         raise TactileInputError(f"clean: must have shape (..., 3), got shape {x.shape}")
-    if not np.all(np.isfinite(x)):
-        raise TactileInputError("clean: must be finite, got a NaN or infinite value")
+    if np.any(np.isinf(x)):
+        raise TactileInputError("clean: must be finite or NaN, got an infinite value")
     generator = sensor.rng() if rng is None else rng
     sigma = np.asarray(sensor.noise, dtype=float)
     step = np.asarray(sensor.quantisation, dtype=float)

@@ -1,0 +1,286 @@
+"""Scenes as users run them: whisk reversals, moving posts, crossings between frames,
+unsolved frames marked, every example scene at its full length."""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from tactile.cli import main
+from tactile.estimate.signals import read_signals
+from tactile.mechanics import multicontact as mc
+from tactile.mechanics.drive import Rotation, TimedPath
+from tactile.mechanics.quasistatic import ContactProblem, sweep
+from tactile.scene import default_scene, load_scene, loads_scene, motion, program
+from tactile.simulate import UNSOLVED, sweep_scene, write_signals
+from tests.scene.scene_checks import at_rate, check_sweep, full_scale, sampling_gap
+
+SCENES = ("array5", "moving_obstacle", "paper_rotation", "paper_translation", "post_field",
+          "rat_array", "single_post_whisk")  # fmt: skip
+
+
+def test_scalar_program_equals_the_vectorised_motion():
+    scene = loads_scene("""
+[base]
+pose = [0.1, -0.2, 0.3]
+[[base.motion]]
+kind = "rotation"
+rate = 0.4
+[[base.motion]]
+kind = "translation"
+velocity = [0.02, -0.01]
+[[base.motion]]
+kind = "path"
+waypoints = [[0.5, 0.0, 0.0, 0.0], [1.0, 0.05, 0.02, 0.3], [2.0, 0.0, 0.1, -0.2]]
+[[base.motion]]
+kind = "whisk"
+frequency = 3.0
+amplitude = 0.4
+setpoint = 0.1
+phase = 0.7
+[[base.motion]]
+kind = "whisk"
+frequency = 1.3
+amplitude = 0.2
+whiskers = ["b"]
+[[whiskers]]
+name = "a"
+offset = [0.01, 0.02]
+angle = 0.5
+length = 0.08
+EI = 2.3e-4
+mu = 0.2
+[[whiskers]]
+name = "b"
+offset = [0.0, -0.01]
+angle = -0.4
+length = 0.06
+EI = 2.3e-4
+mu = 0.2
+[[obstacles]]
+path = [[0.2, 0.05, 0.01], [1.5, 0.06, -0.02]]
+radius = 0.003
+[[obstacles]]
+centre = [0.04, 0.01]
+velocity = [0.003, -0.002]
+radius = 0.002
+[sensor]
+rate = 100.0
+duration = 2.5
+""")
+    t = np.random.default_rng(0).uniform(0.0, 2.5, 200)
+    poses = motion.whisker_base_poses(scene, t)
+    rates = motion.whisker_base_rates(scene, t)
+    centres = motion.obstacle_centres(scene.obstacles, t)
+    velocities = motion.obstacle_velocities(scene.obstacles, t)
+    for w in range(2):
+        f = program.whisker_program(scene, w)
+        got = np.array([np.concatenate(f(float(x))) for x in t])
+        np.testing.assert_allclose(got[:, :3], poses[:, w], rtol=0, atol=1e-13)
+        np.testing.assert_allclose(got[:, 3:], rates[:, w], rtol=0, atol=1e-13)
+    for j in range(2):
+        g = program.obstacle_program(scene.obstacles[j])
+        got = np.array([np.concatenate(g(float(x))) for x in t])
+        np.testing.assert_allclose(got[:, :2], centres[:, j], rtol=0, atol=1e-15)
+        np.testing.assert_allclose(got[:, 2:], velocities[:, j], rtol=0, atol=1e-15)
+    # At a waypoint the rate is the next segment's; left=True takes the one before.
+    f = program.whisker_program(scene, 0)
+    eps = 1e-7
+    right = np.array(f(1.0)[1]) - np.array(f(1.0 + eps)[1])
+    left = np.array(f(1.0, True)[1]) - np.array(f(1.0 - eps)[1])
+    assert np.max(np.abs(right)) < 1e-5 and np.max(np.abs(left)) < 1e-5
+    assert program.kinks(scene, 0) == (0.2, 0.5, 1.0, 1.5, 2.0)
+
+
+def test_timed_path_of_a_turning_base_is_the_rotation_drive():
+    """The program-driven drive against the closed-form rotation, at the same angles."""
+    radius, omega = 0.1, 0.7
+    # The base turns at omega about its point; the obstacle's centre sits at (1, R) in the
+    # base frame at t = 2 s (first contact there).
+    centre = np.array([math.cos(2 * omega) - radius * math.sin(2 * omega),
+                       math.sin(2 * omega) + radius * math.cos(2 * omega)])  # fmt: skip
+
+    def turning(t: float, left: bool = False):  # type: ignore[no-untyped-def]
+        return (-centre[0], -centre[1], omega * t), (0.0, 0.0, omega)
+
+    timed = TimedPath(radius, motion=turning, start=2.0, speed=omega)
+    angles = np.linspace(0.05, 1.5, 12)
+    a = sweep(ContactProblem(timed, 3.0, 0.2), at=angles / omega, energies=False)
+    b = sweep(ContactProblem(Rotation(radius), 3.0, 0.2), at=angles, energies=False)
+    assert a.success and b.success and len(a.points) == len(b.points) == 12
+    for p, q in zip(a.points, b.points, strict=True):
+        # The world frames differ by the turn before first contact: compare invariants.
+        for field in ("M", "normal_force", "friction_force", "contact_arc_length"):
+            assert abs(getattr(p.loads, field) - getattr(q.loads, field)) < 1e-9, field
+
+
+def test_timed_path_validates():
+    still = lambda t, left=False: ((-1.0, -0.1, 0.0), (0.0, 0.0, 0.0))  # noqa: E731
+    with pytest.raises(ValueError, match="motion"):
+        TimedPath(0.1, motion=None)
+    with pytest.raises(ValueError, match="speed"):
+        TimedPath(0.1, motion=still, speed=0.0)
+    with pytest.raises(ValueError, match="start"):
+        TimedPath(0.1, motion=lambda t, left=False: ((-1.0, -0.3, 0.0), (0.0, 0.0, 0.0)))
+    assert not TimedPath(0.1, motion=still).mirrored
+
+
+@pytest.fixture(scope="module")
+def demo_sweep():
+    return sweep_scene(default_scene(), detail=True)
+
+
+def test_the_demo_passes_through_no_post_at_its_whisk_reversals(demo_sweep):
+    """Regression: at t = 0.124 and 0.374 s the stick phase failed and the whisker was
+    next seen straight on the far side of post 0."""
+    s = demo_sweep
+    kinds = {e.kind for e in s.events}
+    assert not kinds & {"solver-failure", "handover", "snap"}, s.events
+    assert not s.status.any()
+    check_sweep(default_scene(), s)
+    # Post 0 is met in protraction and left in retraction, from the same side: m < 0.
+    on0 = s.obstacle == 0
+    assert on0.sum() > 100 and np.all(s.m[on0] < 0)
+
+
+@pytest.mark.parametrize("rate", [250.0, 500.0, 1000.0, 333.0])
+def test_the_demo_does_not_depend_on_its_frame_rate(rate):
+    scene = default_scene()
+    scene = replace(scene, sensor=replace(scene.sensor, rate=rate,
+                                          frames=int(round(rate)) + 1))  # fmt: skip
+    gap, _ = sampling_gap(scene, 3)
+    assert gap <= 1e-6, gap
+
+
+def test_a_post_swept_across_between_two_frames_is_touched():
+    """A whisk at 10 frames per second sweeps past a thin post between frames 0 and 1:
+    the contact is located on the program, not missed, and the state at every later
+    frame is the one a fine sampling gives."""
+    text = """
+[[base.motion]]
+kind = "whisk"
+frequency = 1.0
+amplitude = 0.5
+[[whiskers]]
+name = "C1"
+length = 0.08
+EI = 2.3e-4
+mu = 0.2
+[[obstacles]]
+centre = [0.0395, 0.0060]
+radius = 0.0005
+[sensor]
+rate = 10.0
+frames = 11
+"""
+    scene = loads_scene(text)
+    s = sweep_scene(scene)
+    onsets = [e.t for e in s.events if e.kind == "onset"]
+    assert onsets and 0.0 < onsets[0] < 0.1
+    gap, _ = sampling_gap(scene, 7)
+    assert gap <= 1e-6, gap
+
+
+def test_moving_obstacle_scene_finishes_at_full_length():
+    """Regression: frame 720's continuation returned no point and the sweep looped."""
+    scene = load_scene("scenes/moving_obstacle.toml")
+    s = sweep_scene(scene)
+    assert len(s.t) == scene.sensor.frames and not s.status.any()
+
+
+def _failing_advance(window):  # type: ignore[no-untyped-def]
+    real = mc.advance
+
+    def advance(state, base, disks, *, start_disks=None):  # type: ignore[no-untyped-def]
+        if state.contacts and window[0] <= base[2] <= window[1]:
+            return mc.MultiResult(False, 1, "forced failure", state)
+        return real(state, base, disks, start_disks=start_disks)
+
+    return advance
+
+
+TAPERED = """
+[[base.motion]]
+kind = "whisk"
+frequency = 2.0
+amplitude = 0.45
+[[whiskers]]
+name = "C1"
+length = 0.080
+EI = 2.3e-4
+taper = 3.0
+mu = 0.2
+[[obstacles]]
+centre = [0.045, 0.012]
+radius = 0.003
+[sensor]
+rate = 200.0
+duration = 0.25
+"""
+
+
+def test_unsolved_frames_are_marked_never_written_as_free(tmp_path, monkeypatch, capsys):
+    scene = loads_scene(TAPERED)
+    clean = sweep_scene(scene)
+    # The frame-wise solver fails while the whisk angle is within [0.40, 0.44] rad.
+    monkeypatch.setattr(mc, "advance", _failing_advance((0.40, 0.44)))
+    s = sweep_scene(scene)
+    bad = s.status == UNSOLVED
+    assert bad.any() and not bad.all()
+    assert np.all(np.isnan(s.fx[bad]) & np.isnan(s.m[bad])) and np.all(s.contact[bad] == 1)
+    assert np.all(np.isfinite(s.m[~bad]))
+    # The frames before the failure are the clean sweep's.
+    first = int(np.flatnonzero(bad)[0])
+    np.testing.assert_array_equal(s.m[:first], clean.m[:first])
+    assert [e.kind for e in s.events].count("solver-failure") >= 1
+    # The CSV leaves the loads empty and an estimator reads only the solved rows.
+    out = tmp_path / "s.csv"
+    write_signals(out, s)
+    rows = out.read_text().splitlines()
+    assert rows[0].endswith(",status")
+    cells = rows[1 + first].split(",")
+    assert cells[5:8] == ["", "", ""] and cells[-1] == "1"
+    assert len(read_signals(out)) == int((~bad).sum())
+    # The CLI says so in one line on stderr, and --strict makes it an error.
+    scene_file = tmp_path / "tapered.toml"
+    scene_file.write_text(TAPERED)
+    assert main(["sweep", str(scene_file), "--out", str(out)]) == 0
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "rows unsolved" in err[0]
+    assert main(["sweep", str(scene_file), "--out", str(out), "--strict"]) == 1
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["unsolved"] == int(bad.sum())
+
+
+def test_an_episode_the_core_returns_empty_goes_on_frame_by_frame(monkeypatch):
+    """Regression: a contact sweep with no point (continuation failure, or a whisker that
+    springs free at once) made the scene sweep revisit the same frame for ever."""
+    import tactile.mechanics.quasistatic as qs
+
+    scene = default_scene()
+    clean = sweep_scene(scene, frames=120)
+    real = qs.sweep
+
+    def empty(problem, **kw):  # type: ignore[no-untyped-def]
+        res = real(problem, **kw)
+        return replace(res, points=(), success=False, status=2, message="forced")
+
+    monkeypatch.setattr(qs, "sweep", empty)
+    s = sweep_scene(scene, frames=120)
+    assert "handover" in {e.kind for e in s.events} and not s.status.any()
+    # The frame-wise solver agrees with the core to its own tolerance.
+    scale = full_scale(clean)
+    assert np.max(np.abs(s.m - clean.m)) <= 1e-6 * scale[2]
+
+
+@pytest.mark.parametrize("name", SCENES)
+def test_every_example_scene_sweeps_at_full_length(name):
+    scene = load_scene(f"scenes/{name}.toml")
+    s = sweep_scene(scene, detail=True)
+    assert len(s.t) == scene.sensor.frames * len(scene.whiskers)
+    assert not s.status.any(), [e for e in s.events if e.kind == "solver-failure"]
+    check_sweep(scene, s)
