@@ -1,7 +1,10 @@
-"""Progress on stderr for long work, shown only when stderr is a terminal.
+"""Progress on stderr for long work.
 
-Output files and stdout stay machine-readable: progress never goes anywhere but a
-terminal's stderr, and it is off entirely when stderr is redirected (CI, pipes, logs).
+Output files and stdout stay machine-readable: progress only ever goes to stderr. On a
+terminal it is a status line rewritten in place; when stderr is redirected (CI, pipes,
+logs) work that runs longer than :data:`HEARTBEAT` seconds prints one line every
+:data:`HEARTBEAT` seconds, so that a long run is seen to advance, and a short one prints
+nothing.
 """
 
 from __future__ import annotations
@@ -10,7 +13,10 @@ import sys
 import time
 from typing import TextIO
 
-__all__ = ["Progress", "note"]
+__all__ = ["Progress", "note", "HEARTBEAT"]
+
+#: Seconds between the progress lines written to a stderr that is not a terminal.
+HEARTBEAT = 10.0
 
 
 def note(label: str, message: str, stream: TextIO | None = None) -> None:
@@ -35,18 +41,23 @@ class Progress:
         Default: whether ``stream`` is a terminal.
     interval : float
         Seconds between redraws.
+    heartbeat : float
+        Not on a terminal: seconds between progress lines (none before the first).
     """
 
     def __init__(self, label: str, total: int, stream: TextIO | None = None,
-                 enabled: bool | None = None, interval: float = 0.1) -> None:  # fmt: skip
+                 enabled: bool | None = None, interval: float = 0.1,
+                 heartbeat: float = HEARTBEAT) -> None:  # fmt: skip
         self.label = label
         self.stream = stream if stream is not None else sys.stderr
         self.enabled = self.stream.isatty() if enabled is None else enabled
         self.total = total
         self.done = 0
         self.interval = interval
+        self.heartbeat = heartbeat
         self.start = time.perf_counter()
         self._drawn = -float("inf")
+        self._beat = self.start
 
     def advance(self, count: int = 1, what: str = "") -> None:
         """Record ``count`` more units done and redraw if due."""
@@ -56,6 +67,12 @@ class Progress:
         """Record ``done`` units done in all and redraw if due."""
         self.done = done
         if not self.enabled:
+            now = time.perf_counter()
+            if now - self._beat >= self.heartbeat:
+                self._beat = now
+                self.stream.write(f"tactile {self.label}: {self.done}/{self.total} {what} "
+                                  f"({now - self.start:.1f} s)\n")  # fmt: skip
+                self.stream.flush()
             return
         now = time.perf_counter()
         if now - self._drawn >= self.interval or self.done >= self.total:

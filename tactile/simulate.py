@@ -226,6 +226,7 @@ class _Whisker:
         self.touches: list[tuple[int, int, float, float, float, float]] = []
         self.events: list[Event] = []
         self._last_near: tuple[tuple[float, float], NDArray[np.intp]] | None = None
+        self._progress = None
 
     def _rest_shapes(self, rows: NDArray[np.intp]) -> NDArray[np.float64]:
         """Unloaded whisker shapes at frames ``rows``, shape (len(rows), K, 2), m."""
@@ -249,10 +250,10 @@ class _Whisker:
         return prog(t)[0]  # type: ignore[operator]
 
     def run(self, progress=None) -> None:  # type: ignore[no-untyped-def]
+        self._progress = progress
         i, n = 0, len(self.times)
         while i < n:
-            if progress is not None:
-                progress.update(self.w * n + i, f"whisker {self.w}")
+            self._tick(i)
             near = self._near(i)
             if not near.size:  # nothing in reach: a free frame, no solver
                 i += 1
@@ -278,6 +279,11 @@ class _Whisker:
                     self._event(onset[0], j, "base-touch", "the obstacle first touches the "
                                 "whisker at its base")  # fmt: skip
                 i = self._multi(i, None)
+
+    def _tick(self, row: int) -> None:
+        """Report frame ``row`` to the progress display, if any."""
+        if self._progress is not None:
+            self._progress.update(self.w * len(self.times) + row, f"whisker {self.w}")
 
     def _near(self, row: int) -> NDArray[np.intp]:
         """Obstacles in reach of the whisker at frame ``row`` (the broad phase: one pymunk
@@ -580,6 +586,7 @@ class _Whisker:
         snapped = state.contacts == () and row > 0 and self._touching_now(row - 1)
         failing = False
         while row < n:
+            self._tick(row)
             disks = self._disks(row, [c.disk for c in state.contacts])
             clock = time.perf_counter()
             res = self._advance(state, row, disks, before)

@@ -334,6 +334,17 @@ def trace(
         if k >= 6:
             factor = min(factor, 0.6)
         h = min(h * factor, options.step_max)
+        if h < options.step_min:
+            # Accepted steps that keep shrinking (a tangent that turns by as much however
+            # short the step: a corner of the branch) would make no progress.
+            return TraceResult(
+                points,
+                None,
+                False,
+                f"continuation step fell below {options.step_min:g} at tau={x[-1]:.10g} "
+                "(the tangent turns at a corner of the branch)",
+                nfev,
+            )
     return TraceResult(points, None, False, f"no terminal event in {options.max_steps} steps", nfev)
 
 

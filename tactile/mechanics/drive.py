@@ -372,6 +372,10 @@ class TimedPath(Drive):
     mirrored: bool = field(default=False, init=False)
     #: Path parameters of the :attr:`kinks` between ``start`` and ``end``, sorted.
     breaks: tuple[float, ...] = field(default=(), init=False)
+    #: Those of :attr:`breaks` where the motion turns by more than :data:`SHARP_TURN`
+    #: (or starts or stops): where it may reverse, so a continuation stops there even
+    #: when only the states are wanted (:meth:`Drive.next_corner`).
+    corners: tuple[float, ...] = field(default=(), init=False)
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -385,6 +389,7 @@ class TimedPath(Drive):
         taus = sorted(self.speed * (k - self.start) for k in self.kinks
                       if self.start < k < self.end)  # fmt: skip
         object.__setattr__(self, "breaks", tuple(taus))
+        object.__setattr__(self, "corners", tuple(k for k in taus if self._turns(k)))
         (_, dy), (_, rate) = self._offset(0.0)
         if (dy < -self.radius) if self.radius > 0 else (rate > 0):
             object.__setattr__(self, "mirrored", True)
@@ -407,8 +412,19 @@ class TimedPath(Drive):
         return self.breaks[j] if j < len(self.breaks) else None
 
     def next_corner(self, tau: float) -> float | None:
-        """Every kink is a corner: a waypoint may turn the motion back."""
-        return self.next_breakpoint(tau)
+        """The next of :attr:`corners` after ``tau``."""
+        j = bisect_right(self.corners, tau + 1e-9)
+        return self.corners[j] if j < len(self.corners) else None
+
+    def _turns(self, tau: float) -> bool:
+        """Whether the relative motion turns by more than :data:`SHARP_TURN` at ``tau``."""
+        t = self.start + tau / self.speed
+        a = np.asarray(self.motion(t, True)[1], dtype=float)  # type: ignore[operator]
+        b = np.asarray(self.motion(t)[1], dtype=float)  # type: ignore[operator]
+        na, nb = float(np.linalg.norm(a)), float(np.linalg.norm(b))
+        if na == 0.0 or nb == 0.0:
+            return True
+        return float(a @ b) / (na * nb) < math.cos(SHARP_TURN)
 
     def is_breakpoint(self, tau: float) -> bool:
         """Whether ``tau`` is a kink (to 1e-12)."""

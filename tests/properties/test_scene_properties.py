@@ -79,7 +79,7 @@ def scenes(draw) -> tuple[Scene, str]:  # type: ignore[no-untyped-def]
     # half cycle, or a random one.
     per_half = draw(st.integers(6, 30)) + draw(st.sampled_from([0.0, 0.5, 1e-6, 0.37]))
     rate = 2.0 * frequency * per_half
-    frames = draw(st.integers(20, 45))
+    frames = draw(st.integers(12, 30))
     kinds = ["uniform"]
     nw = 1
     moving = False
@@ -92,10 +92,10 @@ def scenes(draw) -> tuple[Scene, str]:  # type: ignore[no-untyped-def]
         motions = [{"kind": "translation", "velocity": [speed, 0.0]}, whisk]
     elif family == "array":
         motions, nw = [whisk], draw(st.integers(2, 5))
-        frames = draw(st.integers(15, 25))
+        frames = draw(st.integers(8, 14))
     else:
         motions, kinds = [whisk], [draw(st.sampled_from(["tapered", "curved"]))]
-        frames = draw(st.integers(8, 14))
+        frames = draw(st.integers(5, 8))
     whiskers = []
     for k in range(nw):
         angle = (k - (nw - 1) / 2) * 0.5

@@ -31,3 +31,13 @@ def test_sweep_scene_reports_every_frame_of_every_whisker():
     sweep_scene(default_scene(), frames=20, progress=bar)
     assert bar.total == 20 * len(default_scene().whiskers)
     assert tty.getvalue().endswith("\n")
+
+
+def test_progress_beats_on_a_pipe_when_the_work_is_long():
+    pipe = io.StringIO()
+    bar = Progress("sweep", 4, stream=pipe, heartbeat=0.0)
+    bar.advance(1, "whisker 0")
+    bar.advance(1, "whisker 0")
+    bar.close()
+    lines = pipe.getvalue().splitlines()
+    assert lines[0].startswith("tactile sweep: 1/4 whisker 0 (") and len(lines) == 2
