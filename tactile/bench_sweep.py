@@ -150,6 +150,9 @@ class SweepConfig:
         Frames of the tapered, curved and uniform whiskers turned into a post.
     table_configs : int
         Configurations of the ``profile_table`` row.
+    scenes : tuple of str
+        Example scenes (``scenes/NAME.toml`` of a source checkout) swept at full length,
+        and the built-in scene's frame-rate independence.
     repeats : int
         Timing repeats (medians are quoted).
     startup_repeats : int
@@ -169,6 +172,7 @@ class SweepConfig:
     repeats: int
     startup_repeats: int
     seed: int = 2020
+    scenes: tuple[str, ...] = ()
 
 
 #: The full benchmark (a minute or two on a quiet core).
@@ -183,6 +187,8 @@ FULL = SweepConfig(
     table_configs=400,
     repeats=3,
     startup_repeats=5,
+    scenes=("array5", "moving_obstacle", "paper_rotation", "paper_translation", "post_field",
+            "rat_array", "single_post_whisk"),
 )
 
 #: A tiny configuration for smoke tests (a few seconds).
@@ -205,6 +211,9 @@ GOALS = {
     "long_sweep": ("1e4-frame whisking sweep, one episode per cycle (s)", 1.0, "value"),
     "many_obstacles": ("1e4 obstacles / 10 obstacles, same path", 2.0, "ratio"),
     "recording": ("recording overhead per frame (us)", 20.0, "value"),
+    "scene": ("example scene at full length, no unsolved frame (s)", 10.0, "value"),
+    "sampling": ("built-in scene at 3x its rate, largest load difference (of full scale)",
+                 1e-6, "value"),
 }
 
 _RATE = 1000.0  # Hz: frames per second of every benchmark scene
@@ -483,6 +492,43 @@ def _many_rows(config: SweepConfig) -> list[dict[str, Any]]:
     ]  # fmt: skip
 
 
+def _scene_rows(config: SweepConfig) -> list[dict[str, Any]]:
+    """Each example scene swept at full length (its time, and its unsolved rows in the
+    case column: a scene with any has no time that meets the goal); and the built-in
+    scene against three times its frame rate."""
+    from dataclasses import replace
+
+    from tactile.scene import default_scene, load_scene
+    from tactile.simulate import sweep_scene
+
+    folder = pathlib.Path(__file__).resolve().parents[1] / "scenes"
+    rows = []
+    for name in config.scenes:
+        path = folder / f"{name}.toml"
+        if not path.is_file():
+            continue
+        _progress(f"sweep: scenes/{name}.toml")
+        scene = load_scene(path)
+        t0 = time.perf_counter()
+        s = sweep_scene(scene)
+        took = time.perf_counter() - t0
+        unsolved = int((s.status != 0).sum())
+        rows.append(_row("scene", f"scenes/{name}.toml", f"{scene.sensor.frames} frames x "
+                         f"{len(scene.whiskers)}, {unsolved} unsolved",
+                         took if not unsolved else math.inf, "s"))  # fmt: skip
+    if config.scenes:
+        scene = default_scene()
+        fine = replace(scene, sensor=replace(scene.sensor, rate=3 * scene.sensor.rate,
+                                             frames=3 * (scene.sensor.frames - 1) + 1))  # fmt: skip
+        a, b = sweep_scene(scene), sweep_scene(fine)
+        la = np.stack([a.fx, a.fy, a.m], axis=1)
+        lb = np.stack([b.fx, b.fy, b.m], axis=1)[::3]
+        gap = float(np.max(np.abs(la - lb) / np.max(np.abs(la), axis=0)))
+        rows.append(_row("sampling", "frame-rate independence", "built-in scene, 500 vs "
+                         "1500 Hz", gap, "of full scale"))  # fmt: skip
+    return rows
+
+
 #: What "the full stack" imports (filterpy is added when installed).
 _FULL_STACK = (
     "tactile.cli", "tactile.simulate", "tactile.scene.world", "tactile.mechanics.quasistatic",
@@ -545,8 +591,10 @@ def sweep_benchmark(config: SweepConfig | None = None, *, quick: bool = False) -
     doc = _document("sweep", config, quick)
     _warm_up()
     rows = [*_free_rows(config), *_long_rows(config), *_many_rows(config),
-            *_profile_rows(config), *_table_rows(config), *_startup_rows(config)]  # fmt: skip
+            *_profile_rows(config), *_table_rows(config), *_scene_rows(config),
+            *_startup_rows(config)]  # fmt: skip
     order = ["free_frame", "long_sweep", "many_obstacles", "world_build", "recording",
+             "scene", "sampling",
              "profile_taper", "profile_stiffness", "profile_curved", "profile_sampled",
              "profile_table",
              "profile_table_sampled",

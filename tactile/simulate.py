@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import math
 import time
+from bisect import bisect_left, bisect_right
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -206,6 +207,7 @@ class _Whisker:
         self.profile = mounted.whisker.profile
         self.rest_shape = mounted.whisker.rest_shape()
         self.program = program.whisker_program(scene, w)
+        self.kinks = program.kinks(scene)
         self.reach = reach  # (largest base speed m/s, largest turn rate rad/s)
         self._obstacle_programs: dict[int, object] = {}
         # The unloaded shape in the clamp's frame, m (straight unless curved).
@@ -340,7 +342,7 @@ class _Whisker:
         for j in map(int, ids):
             if self._across(j, ta) * self._across(j, tb) >= 0.0:
                 continue
-            t = brentq(lambda t, j=j: self._across(j, t), ta, tb, xtol=1e-15, rtol=1e-15)
+            t = brentq(lambda t, j=j: self._across(j, t), ta, tb, xtol=1e-15, rtol=1e-15, disp=False)
             radius = self.scene.obstacles[j].radius
             if _gap(self.program(t)[0], self._centre_at(j, t), radius, self.length)[0] < 0:
                 found.append((t, j))
@@ -368,7 +370,7 @@ class _Whisker:
         g0 = at(ta)[2][0]
         if g0 < -1e-12 * self.length:
             return None
-        t = ta if g0 <= 0.0 else brentq(lambda t: at(t)[2][0], ta, tb, xtol=1e-16, rtol=1e-15)
+        t = ta if g0 <= 0.0 else brentq(lambda t: at(t)[2][0], ta, tb, xtol=1e-16, rtol=1e-15, disp=False)
         pose, centre, (_, s) = at(t)
         return t, np.asarray(pose), np.asarray(centre), s
 
@@ -529,14 +531,14 @@ class _Whisker:
         visits on the motion program: its kinks (waypoints), the turning points of the
         whisker's angle (a whisk's peak: where a sliding contact comes to rest and sticks)
         and, for a free whisker, the times it meets an obstacle it sweeps across."""
-        times = {t for t in program.kinks(self.scene) if ta < t < tb}
+        times = set(_within(self.kinks, ta, tb))
         for k in ids:
             path = self.scene.obstacles[k].path
             if path is not None:
-                times.update(t for t in path.times if ta < t < tb)
+                times.update(_within(path.times, ta, tb))
         rate = lambda t: self.program(t)[1][2]  # noqa: E731
         if rate(ta) * rate(tb) < 0.0:
-            times.add(brentq(rate, ta, tb, xtol=1e-15, rtol=1e-15))
+            times.add(brentq(rate, ta, tb, xtol=1e-15, rtol=1e-15, disp=False))
         if not state.contacts and self.rest_shape.straight:
             times.update(t for t, _ in self._crossings(ta, tb, ids))
         return sorted(times)
@@ -719,6 +721,11 @@ def sweep_scene(
         shapes=interleave(lambda r: r.shapes) if detail else None,
         contacts=_contact_table(runs, nw) if detail else None,
     )  # fmt: skip
+
+
+def _within(times: tuple[float, ...], ta: float, tb: float) -> tuple[float, ...]:
+    """The sorted ``times`` strictly between ``ta`` and ``tb``."""
+    return times[bisect_right(times, ta) : bisect_left(times, tb)]
 
 
 #: Samples of the motion program over a sweep's span for :func:`_reach` (independent of

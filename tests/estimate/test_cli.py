@@ -61,7 +61,7 @@ def test_deleting_truth_columns_changes_nothing(signals_csv, tmp_path, capsys):
     ("rows", "message"),
     [
         ({"drop": "fx"}, "fx: required column missing"),
-        ({"nan": ("m", 3)}, "m: must be finite, got nan at row 4"),
+        ({"nan": ("m", 3)}, "m: not a number, got '' at row 4"),
         ({"time": 4}, "t: must increase strictly per whisker"),
     ],
 )

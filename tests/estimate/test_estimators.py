@@ -344,15 +344,26 @@ def test_configs_are_frozen_and_filterpy_is_never_reconfigured():
 
 def test_a_robot_driving_while_whisking_uses_the_exact_model():
     """A base translating while it whisks is no motion the table admits: both lookup-based
-    methods fit the episode with the exact model (the simulator), and recover the post
-    from the simulator's clean signals."""
+    methods fit the episode with the exact model (the simulator on the path through the
+    frames' poses), and recover the post from the simulator's clean signals of that path.
+    (The truth of the smooth program differs from the frames' path by its sampling.)"""
     from tactile.estimate.signals import INPUTS
+    from tactile.scene import motion
     from tactile.scene.schema import Scene
     from tactile.simulate import sweep_scene
 
-    scene = Scene.from_dict({
+    program = Scene.from_dict({
         "base": {"motion": [{"kind": "translation", "velocity": [0.02, 0.0]},
                             {"kind": "whisk", "frequency": 2.0, "amplitude": 0.4}]},
+        "whiskers": [{"name": "w", "length": WHISKER.length, "EI": WHISKER.EI, "mu": 0.3}],
+        "obstacles": [{"centre": [0.055, 0.02], "radius": 0.004}],
+        "sensor": {"rate": 500.0, "frames": 130},
+    })  # fmt: skip
+    t = program.sensor.times()
+    poses = motion.whisker_base_poses(program, t)[:, 0]
+    scene = Scene.from_dict({
+        "base": {"motion": [{"kind": "path", "waypoints": [[float(a), *map(float, p)]
+                                                            for a, p in zip(t, poses)]}]},
         "whiskers": [{"name": "w", "length": WHISKER.length, "EI": WHISKER.EI, "mu": 0.3}],
         "obstacles": [{"centre": [0.055, 0.02], "radius": 0.004}],
         "sensor": {"rate": 500.0, "frames": 130},

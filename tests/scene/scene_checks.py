@@ -42,21 +42,16 @@ def sampling_gap(scene, k: int) -> tuple[float, np.ndarray]:  # type: ignore[no-
 
 
 def _clearance(shape: np.ndarray, centre: np.ndarray, radius: float) -> float:
-    """Signed clearance of a polyline ``(k, 2)`` from a disk."""
-    a, d = shape[:-1], np.diff(shape, axis=0)
-    rel = centre - a
-    lsq = np.einsum("ij,ij->i", d, d)
-    f = np.clip(np.einsum("ij,ij->i", rel, d) / np.where(lsq > 0, lsq, 1.0), 0.0, 1.0)
-    off = rel - f[:, None] * d
-    return float(np.sqrt(np.min(np.einsum("ij,ij->i", off, off))) - radius)
+    """Signed clearance of the points of a shape ``(k, 2)`` from a disk."""
+    return float(np.min(np.hypot(shape[:, 0] - centre[0], shape[:, 1] - centre[1])) - radius)
 
 
 def check_sweep(scene, s) -> dict[str, int]:  # type: ignore[no-untyped-def]
     """Assert a detailed sweep's invariants; return counts of what was checked.
 
     * every row is solved or marked (status 0 or 1), and an unsolved row has no loads;
-    * no shape point of a solved row lies inside an obstacle by more than
-      :data:`PENETRATION_TOL` of the whisker's length;
+    * no shape point (65 per whisker) of a solved row lies inside an obstacle by more
+      than :data:`PENETRATION_TOL` of the whisker's length;
     * the base moment balances the contact forces: ``M = sum (p_i - b) x F_i``, and the
       base force is their sum (both to 1e-9 of the sweep's full scale).
     """

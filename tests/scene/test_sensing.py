@@ -89,7 +89,7 @@ def test_many_whiskers_share_the_model():
     assert not np.array_equal(y[:, 0], y[:, 1])
 
 
-@pytest.mark.parametrize("clean", [np.zeros((5, 2)), np.zeros(4), np.array([[np.nan, 0, 0]])])
+@pytest.mark.parametrize("clean", [np.zeros((5, 2)), np.zeros(4), np.array([[np.inf, 0, 0]])])
 def test_bad_signals_are_refused(clean):
     with pytest.raises(TactileInputError, match=r"^clean: "):
         measure(clean, SENSOR)
