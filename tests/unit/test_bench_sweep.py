@@ -73,3 +73,15 @@ def test_table_names_every_row(doc: dict) -> None:  # type: ignore[type-arg]
     table = format_report(doc)
     assert all(r["label"] in table for r in doc["rows"])
     assert ("MISSED" in table) == any(r["met"] is False for r in doc["rows"])
+
+
+def test_scene_rows_sweep_the_examples_and_the_frame_rate_check():
+    import dataclasses
+
+    from tactile.bench_sweep import QUICK, _scene_rows
+
+    rows = _scene_rows(dataclasses.replace(QUICK, scenes=("single_post_whisk", "no_such")))
+    assert [r["key"] for r in rows] == ["scene", "sampling"]
+    assert rows[0]["label"] == "scenes/single_post_whisk.toml" and "0 unsolved" in rows[0]["case"]
+    assert rows[0]["met"] is not None and 0.0 < rows[0]["value"]
+    assert 0.0 <= rows[1]["value"] <= 1e-6 and rows[1]["met"]
