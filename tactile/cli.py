@@ -218,10 +218,20 @@ def contact_json(args: argparse.Namespace) -> dict[str, Any]:
     }
 
 
-def _check_output(name: str, path: str) -> None:
-    """Refuse an output path that cannot be written, before any work is done."""
+def _check_output(name: str, path: str, inputs: Sequence[str] = ()) -> None:
+    """Refuse an output path that cannot be written, or that is one of the ``inputs``
+    (the same file by inode or by resolved path: writing it would destroy the input),
+    before any work is done."""
     import os
 
+    if not path:
+        raise TactileInputError(f"{name}: must be a file path, got {path!r}")
+    for source in inputs:
+        same = os.path.realpath(path) == os.path.realpath(source)
+        if not same and os.path.exists(path) and os.path.exists(source):
+            same = os.path.samefile(path, source)
+        if same:
+            raise TactileInputError(f"{name}: the same file as the input {source!r}, got {path!r}")
     parent = os.path.dirname(os.path.abspath(path))
     if os.path.isdir(path):
         raise TactileInputError(f"{name}: is a directory, got {path!r}")
@@ -244,12 +254,13 @@ def _sweep(args: argparse.Namespace) -> int:
 
     if args.frames is not None and args.frames < 1:
         raise TactileInputError(f"--frames: must be >= 1, got {args.frames!r}")
-    _check_output("--out", args.out)
+    _check_output("--out", args.out, [args.scene])
     if args.rrd is not None:
         from tactile.recording import check_recording_path
 
+        _check_output("--rrd", args.rrd, [args.scene])
         check_recording_path(args.rrd)
-        if os.path.abspath(args.rrd) == os.path.abspath(args.out):
+        if os.path.realpath(args.rrd) == os.path.realpath(args.out):
             raise TactileInputError(f"--rrd: the same file as --out, got {args.rrd!r}")
     scene = load_scene(args.scene)
     from tactile.progress import Progress

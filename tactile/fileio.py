@@ -26,7 +26,8 @@ def atomic_path(path: str | os.PathLike[str]) -> Iterator[pathlib.Path]:
     """Yield a temporary path next to ``path``; move it onto ``path`` on success.
 
     On an exception the temporary file is removed and ``path`` is left untouched (an
-    older complete version, or nothing).
+    older complete version, or nothing). A ``path`` that is a symbolic link is written
+    through: the file it points to is replaced, the link stays.
 
     Parameters
     ----------
@@ -38,7 +39,7 @@ def atomic_path(path: str | os.PathLike[str]) -> Iterator[pathlib.Path]:
     pathlib.Path
         Where to write the content.
     """
-    final = pathlib.Path(path)
+    final = pathlib.Path(os.path.realpath(path))  # through a symbolic link, not over it
     fd, tmp = tempfile.mkstemp(prefix=f".{final.name}.", suffix=".tmp", dir=final.parent)
     os.close(fd)
     try:

@@ -148,3 +148,19 @@ def test_bad_input_is_one_line_on_stderr(capsys, argv):
     assert out == ""
     assert err.endswith("\n") and err.count("\n") == 1, err
     assert err.strip()
+
+
+def test_an_output_that_is_an_input_is_refused_before_any_work(tmp_path, capsys):
+    import shutil
+
+    scene = tmp_path / "s.toml"
+    shutil.copy("scenes/single_post_whisk.toml", scene)
+    before = scene.read_bytes()
+    hard = tmp_path / "hard.csv"
+    hard.hardlink_to(scene)
+    for argv in (["--out", str(scene)], ["--out", str(hard)], ["--out", ""],
+                 ["--out", str(tmp_path / "o.csv"), "--rrd", str(scene)]):
+        assert main(["sweep", str(scene), *argv]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and err[0].startswith("tactile: error: --")
+    assert scene.read_bytes() == before
