@@ -270,7 +270,9 @@ class _Whisker:
                 i = self._multi(i, None)
                 continue
             j, end = hits[0]
-            onset = self._onset(j, float(self.times[i - 1]), end) if i > 0 and len(hits) == 1 else None
+            onset = None
+            if i > 0 and len(hits) == 1:
+                onset = self._onset(j, float(self.times[i - 1]), end)
             if onset is not None and 0.0 < onset[3] < self.length:
                 i = self._episode(i, j, onset)
             else:
@@ -342,7 +344,8 @@ class _Whisker:
         for j in map(int, ids):
             if self._across(j, ta) * self._across(j, tb) >= 0.0:
                 continue
-            t = brentq(lambda t, j=j: self._across(j, t), ta, tb, xtol=1e-15, rtol=1e-15, disp=False)
+            t = brentq(lambda t, j=j: self._across(j, t), ta, tb, xtol=1e-15, rtol=1e-15,
+                       disp=False)  # fmt: skip
             radius = self.scene.obstacles[j].radius
             if _gap(self.program(t)[0], self._centre_at(j, t), radius, self.length)[0] < 0:
                 found.append((t, j))
@@ -370,7 +373,9 @@ class _Whisker:
         g0 = at(ta)[2][0]
         if g0 < -1e-12 * self.length:
             return None
-        t = ta if g0 <= 0.0 else brentq(lambda t: at(t)[2][0], ta, tb, xtol=1e-16, rtol=1e-15, disp=False)
+        t = ta
+        if g0 > 0.0:
+            t = brentq(lambda t: at(t)[2][0], ta, tb, xtol=1e-16, rtol=1e-15, disp=False)
         pose, centre, (_, s) = at(t)
         return t, np.asarray(pose), np.asarray(centre), s
 
@@ -582,8 +587,8 @@ class _Whisker:
         n = len(self.times)
         start = max(row - 1, 0)
         if state is None:
-            base = (self.poses[start, 0] / lw, self.poses[start, 1] / lw, float(self.poses[start, 2]))
-            state = mc.free_state(base, self.profile)
+            p = self.poses[start]
+            state = mc.free_state((p[0] / lw, p[1] / lw, float(p[2])), self.profile)
         before = self._disks(start, [c.disk for c in state.contacts])
         snapped = state.contacts == () and row > 0 and self._touching_now(row - 1)
         failing = False
@@ -594,7 +599,7 @@ class _Whisker:
             res = self._advance(state, row, disks, before)
             if time.perf_counter() - clock > FRAME_BUDGET:
                 involved = [c.disk for c in res.state.contacts] or list(disks)
-                raise SweepStalled(
+                raise SolverStalled(
                     f"whisker {self.w}, frame {row} (t = {self.times[row]:.6g} s), obstacle "
                     f"{involved[0] if involved else -1}: one frame took more than "
                     f"{FRAME_BUDGET:g} s to solve"

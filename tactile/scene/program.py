@@ -110,8 +110,11 @@ def whisker_program(scene: Scene, w: int) -> Callable[[float, bool], Pose]:
     return program
 
 
-def obstacle_program(obstacle: Obstacle) -> Callable[[float, bool], tuple[tuple[float, float],
-                                                                          tuple[float, float]]]:  # fmt: skip
+#: ``(centre, velocity)``: an obstacle's centre ``(x, y)`` (m) and its velocity (m/s).
+Centre = tuple[tuple[float, float], tuple[float, float]]
+
+
+def obstacle_program(obstacle: Obstacle) -> Callable[[float, bool], Centre]:
     """An obstacle's centre and velocity as a function of time.
 
     Returns

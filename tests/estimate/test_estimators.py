@@ -361,9 +361,9 @@ def test_a_robot_driving_while_whisking_uses_the_exact_model():
     })  # fmt: skip
     t = program.sensor.times()
     poses = motion.whisker_base_poses(program, t)[:, 0]
+    waypoints = [[float(a), *map(float, p)] for a, p in zip(t, poses, strict=True)]
     scene = Scene.from_dict({
-        "base": {"motion": [{"kind": "path", "waypoints": [[float(a), *map(float, p)]
-                                                            for a, p in zip(t, poses)]}]},
+        "base": {"motion": [{"kind": "path", "waypoints": waypoints}]},
         "whiskers": [{"name": "w", "length": WHISKER.length, "EI": WHISKER.EI, "mu": 0.3}],
         "obstacles": [{"centre": [0.055, 0.02], "radius": 0.004}],
         "sensor": {"rate": 500.0, "frames": 130},

@@ -17,7 +17,7 @@ from tactile.mechanics.drive import Rotation, TimedPath
 from tactile.mechanics.quasistatic import ContactProblem, sweep
 from tactile.scene import default_scene, load_scene, loads_scene, motion, program
 from tactile.simulate import UNSOLVED, sweep_scene, write_signals
-from tests.scene.scene_checks import at_rate, check_sweep, full_scale, sampling_gap
+from tests.scene.scene_checks import check_sweep, full_scale, sampling_gap
 
 SCENES = ("array5", "moving_obstacle", "paper_rotation", "paper_translation", "post_field",
           "rat_array", "single_post_whisk")  # fmt: skip
@@ -284,3 +284,18 @@ def test_every_example_scene_sweeps_at_full_length(name):
     assert len(s.t) == scene.sensor.frames * len(scene.whiskers)
     assert not s.status.any(), [e for e in s.events if e.kind == "solver-failure"]
     check_sweep(scene, s)
+
+
+def test_a_frame_over_its_budget_ends_the_sweep_with_one_typed_line(tmp_path, monkeypatch, capsys):
+    import tactile.simulate as simulate
+    from tactile.errors import SolverStalled
+
+    monkeypatch.setattr(simulate, "FRAME_BUDGET", -1.0)  # every frame-wise frame is over it
+    with pytest.raises(SolverStalled, match=r"whisker 0, frame \d+ .* obstacle 0"):
+        sweep_scene(loads_scene(TAPERED))
+    scene_file = tmp_path / "tapered.toml"
+    scene_file.write_text(TAPERED)
+    assert main(["sweep", str(scene_file), "--out", str(tmp_path / "o.csv")]) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("tactile: solver stalled: whisker 0")
+    assert not (tmp_path / "o.csv").exists()
