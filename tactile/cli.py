@@ -8,10 +8,14 @@ by the command that needs them, so ``tactile --help`` starts fast.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import math
+import signal
 import sys
-from collections.abc import Sequence
+import threading
+import warnings
+from collections.abc import Iterator, Sequence
 from typing import Any, NoReturn
 
 from tactile import __version__
@@ -74,15 +78,25 @@ def _parser() -> _Parser:
         "All quantities are nondimensional (EI = 1, L = 1).",
     )
     c.add_argument("--mode", required=True, choices=["translation", "rotation"])
-    c.add_argument("--radius", required=True, type=_number("--radius"), help="m = R/L >= 0")
-    c.add_argument("--mu", required=True, type=_number("--mu"), help="friction coefficient")
-    c.add_argument("--length", required=True, type=_number("--length"), help="L_w/L > 1")
-    c.add_argument("--at", type=_float_list, help="report exactly these controls, in order")
-    c.add_argument("--until", type=_number("--until"), help="stop at this control")
+    c.add_argument("--radius", required=True, type=_number("--radius"),
+                   help=f"m = R/L, 0 to {CONTACT_MAX_RADIUS:g}")  # fmt: skip
+    c.add_argument("--mu", required=True, type=_number("--mu"),
+                   help=f"friction coefficient, 0 to {CONTACT_MAX_MU:g}")  # fmt: skip
+    c.add_argument("--length", required=True, type=_number("--length"),
+                   help=f"L_w/L, > 1 and at most {CONTACT_MAX_LENGTH:g}")  # fmt: skip
+    c.add_argument(
+        "--at",
+        type=_float_list,
+        help="report exactly these controls (comma-separated, each 0 or at least "
+        f"{CONTACT_MIN_CONTROL:g}), in the order given; with --reverse-at they are matched "
+        "along the path, so they must rise, then fall",
+    )
+    c.add_argument("--until", type=_number("--until"),
+                   help=f"stop at this control (at least {CONTACT_MIN_CONTROL:g})")  # fmt: skip
     c.add_argument(
         "--reverse-at",
         type=_number("--reverse-at"),
-        help="drive up to this control, then back toward 0",
+        help=f"drive up to this control (at least {CONTACT_MIN_CONTROL:g}), then back to 0",
     )
     c.add_argument("--shape", action="store_true", help="include the whisker shape per state")
 
@@ -170,17 +184,74 @@ def _parser() -> _Parser:
     return parser
 
 
-def contact_json(args: argparse.Namespace) -> dict[str, Any]:
-    """Run ``tactile contact`` for parsed arguments and return the JSON document."""
-    from tactile.mechanics.drive import MODES
-    from tactile.mechanics.quasistatic import ContactProblem, shape, sweep
+#: The largest ``tactile contact --radius`` (``R/L``): beyond it no onset state is found,
+#: or the closed forms overflow.
+CONTACT_MAX_RADIUS = 100.0
 
-    if args.until is not None and args.until <= 0:
-        raise TactileInputError(f"--until: must be > 0, got {args.until!r}")
+#: The largest ``tactile contact --mu``: beyond it the stick and tip branches are lost.
+CONTACT_MAX_MU = 100.0
+
+#: The largest ``tactile contact --length`` (``L_w/L``): a translation of a longer whisker
+#: loses its sliding branch.
+CONTACT_MAX_LENGTH = 1e5
+
+#: The smallest nonzero control of ``tactile contact`` (``L`` or rad): a state this close
+#: to first contact is within the solver's tolerance (1e-10) of the unloaded one, so its
+#: phase and events are not resolved.
+CONTACT_MIN_CONTROL = 1e-6
+
+
+def _check_contact_arguments(args: argparse.Namespace) -> None:
+    """Refuse ``tactile contact`` numbers outside the ranges the solver resolves (they are
+    finite already, :func:`_number`), with one line naming the flag and the value."""
+    if not 0.0 <= args.radius <= CONTACT_MAX_RADIUS:
+        raise TactileInputError(f"--radius: must be in [0, {CONTACT_MAX_RADIUS:g}], "
+                                f"got {args.radius!r}")  # fmt: skip
+    if not 0.0 <= args.mu <= CONTACT_MAX_MU:
+        raise TactileInputError(f"--mu: must be in [0, {CONTACT_MAX_MU:g}], got {args.mu!r}")
+    if not 1.0 < args.length <= CONTACT_MAX_LENGTH:
+        raise TactileInputError(f"--length: must be > 1 and <= {CONTACT_MAX_LENGTH:g}, "
+                                f"got {args.length!r}")  # fmt: skip
+    for flag, value in (("--until", args.until), ("--reverse-at", args.reverse_at)):
+        if value is not None and not value >= CONTACT_MIN_CONTROL:
+            raise TactileInputError(f"{flag}: must be >= {CONTACT_MIN_CONTROL:g}, got {value!r}")
+    for value in args.at or ():
+        if 0.0 < value < CONTACT_MIN_CONTROL:
+            raise TactileInputError(
+                f"--at: each control must be 0 or >= {CONTACT_MIN_CONTROL:g}, got {value!r}"
+            )
+
+
+def contact_json(args: argparse.Namespace) -> dict[str, Any]:
+    """Run ``tactile contact`` for parsed arguments and return the JSON document.
+
+    The history holds the requested controls (``--at``) that the contact reaches, in the
+    order given. Without ``--reverse-at`` the control only grows, so any order is taken:
+    they are swept sorted and reported as requested. With it they are matched along the
+    path, so they must rise and then fall
+    (:func:`tactile.mechanics.quasistatic.check_controls`).
+    """
+    from tactile.mechanics.drive import MODES
+    from tactile.mechanics.quasistatic import ContactProblem, check_controls, shape, sweep
+
+    _check_contact_arguments(args)
+    requested, order = args.at, None
+    if requested is not None and args.reverse_at is not None:
+        check_controls("--at", requested, args.reverse_at)
+    elif requested is not None:
+        order = sorted(range(len(requested)), key=requested.__getitem__)
     drive = MODES[args.mode](args.radius, reverse_at=args.reverse_at)
     problem = ContactProblem(drive, args.length, args.mu)
-    res = sweep(problem, until=args.until, at=args.at)
-    pts = res.points
+    swept = requested if order is None else [requested[i] for i in order]
+    res = sweep(problem, until=args.until, at=swept)
+    rows = list(range(len(res.points)))
+    if order is not None:
+        # The sweep reaches a prefix of the sorted controls: each requested one reached,
+        # by its place among the sorted ones.
+        place = {i: k for k, i in enumerate(order)}
+        rows = [place[i] for i in range(len(order)) if place[i] < len(res.points)]
+    pts = [res.points[k] for k in rows]
+    work, strain, dissipated = (res.work[rows], res.strain_energy[rows], res.dissipated[rows])
     hist: dict[str, Any] = {
         "control": [p.control for p in pts],
         "path": [p.path for p in pts],
@@ -192,9 +263,9 @@ def contact_json(args: argparse.Namespace) -> dict[str, Any]:
         "friction_force": [p.loads.friction_force for p in pts],
         "contact_arc_length": [p.loads.contact_arc_length for p in pts],
         "contact_angle": [p.loads.contact_angle for p in pts],
-        "work": res.work.tolist(),
-        "strain_energy": res.strain_energy.tolist(),
-        "dissipated": res.dissipated.tolist(),
+        "work": work.tolist(),
+        "strain_energy": strain.tolist(),
+        "dissipated": dissipated.tolist(),
     }
     if args.shape:
         hist["shape"] = [shape(problem, p).tolist() for p in pts]
@@ -235,6 +306,8 @@ def _check_output(name: str, path: str, inputs: Sequence[str] = ()) -> None:
     parent = os.path.dirname(os.path.abspath(path))
     if os.path.isdir(path):
         raise TactileInputError(f"{name}: is a directory, got {path!r}")
+    if os.path.exists(path) and not os.path.isfile(path):
+        return  # a device or a FIFO: written directly (tactile.fileio)
     if not os.path.isdir(parent):
         raise TactileInputError(f"{name}: no such directory {parent!r}")
     if not os.access(parent, os.W_OK):
@@ -336,68 +409,260 @@ def _bench_estimator(args: argparse.Namespace) -> int:
     return 0
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of the ``tactile`` console script; returns the exit status."""
+class _Interrupted(KeyboardInterrupt):
+    """SIGINT arrived (Ctrl-C): raised by the handler :func:`main` installs.
+
+    A subclass, not :class:`KeyboardInterrupt` itself: the interpreter marks a bare
+    :class:`KeyboardInterrupt` that leaves code run through its C API (``PyRun_String``,
+    which some extension modules call while they are imported) as unhandled, even when
+    it is caught later, and then ends the process by SIGINT at exit, whatever status
+    :func:`main` returned."""
+
+
+class _Terminated(BaseException):
+    """SIGTERM arrived: raised by the handler :func:`main` installs. A
+    :class:`BaseException`, like :class:`KeyboardInterrupt`, so that no ``except
+    Exception`` on the way stops it."""
+
+
+_RAISES = {signal.SIGINT: _Interrupted, signal.SIGTERM: _Terminated}
+
+
+def _raise_for_signal(signum: int, frame: object) -> NoReturn:
+    raise _RAISES[signal.Signals(signum)](signum)
+
+
+@contextlib.contextmanager
+def _signals_unwind() -> Iterator[None]:
+    """Within: SIGINT and SIGTERM raise :class:`_Interrupted` and :class:`_Terminated`,
+    so that the stack unwinds (atomic writes remove their temporary files) before the
+    exit.
+
+    A signal that the process inherited as ignored stays ignored (``nohup``, a background
+    job). The exception of a signal handled inside a weakref callback or a ``__del__``
+    (the import system has such callbacks) cannot propagate: the interpreter would print
+    "Exception ignored" and go on. Instead the same signal is sent again
+    :data:`_RESEND` s later, from another thread, to be handled where it can propagate.
+    Only the main thread can set signal handlers; everything is restored on the way out.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = {}
+    for signum in _RAISES:
+        if signal.getsignal(signum) is not signal.SIG_IGN:
+            previous[signum] = signal.signal(signum, _raise_for_signal)
+    unraisable = sys.unraisablehook
+    resends: list[threading.Timer] = []
+
+    def resend(info: Any) -> None:
+        if not isinstance(info.exc_value, _Interrupted | _Terminated):
+            unraisable(info)
+            return
+        # Not sent from here: a signal raised now would be handled inside this hook.
+        timer = threading.Timer(_RESEND, _send_to_main_thread, (info.exc_value.args[0],))
+        timer.daemon = True
+        resends.append(timer)
+        timer.start()
+
+    sys.unraisablehook = resend
     try:
-        args = _parser().parse_args(argv)
-        if args.command == "contact":
-            doc = contact_json(args)
-            sys.stdout.write(json.dumps(doc) + "\n")
-            if not doc["solver"]["success"]:
-                print(f"tactile: solver: {doc['solver']['message']}", file=sys.stderr)
-                return 1
-            return 0
-        if args.command == "sweep":
-            return _sweep(args)
-        if args.command == "view":
-            from tactile.recording import view
+        yield
+    finally:
+        for timer in resends:
+            timer.cancel()
+        sys.unraisablehook = unraisable
+        for signum, handler in previous.items():
+            signal.signal(signum, signal.SIG_DFL if handler is None else handler)
 
-            return view(args.file)
-        if args.command == "estimate":
-            from tactile.estimate.command import estimate_file
 
-            doc = estimate_file(
-                args.signals, method=args.method, scene_path=args.scene, length=args.length,
-                ei=args.ei, mu=args.mu, fit_mu=args.fit_mu, noise_force=args.noise_force,
-                noise_moment=args.noise_moment,
-            )  # fmt: skip
-            sys.stdout.write(json.dumps(doc) + "\n")
-            return 0
-        if args.command == "demo":
-            from tactile.demo import demo_json, format_table, run_demo
+#: Seconds after which a signal whose exception could not propagate is sent again.
+_RESEND = 0.05
 
-            result = run_demo(None if args.no_recording else args.out)
-            sys.stdout.write(json.dumps(demo_json(result)) + "\n" if args.json
-                             else format_table(result) + "\n")  # fmt: skip
-            return 0
-        if args.command == "reproduce":
-            from tactile.reproduce.runner import format_summary, run
 
-            report = run(args.out, jobs=args.jobs)
-            print(format_summary(report))
-            if not report.success:
-                print(f"tactile: reproduce: {report.message}", file=sys.stderr)
-                return 1
-            return 0
-        if args.target == "estimator":
-            return _bench_estimator(args)
-        for name in ("suite", "rrd", "timeout"):
-            if getattr(args, name) is not None:
-                raise TactileInputError(f"--{name}: only for 'bench estimator'")
-        if args.estimator:
-            raise TactileInputError("--estimator: only for 'bench estimator'")
-        if args.json not in (None, "-"):
-            raise TactileInputError(f"--json: 'bench {args.target} --json' prints to stdout and "
-                                    f"takes no file, got {args.json!r}")  # fmt: skip
-        from tactile.bench import run_bench
+def _send_to_main_thread(signum: int) -> None:
+    import os
 
-        return run_bench(args.target, as_json=args.json is not None, quick=args.quick)
+    if hasattr(signal, "pthread_kill"):
+        signal.pthread_kill(threading.main_thread().ident or 0, signum)
+    else:  # pragma: no cover - Windows
+        os.kill(os.getpid(), signum)
+
+
+def _fail(message: str, status: int) -> int:
+    print(f"tactile: {message}", file=sys.stderr)
+    return status
+
+
+def _interrupted(status: int) -> int:
+    """One line for an interrupt (SIGINT) or SIGTERM, at the start of a clean line."""
+    from tactile.progress import end_line
+
+    end_line(sys.stderr)
+    return _fail("interrupted", status)
+
+
+class _Stdout:
+    """``sys.stdout`` while a command runs: an :class:`OSError` writing it (a full disk)
+    is a :class:`~tactile.fileio.WriteError` naming ``<stdout>``. A
+    :class:`BrokenPipeError` (the reader left) passes as it is."""
+
+    def __init__(self, stream: Any) -> None:
+        self._stream = stream
+
+    def write(self, text: str) -> int:
+        with _naming_stdout():
+            return int(self._stream.write(text))
+
+    def flush(self) -> None:
+        with _naming_stdout():
+            self._stream.flush()
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self._stream, name)
+
+
+@contextlib.contextmanager
+def _naming_stdout() -> Iterator[None]:
+    from tactile.fileio import WriteError
+
+    try:
+        yield
+    except BrokenPipeError:
+        raise
+    except OSError as exc:
+        raise WriteError(exc.errno, exc.strerror or str(exc), "<stdout>") from exc
+
+
+@contextlib.contextmanager
+def _stdout_named() -> Iterator[None]:
+    """Within: ``sys.stdout`` is a :class:`_Stdout`; flushed at the end, so that a full
+    disk shows here and not as a message of the interpreter at exit."""
+    stream = sys.stdout
+    sys.stdout = _Stdout(stream)
+    try:
+        yield
+        sys.stdout.flush()
+    finally:
+        sys.stdout = stream
+
+
+def _discard_stdout() -> None:
+    """Point stdout at the null device: what is still buffered for a closed pipe or a full
+    disk must not fail again when the interpreter flushes it at exit."""
+    import os
+
+    with contextlib.suppress(OSError, ValueError):
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        os.close(devnull)
+
+
+def _os_reason(exc: OSError) -> str:
+    """``PATH: REASON`` of an :class:`OSError` (its message alone if it names no path)."""
+    reason = exc.strerror or str(exc) or type(exc).__name__
+    return f"{exc.filename}: {reason}" if exc.filename is not None else reason
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``tactile`` console script; returns the exit status.
+
+    Every failure a user can cause is one line on stderr, never a traceback, and Python
+    warnings are never shown:
+
+    * bad input, an output that cannot be written (``cannot write PATH: REASON``) and an
+      input that cannot be read or decoded: ``tactile: error: ...``, status 2;
+    * an interrupt (SIGINT, Ctrl-C): ``tactile: interrupted``, status 130; SIGTERM the
+      same, status 143. Both unwind the stack first, so no partial output and no
+      temporary file stays (:mod:`tactile.fileio`);
+    * stdout closed by its reader (``tactile ... | head``): nothing, status 141.
+    """
+    from tactile.fileio import WriteError
+
+    try:
+        with _signals_unwind(), warnings.catch_warnings(), _stdout_named():
+            warnings.simplefilter("ignore")  # library noise; user errors are typed errors
+            status = _command(argv)
+        return status
+    except KeyboardInterrupt:
+        return _interrupted(130)
+    except _Terminated:
+        return _interrupted(143)
     except TactileInputError as exc:
-        print(f"tactile: error: {exc}", file=sys.stderr)
-        return 2
+        return _fail(f"error: {exc}", 2)
     except SolverStalled as exc:
-        print(f"tactile: solver stalled: {exc}", file=sys.stderr)
-        return 1
+        return _fail(f"solver stalled: {exc}", 1)
+    except BrokenPipeError:
+        _discard_stdout()
+        return 141
+    except WriteError as exc:
+        if exc.filename == "<stdout>":
+            _discard_stdout()
+        return _fail(f"error: cannot write {exc.filename}: {exc.strerror}", 2)
+    except OSError as exc:  # an input that cannot be read, a cache folder not writable
+        return _fail(f"error: {_os_reason(exc)}", 2)
+    except UnicodeDecodeError as exc:  # a binary file where text was expected
+        return _fail(f"error: not UTF-8 text: {exc.reason} at byte {exc.start}", 2)
+
+
+def _command(argv: Sequence[str] | None) -> int:
+    """Parse ``argv`` and run the command; its exit status."""
+    args = _parser().parse_args(argv)
+    if args.command == "contact":
+        doc = contact_json(args)
+        sys.stdout.write(json.dumps(doc) + "\n")
+        if not doc["solver"]["success"]:
+            print(f"tactile: solver: {doc['solver']['message']}", file=sys.stderr)
+            return 1
+        return 0
+    if args.command == "sweep":
+        return _sweep(args)
+    if args.command == "view":
+        from tactile.recording import ViewerError, view
+
+        try:
+            return view(args.file)
+        except ViewerError as exc:  # not bad input: the file is fine, this machine is not
+            return _fail(f"view: {exc}", 1)
+    if args.command == "estimate":
+        from tactile.estimate.command import estimate_file
+
+        doc = estimate_file(
+            args.signals, method=args.method, scene_path=args.scene, length=args.length,
+            ei=args.ei, mu=args.mu, fit_mu=args.fit_mu, noise_force=args.noise_force,
+            noise_moment=args.noise_moment,
+        )  # fmt: skip
+        sys.stdout.write(json.dumps(doc) + "\n")
+        return 0
+    if args.command == "demo":
+        from tactile.demo import demo_json, format_table, run_demo
+
+        result = run_demo(None if args.no_recording else args.out)
+        sys.stdout.write(json.dumps(demo_json(result)) + "\n" if args.json
+                         else format_table(result) + "\n")  # fmt: skip
+        return 0
+    if args.command == "reproduce":
+        from tactile.reproduce.runner import format_summary, run
+
+        report = run(args.out, jobs=args.jobs)
+        print(format_summary(report))
+        if not report.success:
+            print(f"tactile: reproduce: {report.message}", file=sys.stderr)
+            return 1
+        return 0
+    if args.target == "estimator":
+        return _bench_estimator(args)
+    for name in ("suite", "rrd", "timeout"):
+        if getattr(args, name) is not None:
+            raise TactileInputError(f"--{name}: only for 'bench estimator'")
+    if args.estimator:
+        raise TactileInputError("--estimator: only for 'bench estimator'")
+    if args.json not in (None, "-"):
+        raise TactileInputError(f"--json: 'bench {args.target} --json' prints to stdout and "
+                                f"takes no file, got {args.json!r}")  # fmt: skip
+    from tactile.bench import run_bench
+
+    return run_bench(args.target, as_json=args.json is not None, quick=args.quick)
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -2,7 +2,28 @@
 
 Every writer goes through :func:`atomic_path`: the content is written to a temporary file
 in the destination's directory and moved into place with :func:`os.replace`, so a reader
-sees the older complete version or the new complete one, never a part.
+sees the older complete version or the new complete one, never a part. A destination that
+exists and is neither a regular file nor a directory (a device such as ``/dev/null``, a
+FIFO) cannot be replaced: it is written directly.
+
+Temporary files
+---------------
+The temporary file of ``DIR/NAME`` is ``DIR/.NAME.PID.XXXXXXXX.tmp``: ``PID`` is the id of
+the writing process, ``XXXXXXXX`` eight random hexadecimal digits. An exception, an
+interrupt (SIGINT) or SIGTERM (which :func:`tactile.cli.main` turns into an exception)
+removes it on the way out. A process killed by SIGKILL, or a machine that loses power,
+cannot: its temporary file stays. The next atomic write to the same destination removes
+the temporary files of that destination whose process no longer exists (checked with
+``os.kill(pid, 0)``); it leaves alone those of live processes, those of other destinations
+and every file that does not match the pattern exactly. The check is meaningful on one
+machine only: a folder shared by several machines over a network can hold the live
+temporary file of a process on another machine.
+
+Errors
+------
+Every :class:`OSError` met while writing (disk full, permission denied, a directory as the
+destination, a missing folder) is raised as :class:`WriteError`, whose ``filename`` is the
+destination and ``strerror`` the reason.
 """
 
 from __future__ import annotations
@@ -12,13 +33,97 @@ import csv
 import io
 import os
 import pathlib
-import tempfile
+import re
+import stat
 from collections.abc import Iterator, Sequence
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-import numpy as np
+if TYPE_CHECKING:
+    import numpy as np
 
-__all__ = ["atomic_path", "write_text", "write_csv"]
+__all__ = ["WriteError", "atomic_path", "temporary_name", "write_text", "write_csv"]
+
+
+class WriteError(OSError):
+    """An output could not be written.
+
+    ``filename`` is the destination (not the temporary file), ``strerror`` the reason and
+    ``errno`` the error number of the :class:`OSError` that caused it.
+    """
+
+
+def temporary_name(name: str, pid: int, token: str) -> str:
+    """The name of a temporary file of destination ``name``: ``.NAME.PID.TOKEN.tmp``.
+
+    Parameters
+    ----------
+    name : str
+        The destination's file name (no folder).
+    pid : int
+        Id of the writing process.
+    token : str
+        Eight hexadecimal digits, random.
+
+    Returns
+    -------
+    str
+    """
+    return f".{name}.{pid}.{token}.tmp"
+
+
+def _temporary_pattern(name: str) -> re.Pattern[str]:
+    """Matches exactly the temporary names of destination ``name``; group 1 is the pid."""
+    return re.compile(re.escape(f".{name}.") + r"([0-9]{1,10})\.[0-9a-f]{8}\.tmp")
+
+
+def _alive(pid: int) -> bool:
+    """Whether a process ``pid`` exists (one of another user counts)."""
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except (PermissionError, OverflowError):
+        return True  # exists but not ours, or not a pid this system has: leave it alone
+    return True
+
+
+def _remove_stale(final: pathlib.Path) -> None:
+    """Remove the temporary files of ``final`` left by processes that no longer exist."""
+    pattern = _temporary_pattern(final.name)
+    with contextlib.suppress(OSError), os.scandir(final.parent) as entries:
+        for entry in entries:
+            match = pattern.fullmatch(entry.name)
+            if match is None or _alive(int(match.group(1))):
+                continue
+            with contextlib.suppress(OSError):
+                if entry.is_file(follow_symlinks=False):
+                    os.unlink(entry.path)
+
+
+def _create_temporary(final: pathlib.Path) -> pathlib.Path:
+    """Create an empty private temporary file for ``final`` in its folder."""
+    while True:
+        tmp = final.parent / temporary_name(final.name, os.getpid(), os.urandom(4).hex())
+        try:
+            fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)
+        except FileExistsError:
+            continue
+        os.close(fd)
+        return tmp
+
+
+def _write_error(exc: OSError, path: str | os.PathLike[str]) -> WriteError:
+    reason = exc.strerror or str(exc) or type(exc).__name__
+    return WriteError(exc.errno, reason, os.fspath(path))
+
+
+def _is_special(path: str | os.PathLike[str]) -> bool:
+    """Whether ``path`` exists and is neither a regular file nor a directory."""
+    try:
+        mode = os.stat(path).st_mode
+    except OSError:
+        return False
+    return not (stat.S_ISREG(mode) or stat.S_ISDIR(mode))
 
 
 @contextlib.contextmanager
@@ -27,7 +132,9 @@ def atomic_path(path: str | os.PathLike[str]) -> Iterator[pathlib.Path]:
 
     On an exception the temporary file is removed and ``path`` is left untouched (an
     older complete version, or nothing). A ``path`` that is a symbolic link is written
-    through: the file it points to is replaced, the link stays.
+    through: the file it points to is replaced, the link stays. A ``path`` that is a
+    device or a FIFO is yielded itself, to be written directly. Temporary files of
+    ``path`` left by processes that no longer exist are removed first (module docstring).
 
     Parameters
     ----------
@@ -38,18 +145,37 @@ def atomic_path(path: str | os.PathLike[str]) -> Iterator[pathlib.Path]:
     ------
     pathlib.Path
         Where to write the content.
+
+    Raises
+    ------
+    WriteError
+        For any :class:`OSError` while creating, writing or moving the file, naming
+        ``path`` (a :class:`BrokenPipeError` of a pipe written directly passes as it is).
     """
+    if _is_special(path):
+        try:
+            yield pathlib.Path(path)
+        except BrokenPipeError:
+            raise  # a FIFO or pipe whose reader left: not an error of the destination
+        except OSError as exc:
+            raise _write_error(exc, path) from exc
+        return
     final = pathlib.Path(os.path.realpath(path))  # through a symbolic link, not over it
-    fd, tmp = tempfile.mkstemp(prefix=f".{final.name}.", suffix=".tmp", dir=final.parent)
-    os.close(fd)
+    _remove_stale(final)
     try:
-        yield pathlib.Path(tmp)
-        # mkstemp makes the file private (0600); the output gets the usual mode instead.
+        tmp = _create_temporary(final)
+    except OSError as exc:
+        raise _write_error(exc, path) from exc
+    try:
+        yield tmp
+        # The temporary file is private (0600); the output gets the usual mode instead.
         os.chmod(tmp, 0o666 & ~_umask())
         os.replace(tmp, final)
-    except BaseException:
-        with contextlib.suppress(FileNotFoundError):
+    except BaseException as exc:
+        with contextlib.suppress(OSError):
             os.unlink(tmp)
+        if isinstance(exc, OSError) and not isinstance(exc, WriteError):
+            raise _write_error(exc, path) from exc
         raise
 
 
@@ -82,6 +208,8 @@ def write_text(path: str | os.PathLike[str], text: str) -> pathlib.Path:
 
 
 def _cell(value: Any) -> Any:
+    import numpy as np
+
     if isinstance(value, float | np.floating):
         return "" if value != value else repr(float(value))  # NaN: an empty cell
     if isinstance(value, bool | np.bool_):
@@ -112,6 +240,8 @@ def write_csv(
     ValueError
         If the columns differ in length.
     """
+    import numpy as np  # here: importing this module (for WriteError) stays light
+
     if isinstance(table, np.ndarray):
         if table.dtype.names is None:
             raise ValueError(f"{path}: an ndarray table must be structured (named columns)")

@@ -13,7 +13,7 @@ import sys
 import time
 from typing import TextIO
 
-__all__ = ["Progress", "note", "HEARTBEAT"]
+__all__ = ["Progress", "note", "end_line", "HEARTBEAT"]
 
 #: Seconds between the progress lines written to a stderr that is not a terminal.
 HEARTBEAT = 10.0
@@ -24,6 +24,16 @@ def note(label: str, message: str, stream: TextIO | None = None) -> None:
     stream = stream if stream is not None else sys.stderr
     if stream.isatty():
         print(f"tactile {label}: {message}", file=stream, flush=True)
+
+
+def end_line(stream: TextIO | None = None) -> None:
+    """On a terminal, erase the current line (a status line cut short by an interrupt, the
+    ``^C`` the terminal echoed), so that what follows starts a clean line; elsewhere
+    nothing."""
+    stream = stream if stream is not None else sys.stderr
+    if stream.isatty():
+        stream.write("\r\x1b[K")
+        stream.flush()
 
 
 class Progress:

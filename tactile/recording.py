@@ -52,6 +52,7 @@ from __future__ import annotations
 import math
 import os
 import pathlib
+import re
 import subprocess
 import sys
 from typing import Any
@@ -63,6 +64,7 @@ from tactile.errors import TactileInputError
 
 __all__ = [
     "TIMELINE",
+    "ViewerError",
     "check_recording_path",
     "check_recording_file",
     "default_force_scale",
@@ -159,12 +161,73 @@ def check_recording_file(path: str | os.PathLike[str], *, name: str = "FILE") ->
     return final
 
 
-def launch_viewer(path: pathlib.Path) -> int:
-    """Run the rerun viewer on a recording and wait for it to close; its exit status.
+class ViewerError(RuntimeError):
+    """No rerun viewer could open a recording: no display, or the viewer failed. The
+    message names the file and the ways to view it elsewhere."""
 
-    The viewer is the binary shipped in the ``rerun-sdk`` wheel (``python -m rerun_cli``).
+
+#: Starts the viewer binary of the ``rerun-sdk`` wheel with its exit status (``python -m
+#: rerun_cli`` exits 0 whatever the viewer did).
+_VIEWER = "import sys; from rerun_cli.__main__ import main; sys.exit(main())"
+#: Environment variables through which a native window can open (X11, Wayland).
+_DISPLAY_VARIABLES = ("DISPLAY", "WAYLAND_DISPLAY", "WAYLAND_SOCKET")
+
+
+def _has_display() -> bool:
+    """Whether a native window can open: on macOS and Windows always; elsewhere (Linux,
+    BSD) only with one of :data:`_DISPLAY_VARIABLES` set, as the viewer requires."""
+    if sys.platform == "darwin" or sys.platform.startswith(("win", "cygwin")):
+        return True
+    return any(os.environ.get(name) for name in _DISPLAY_VARIABLES)
+
+
+def _no_viewer(path: pathlib.Path, reason: str) -> ViewerError:
+    file = os.fspath(path)
+    return ViewerError(
+        f"no viewer could open {file}: {reason}; open it in a web viewer with "
+        f"'rerun --web-viewer {file}', or with 'rerun {file}' on a machine with a display"
+    )
+
+
+def _viewer_failure(stderr: str, status: int) -> str:
+    """The viewer's own reason (its last ``Error:`` line without colours and without the
+    source location of a winit error), else its exit status."""
+    lines = [re.sub(r"\x1b\[[0-9;]*m", "", line).strip() for line in stderr.splitlines()]
+    errors = [line for line in lines if line.startswith("Error:")]
+    if errors:
+        reason = errors[-1].removeprefix("Error:").strip()
+        return "the viewer failed: " + re.sub(r"os error at \S+:\d+: ", "", reason)
+    return f"the viewer failed with exit status {status}"
+
+
+def launch_viewer(path: pathlib.Path) -> int:
+    """Run the rerun viewer on a recording and wait for it to close.
+
+    The viewer is the binary shipped in the ``rerun-sdk`` wheel (``rerun_cli``). Without a
+    display it is not started; its stderr (a banner and logs) is shown only as the reason
+    of a failure.
+
+    Returns
+    -------
+    int
+        0: the viewer ran and was closed.
+
+    Raises
+    ------
+    ViewerError
+        If there is no display (:data:`_DISPLAY_VARIABLES` all unset on Linux), or the
+        viewer exits with a non-zero status (the message has its reason).
     """
-    return subprocess.call([sys.executable, "-m", "rerun_cli", os.fspath(path)])
+    if not _has_display():
+        names = " and ".join(_DISPLAY_VARIABLES[:2])
+        raise _no_viewer(path, f"no display ({names} are not set)")
+    done = subprocess.run(
+        [sys.executable, "-c", _VIEWER, os.fspath(path)],
+        stderr=subprocess.PIPE, text=True, errors="replace", check=False,
+    )  # fmt: skip
+    if done.returncode != 0:
+        raise _no_viewer(path, _viewer_failure(done.stderr, done.returncode))
+    return 0
 
 
 def view(path: str | os.PathLike[str]) -> int:
@@ -178,7 +241,14 @@ def view(path: str | os.PathLike[str]) -> int:
     Returns
     -------
     int
-        The viewer's exit status.
+        0 once the viewer is closed.
+
+    Raises
+    ------
+    TactileInputError
+        If ``path`` is not a readable recording.
+    ViewerError
+        If no viewer could open (:func:`launch_viewer`).
     """
     return launch_viewer(check_recording_file(path))
 

@@ -6,7 +6,10 @@ in one :class:`concurrent.futures.ProcessPoolExecutor`; a case shared by several
 tables and the PNG, and finally ``REPRODUCTION.md`` (the claims table and the corrections
 to the paper's equations, :func:`render_markdown`). Every file is written atomically (a
 temporary file in the same directory, then :func:`os.replace`), so a crash never leaves a
-truncated file that looks complete.
+truncated file that looks complete. An interrupt (SIGINT, which Ctrl-C sends to the
+workers too) or an exception such as the one :func:`tactile.cli.main` raises for SIGTERM
+cancels the tasks not started and ends the running workers at once; the workers ignore
+SIGINT and print nothing.
 
 CSV names: a table ``name`` of figure ``figNN`` goes to ``name.csv`` if ``name`` starts
 with ``figNN``, else to ``figNN_name.csv``.
@@ -14,10 +17,13 @@ with ``figNN``, else to ``figNN_name.csv``.
 
 from __future__ import annotations
 
+import contextlib
 import os
 import pathlib
+import signal
 import sys
 import time
+import warnings
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
@@ -94,9 +100,11 @@ def _check_out(out: str | os.PathLike[str]) -> pathlib.Path:
     probe = path / f".tactile-write-test-{os.getpid()}"
     try:
         probe.write_bytes(b"")
-        probe.unlink()
     except OSError as exc:
         raise TactileInputError(f"--out: directory not writable: {str(path)!r}: {exc}") from None
+    finally:  # also on an interrupt
+        with contextlib.suppress(OSError):
+            probe.unlink()
     return path
 
 
@@ -140,7 +148,10 @@ def _compute_all(
                 errors[key] = f"{type(exc).__name__}: {exc}"
             progress.advance(1, name)
         return results, errors
-    with ProcessPoolExecutor(max_workers=jobs) as pool:
+    pool = ProcessPoolExecutor(
+        max_workers=jobs, initializer=_start_worker, initargs=(list(warnings.filters),)
+    )
+    try:
         futures = {pool.submit(fn, case): (key, name) for key, (fn, case, name) in tasks.items()}
         for fut in as_completed(futures):
             key, name = futures[fut]
@@ -149,7 +160,38 @@ def _compute_all(
             except Exception as exc:  # noqa: BLE001 - reported per figure
                 errors[key] = f"{type(exc).__name__}: {exc}"
             progress.advance(1, name)
+    except BaseException:  # an interrupt or SIGTERM: stop now, not after the running tasks
+        _stop_workers(pool)
+        raise
+    finally:
+        pool.shutdown(wait=True, cancel_futures=True)
     return results, errors
+
+
+def _start_worker(filters: list[Any]) -> None:
+    """Set up a worker process of the pool.
+
+    Ctrl-C sends SIGINT to the whole process group: the workers ignore it and the parent
+    stops them (:func:`_stop_workers`), so that no worker prints a traceback. SIGTERM ends
+    a worker at once, whatever handler the parent had when it was forked. The worker
+    filters warnings as the parent does (``filters``: the parent's ``warnings.filters``).
+    """
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    warnings.resetwarnings()
+    warnings.filters.extend(filters)
+
+
+def _stop_workers(pool: ProcessPoolExecutor) -> None:
+    """Cancel the tasks not started and end the running workers, without waiting for them."""
+    terminate = getattr(pool, "terminate_workers", None)  # Python >= 3.14
+    if terminate is not None:
+        terminate()
+        return
+    workers = list((getattr(pool, "_processes", None) or {}).values())
+    pool.shutdown(wait=False, cancel_futures=True)
+    for process in workers:
+        process.terminate()
 
 
 # -- the run -------------------------------------------------------------------------------

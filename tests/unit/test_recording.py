@@ -331,15 +331,6 @@ def test_view_checks_the_file_then_calls_the_viewer(whisked, tmp_path, capsys, m
     assert calls == [good]
 
 
-def test_launch_viewer_runs_the_bundled_rerun_binary(monkeypatch, tmp_path):
-    import tactile.recording as recording
-
-    seen = []
-    monkeypatch.setattr(subprocess, "call", lambda argv: seen.append(argv) or 0)
-    assert recording.launch_viewer(tmp_path / "x.rrd") == 0
-    assert seen == [[sys.executable, "-m", "rerun_cli", str(tmp_path / "x.rrd")]]
-
-
 def test_importing_tactile_recording_does_not_import_rerun():
     code = "import sys, tactile.recording; print('rerun' in sys.modules)"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
