@@ -32,7 +32,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.optimize import brentq
 
-from tactile.errors import SolverStalled, TactileInputError
+from tactile.errors import SolverStalled
 from tactile.scene import motion, program
 
 __all__ = [
@@ -74,8 +74,8 @@ class Event:
         ``onset``, ``pull-off``, ``slip-off``, ``release``, ``blocked``, ``handover`` (the
         contact core stopped short and the frame-wise solver goes on from its last
         state), ``solver-failure`` (the first of a run of unsolved frames), or one of
-        ``multi-contact``, ``tip-wrap``, ``base-touch``, ``snap`` (a detachment onto a
-        state the whisker reaches dynamically).
+        ``multi-contact``, ``tip-wrap``, ``base-touch``, ``tip-touch``, ``snap`` (a
+        detachment onto a state the whisker reaches dynamically).
     message : str
         Detail.
     """
@@ -260,28 +260,24 @@ class _Whisker:
             if not near.size:  # nothing in reach: a free frame, no solver
                 i += 1
                 continue
-            hits = self._touching(i, near)
+            hits = self._touching(i, near) + self._crossed(i, near)
             if not hits:
-                hits = self._crossed(i, near)
-                if not hits:
-                    i += 1
-                    continue
+                i += 1
+                continue
             if not self.uniform:  # tapered or curved: no closed form, every contact by shooting
                 i = self._multi(i, None)
                 continue
-            j, end = hits[0]
-            onset = None
-            if i > 0 and len(hits) == 1:
-                onset = self._onset(j, float(self.times[i - 1]), end)
-            if onset is not None and 0.0 < onset[3] < self.length:
-                i = self._episode(i, j, onset)
+            first = self._first_touch(i, hits)
+            if first is not None and 0.0 < first[1][3] < self.length:
+                i = self._episode(i, *first)
             else:
-                # A first touch at the tip or the base, several obstacles at once, or an
-                # obstacle the whisker already meets (a snap after a detachment, or at the
-                # start): frame by frame.
-                if onset is not None:
-                    self._event(onset[0], j, "base-touch", "the obstacle first touches the "
-                                "whisker at its base")  # fmt: skip
+                # A first touch at the tip or the base, or an obstacle the whisker already
+                # meets (a snap after a detachment, or at the start): frame by frame.
+                if first is not None:
+                    j, onset = first
+                    end = "base" if onset[3] <= 0.0 else "tip"
+                    self._event(onset[0], j, f"{end}-touch", "the obstacle first touches the "
+                                f"whisker at its {end}")  # fmt: skip
                 i = self._multi(i, None)
 
     def _tick(self, row: int) -> None:
@@ -358,6 +354,29 @@ class _Whisker:
             return []
         found = self._crossings(float(self.times[i - 1]), float(self.times[i]), near)
         return [(j, t) for t, j in found]
+
+    def _first_touch(self, i: int, hits: list[tuple[int, float]]):  # type: ignore[no-untyped-def]
+        """The earliest first touch between frames ``i - 1`` and ``i`` among ``hits``
+        (``(obstacle, t)``: the undeformed whisker meets the obstacle at ``t``), as
+        ``(obstacle, onset)`` with :meth:`_onset`'s tuple; ``None`` at the first frame or
+        if any of them is met at frame ``i - 1`` already (no first touch to start from).
+
+        Obstacles met later in the frame are the episode's to find: the deformed whisker
+        meets them or not.
+        """
+        if i == 0:
+            return None
+        meet: dict[int, float] = {}
+        for j, t in hits:
+            meet[j] = min(t, meet.get(j, t))
+        first = None
+        for j, t in meet.items():
+            onset = self._onset(j, float(self.times[i - 1]), t)
+            if onset is None:
+                return None
+            if first is None or onset[0] < first[1][0]:
+                first = (j, onset)
+        return first
 
     def _onset(self, j: int, ta: float, tb: float):  # type: ignore[no-untyped-def]
         """Exact first touch of obstacle ``j`` in ``[ta, tb]`` along the motion program,
@@ -686,12 +705,11 @@ def sweep_scene(
         Noise-free loads; apply :func:`tactile.sensing.measure` for the sensor's reading.
     """
     from tactile.scene import World
+    from tactile.scene.schema import check_sweep_arguments
 
-    times = scene.sensor.times()
-    if frames is not None:
-        if not (isinstance(frames, int) and frames >= 1):
-            raise TactileInputError(f"frames: must be a positive integer, got {frames!r}")
-        times = times[:frames]
+    frames = check_sweep_arguments(scene, frames=frames, detail=detail, progress=progress)
+    sensor = scene.sensor
+    times = np.arange(min(sensor.frames, frames or sensor.frames), dtype=float) / sensor.rate
     poses = motion.whisker_base_poses(scene, times)  # (n, w, 3)
     world = World.from_scene(scene)
     world.prepare(times)

@@ -15,7 +15,14 @@ from functools import lru_cache
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from tactile.errors import TactileInputError, check_nonnegative, check_positive
+from tactile.errors import (
+    TactileInputError,
+    TactileTypeError,
+    check_finite,
+    check_nonnegative,
+    check_positive,
+    check_real,
+)
 
 __all__ = ["Whisker", "PRESETS", "Scale", "SIHistory", "contact_history"]
 
@@ -43,6 +50,10 @@ class Whisker:
         A general ``EI(s)``: samples of ``EI(s) / EI`` (``>= 2``, the first ``1``, the
         spline ``> 0``) at evenly spaced arc lengths from the base to the tip, in place of
         a linear taper (``taper`` then 1). Empty: the taper's ``EI(s)``.
+
+    Numbers are stored as floats; a bool or a string where a number belongs raises
+    :class:`tactile.errors.TactileTypeError` (a TypeError), a value out of range
+    :class:`tactile.errors.TactileInputError`, each naming the field.
     """
 
     length: float
@@ -52,11 +63,19 @@ class Whisker:
     stiffness: tuple[float, ...] = ()
 
     def __post_init__(self) -> None:
-        check_positive("length", self.length)
-        check_positive("EI", self.EI)
+        object.__setattr__(self, "length", check_positive("length", self.length))
+        object.__setattr__(self, "EI", check_positive("EI", self.EI))
+        object.__setattr__(self, "taper", _taper(self.taper))
         if isinstance(self.rest_curvature, tuple | list | np.ndarray):
             k = _samples("rest_curvature", self.rest_curvature)
             object.__setattr__(self, "rest_curvature", k[0] if len(set(k)) == 1 else k)
+        else:
+            k0 = check_finite("rest_curvature", self.rest_curvature)
+            object.__setattr__(self, "rest_curvature", k0)
+        if not isinstance(self.stiffness, tuple | list | np.ndarray):
+            raise TactileTypeError(
+                f"stiffness: must be a sequence of numbers, got {self.stiffness!r}"
+            )
         if len(self.stiffness):  # a list (from JSON) becomes a tuple too
             ei = _samples("stiffness", self.stiffness)
             object.__setattr__(self, "stiffness", () if set(ei) == {1.0} else ei)
@@ -117,13 +136,24 @@ class Whisker:
         taper, rest_curvature : float
             As the class.
         """
-        check_positive("youngs_modulus", youngs_modulus)
-        check_positive("radius", radius)
-        return cls(length, youngs_modulus * math.pi * radius**4 / 4.0, taper, rest_curvature)
+        e = check_positive("youngs_modulus", youngs_modulus)
+        r = check_positive("radius", radius)
+        try:
+            EI = e * math.pi * r**4 / 4.0
+        except OverflowError:  # r**4 beyond the float range
+            EI = math.inf
+        if not 0.0 < EI < math.inf:
+            raise TactileInputError(
+                f"radius: EI = E pi r^4 / 4 is not a positive finite number for "
+                f"youngs_modulus {youngs_modulus!r}, got radius {radius!r}"
+            )
+        return cls(length, EI, taper, rest_curvature)
 
     @classmethod
     def preset(cls, name: str, length: float | None = None) -> Whisker:
         """A whisker from :data:`PRESETS` (``length`` overrides the preset's), m."""
+        if not isinstance(name, str):
+            raise TactileTypeError(f"preset: one of {sorted(PRESETS)}, got {name!r:.80}")
         if name not in PRESETS:
             raise TactileInputError(f"preset: one of {sorted(PRESETS)}, got {name!r}")
         e, radius, taper, default_length = PRESETS[name]
@@ -131,12 +161,19 @@ class Whisker:
                                  taper=taper)  # fmt: skip
 
 
+def _taper(value: object) -> float:
+    """``taper`` as a float: a real number ``>= 1``, or ``inf`` (a cone to a point)."""
+    x = check_real("taper", value)
+    if not x >= 1.0:  # nan too
+        raise TactileInputError(f"taper: base/tip radius ratio must be >= 1, got {value!r}")
+    return x
+
+
 def _samples(name: str, values: ArrayLike) -> tuple[float, ...]:
-    """``values`` as a tuple of at least 2 floats, or an error naming ``name``."""
-    try:
-        out = tuple(float(v) for v in values)  # type: ignore[union-attr]
-    except (TypeError, ValueError):
-        raise TactileInputError(f"{name}: must be numbers, got {values!r}") from None
+    """``values`` as a tuple of at least 2 finite floats, or an error naming ``name``."""
+    if isinstance(values, np.ndarray) and values.ndim != 1:
+        raise TactileInputError(f"{name}: must be a 1-D sequence, got shape {values.shape}")
+    out = tuple(check_finite(f"{name}[{i}]", v) for i, v in enumerate(values))  # type: ignore[arg-type]
     if len(out) < 2:
         raise TactileInputError(f"{name}: need >= 2 samples, got {out!r}")
     return out
@@ -273,28 +310,48 @@ def contact_history(
         Friction coefficient.
     at, until, reverse_at : optional
         Controls in m (translation) or rad (rotation), as for
-        :func:`tactile.mechanics.quasistatic.sweep`.
+        :func:`tactile.mechanics.quasistatic.sweep` (``until`` and ``reverse_at``
+        ``> 0``; ``at`` in the order :func:`~tactile.mechanics.quasistatic.check_controls`
+        takes).
 
     Returns
     -------
     SIHistory
+
+    Raises
+    ------
+    TypeError
+        (:class:`tactile.errors.TactileTypeError`) for an argument of the wrong type.
+    TactileInputError
+        For a bad value, naming the argument.
     """
     from tactile.mechanics.drive import MODES
-    from tactile.mechanics.quasistatic import ContactProblem, sweep
+    from tactile.mechanics.quasistatic import ContactProblem, check_controls, sweep
 
+    if not isinstance(mode, str):
+        raise TactileTypeError(f"mode: must be one of {sorted(MODES)}, got {mode!r:.80}")
     if mode not in MODES:
         raise TactileInputError(f"mode: must be one of {sorted(MODES)}, got {mode!r}")
-    scale = Scale(contact_distance, whisker.EI)
-    check_nonnegative("obstacle_radius", obstacle_radius)
+    if not isinstance(whisker, Whisker):
+        raise TactileTypeError(f"whisker: must be a Whisker, got {whisker!r:.80}")
+    scale = Scale(check_positive("contact_distance", contact_distance), whisker.EI)
+    if not scale.L < whisker.length:
+        raise TactileInputError(
+            f"contact_distance: must be < the whisker's length {whisker.length!r} m, "
+            f"got {contact_distance!r}"
+        )
+    radius = check_nonnegative("obstacle_radius", obstacle_radius)
+    until = None if until is None else check_positive("until", until)
+    reverse_at = None if reverse_at is None else check_positive("reverse_at", reverse_at)
+    targets = None if at is None else check_controls("at", at, reverse_at)
     to_nd = 1.0 / scale.L if mode == "translation" else 1.0
 
     def nd(x: float | None) -> float | None:
         return None if x is None else x * to_nd
 
-    drive = MODES[mode](obstacle_radius / scale.L, reverse_at=nd(reverse_at))
+    drive = MODES[mode](radius / scale.L, reverse_at=nd(reverse_at))
     problem = ContactProblem(drive, whisker.length / scale.L, mu)
-    targets = None if at is None else np.asarray(at, dtype=float) * to_nd
-    res = sweep(problem, until=nd(until), at=targets)
+    res = sweep(problem, until=nd(until), at=None if targets is None else targets * to_nd)
     pts = res.points
 
     def col(name: str, unit: float) -> NDArray[np.float64]:

@@ -22,13 +22,20 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
 from scipy.optimize import brentq
 
-from tactile.errors import TactileInputError, check_nonnegative
+from tactile.errors import (
+    TactileInputError,
+    TactileTypeError,
+    check_finite,
+    check_nonnegative,
+    check_positive,
+    check_real,
+)
 from tactile.mechanics.contact import (
     POINT_RADIUS,
     Clearance,
@@ -50,7 +57,10 @@ from tactile.mechanics.continuation import (
 )
 from tactile.mechanics.drive import Drive, Translation
 
-__all__ = ["ContactProblem", "StatePoint", "Detachment", "SweepResult", "sweep", "shape", "STATUS"]
+__all__ = [
+    "ContactProblem", "StatePoint", "Detachment", "SweepResult", "sweep", "shape", "STATUS",
+    "check_controls",
+]  # fmt: skip
 
 #: Termination status codes and their meaning (``SweepResult.status``).
 STATUS = {
@@ -82,8 +92,16 @@ class ContactProblem:
     mu : float
         Coulomb friction coefficient, ``>= 0``.
     force_limit : float
-        Contact force (units of ``EI/L^2``) beyond which the motion is reported blocked by
-        friction lock.
+        Contact force (units of ``EI/L^2``, ``> 0``) beyond which the motion is reported
+        blocked by friction lock.
+
+    Raises
+    ------
+    TypeError
+        (:class:`tactile.errors.TactileTypeError`) if ``drive`` is not a :class:`Drive`
+        or a number is not a real number (a bool, a string).
+    TactileInputError
+        For a value out of range.
     """
 
     drive: Drive
@@ -92,11 +110,19 @@ class ContactProblem:
     force_limit: float = 1e6
 
     def __post_init__(self) -> None:
-        check_nonnegative("mu", self.mu)
-        if not (math.isfinite(self.length) and self.length > 1.0):
+        if not isinstance(self.drive, Drive):
+            raise TactileTypeError(
+                f"drive: must be a Drive (Translation(radius), Rotation(radius), ...), "
+                f"got {self.drive!r:.80}"
+            )
+        length = check_finite("length", self.length)
+        if not length > 1.0:
             raise TactileInputError(
                 f"length: L_w/L must be > 1 for contact to happen, got {self.length!r}"
             )
+        object.__setattr__(self, "length", length)
+        object.__setattr__(self, "mu", check_nonnegative("mu", self.mu))
+        object.__setattr__(self, "force_limit", check_positive("force_limit", self.force_limit))
 
 
 class StatePoint(NamedTuple):
@@ -211,11 +237,14 @@ def sweep(
     problem : ContactProblem
         Whisker, obstacle, friction and drive.
     until : float, optional
-        Stop when the path parameter reaches this value (for the straight drives without
-        reversal, the control). Ignored when the drive reverses (it ends at control 0).
+        Stop when the path parameter reaches this value, finite and ``> 0`` (for the
+        straight drives without reversal, the control). Ignored when the drive reverses
+        (it ends at control 0).
     at : array_like, optional
-        Control values to report exactly, matched in order along the path. Without it the
-        history holds every continuation point.
+        Control values to report exactly, shape (n,), finite and ``>= 0``, matched in
+        order along the path (:func:`check_controls`: rising, or for a reversing drive
+        rising and then falling); those the contact does not reach are left out. Without
+        it the history holds every continuation point.
     options : Options
         Continuation settings.
     energies : bool
@@ -229,10 +258,24 @@ def sweep(
     Returns
     -------
     SweepResult
+
+    Raises
+    ------
+    TypeError
+        (:class:`tactile.errors.TactileTypeError`) for an argument of the wrong type.
+    TactileInputError
+        For a bad ``until`` or ``at``.
     """
+    if not isinstance(problem, ContactProblem):
+        raise TactileTypeError(f"problem: must be a ContactProblem, got {problem!r:.80}")
+    if not isinstance(options, Options):
+        raise TactileTypeError(f"options: must be an Options, got {options!r:.80}")
+    if not isinstance(energies, bool):
+        raise TactileTypeError(f"energies: must be True or False, got {energies!r}")
+    until = None if until is None else check_positive("until", until)
     drive = problem.drive
     tau_end = drive.path_end(until)
-    targets = None if at is None else np.asarray(at, dtype=float)
+    targets = None if at is None else check_controls("at", at, drive.reverse_at)
     first = _first_step(drive, tau_end, targets)
     x1, ok = _onset_state(problem, first)
     if not ok:
@@ -262,6 +305,15 @@ def sweep(
         )
         nfev += res.nfev
         segments.append(_Segment(phase, res.points))
+        left = _left_branch(problem, phase, res.points)
+        if left is not None:
+            status = 2
+            message = (
+                f"{phase.name} phase: the continuation left the branch at path "  # type: ignore[attr-defined]
+                f"parameter {float(res.points[left].x[-1]):.10g}"
+            )
+            del res.points[left:]
+            break
         if not res.success:
             status, message = 2, f"{phase.name} phase: {res.message}"  # type: ignore[attr-defined]
             break
@@ -270,6 +322,18 @@ def sweep(
         loads = phase.loads(last.x, drive)
         lam = drive.control(float(last.x[-1]))[0]
         if ev == "end":
+            unloaded = _released_at(phase, last, drive, options.tol)
+            if unloaded is not None:
+                # The load falls to zero at the program's end: the release event's root
+                # is the end itself, on either side of it within the tolerance.
+                res.points[-1] = last._replace(x=unloaded, event="release")
+                release = lam
+                if isinstance(phase, Tip):
+                    message = "the tip leaves the obstacle (normal force reaches zero)"
+                else:
+                    outcome = Detachment(
+                        "none", None, None, f"contact released as N -> 0 at control {lam:.10g}"
+                    )
             break
         if ev == "breakpoint":
             new_phase, x = _after_kink(problem, phase, last.x)
@@ -401,6 +465,110 @@ def shape(problem: ContactProblem, point: StatePoint, n: int = 65) -> NDArray[np
     return xy
 
 
+def check_controls(name: str, at: object, reverse_at: float | None = None) -> NDArray[np.float64]:
+    """Return requested controls as a float array that a sweep can match in order.
+
+    A sweep matches each requested control at the first place along the path, after the
+    previous one, where the drive's control takes that value. The control only grows,
+    except under a reversal at ``reverse_at``, where it rises to ``reverse_at`` and falls
+    back to 0; so the controls must be nondecreasing, or (with ``reverse_at``) at most
+    ``reverse_at``, nondecreasing and then nonincreasing. Any other order would leave
+    controls out silently.
+
+    Parameters
+    ----------
+    name : str
+        Argument name used in the message (``"at"``, ``"--at"``).
+    at : array_like, shape (n,)
+        The controls: finite real numbers ``>= 0``.
+    reverse_at : float or None
+        The drive's reversal (:attr:`Drive.reverse_at`).
+
+    Returns
+    -------
+    ndarray, shape (n,)
+
+    Raises
+    ------
+    TypeError
+        (:class:`tactile.errors.TactileTypeError`) if ``at`` is not a sequence of real
+        numbers.
+    TactileInputError
+        For a non-finite or negative control, or an order the path cannot match.
+    """
+    values = _reals(name, at)
+    bad = ~np.isfinite(values) | (values < 0)
+    if np.any(bad):
+        raise TactileInputError(
+            f"{name}: controls must be finite and >= 0, got {float(values[np.argmax(bad)])!r}"
+        )
+    steps = np.diff(values)
+    if reverse_at is None:
+        if np.any(steps < 0):
+            k = int(np.argmax(steps < 0))
+            raise TactileInputError(
+                f"{name}: controls are matched in order along the path and the control only "
+                f"grows, so they must be nondecreasing, got {float(values[k + 1])!r} after "
+                f"{float(values[k])!r}"
+            )
+        return values
+    if np.any(values > reverse_at):
+        raise TactileInputError(
+            f"{name}: controls beyond the reversal at {reverse_at!r} are never reached, got "
+            f"{float(values[np.argmax(values > reverse_at)])!r}"
+        )
+    falling = np.flatnonzero(steps < 0)
+    if falling.size and np.any(steps[falling[0] :] > 0):
+        k = falling[0] + int(np.argmax(steps[falling[0] :] > 0))
+        raise TactileInputError(
+            f"{name}: controls are matched in order along the path, which rises to "
+            f"{reverse_at!r} and falls back to 0, so they must rise and then fall, got "
+            f"{float(values[k + 1])!r} after {float(values[k])!r}"
+        )
+    return values
+
+
+def _reals(name: str, values: object) -> NDArray[np.float64]:
+    """``values`` as a 1-D float array, or a TypeError naming ``name`` unless it is a
+    1-D sequence of real numbers (no bools, strings or complex numbers)."""
+    wrong = TactileTypeError(f"{name}: must be a 1-D sequence of real numbers, got {values!r:.80}")
+    if isinstance(values, str | bytes) or (
+        isinstance(values, list | tuple) and any(isinstance(v, bool | np.bool_) for v in values)
+    ):
+        raise wrong
+    try:
+        raw = np.asarray(values)
+    except ValueError:  # a ragged nesting
+        raise wrong from None
+    if raw.ndim != 1 or raw.dtype.kind not in "iufO":
+        raise wrong
+    if raw.dtype.kind == "O":
+        return np.array([check_real(f"{name}[{i}]", v) for i, v in enumerate(raw)], dtype=float)
+    return raw.astype(float)
+
+
+def _released_at(phase, point: Point, drive: Drive, tol: float) -> NDArray[np.float64] | None:  # type: ignore[no-untyped-def]
+    """The unloaded state at ``point`` where the contact releases there, else ``None``.
+
+    A release is located where the load ``P = sinh(x[0])`` crosses zero; where it reaches
+    zero at the program's end (a reversal back to control 0 ends at the unloaded
+    first-contact pose) the end point lands within the tolerance on either side of the
+    root, and on the loaded side nothing fires. It releases there if the load falls along
+    the branch and the state with ``P = 0`` at the same path parameter meets the residual
+    tolerance. That residual is taken to first order in ``x[0]`` (the closed forms are
+    ``0/0`` at ``P = 0`` itself).
+    """
+    if not point.t[0] < 0.0:
+        return None
+    r, jac = phase.residual(point.x, drive)
+    z = float(point.x[0])
+    if max(abs(ri - row[0] * z) for ri, row in zip(r, jac, strict=True)) > tol:
+        return None
+    x = np.array(point.x, dtype=float)
+    x[0] = 0.0
+    return x
+
+
 def _first_step(drive: Drive, tau_end: float, targets: NDArray[np.float64] | None) -> float:
     """Path parameter of the first solved state: small, and not past anything requested
     (targets are controls: for a pose path, pose indices, not path parameters)."""
@@ -421,14 +589,20 @@ def _onset_state(problem: ContactProblem, tau: float) -> tuple[NDArray[np.float6
     depth = max(-float(delta[1]), 1e-300)
     normal = 3.0 * depth
     x = np.array([math.asinh(normal / abs(math.sin(phase.chi))), 1.0 + float(delta[0]), tau])
-    for _ in range(30):
-        r, jac = (np.asarray(a) for a in phase.residual(x, drive))
-        step = np.linalg.solve(jac[:, :2], -r)
-        x[:2] += step
-        x[0] = max(x[0], 1e-3 * normal)  # x[0] = asinh(P) ~ P here
-        if np.max(np.abs(r)) < 1e-14 and np.max(np.abs(step)) < 1e-14 * (1 + x[0]):
-            break
-    r, _ = phase.residual(x, drive)
+    try:
+        # An obstacle far beyond the scales the solver resolves (radius 1e15 L, say)
+        # overflows or leaves the Jacobian singular: no onset state, not an exception.
+        with np.errstate(all="ignore"):
+            for _ in range(30):
+                r, jac = (np.asarray(a) for a in phase.residual(x, drive))
+                step = np.linalg.solve(jac[:, :2], -r)
+                x[:2] += step
+                x[0] = max(x[0], 1e-3 * normal)  # x[0] = asinh(P) ~ P here
+                if np.max(np.abs(r)) < 1e-14 and np.max(np.abs(step)) < 1e-14 * (1 + x[0]):
+                    break
+            r, _ = phase.residual(x, drive)
+    except (ArithmeticError, ValueError, np.linalg.LinAlgError):
+        return x, False
     return x, bool(np.isfinite(x).all() and max(map(abs, r)) <= DEFAULT_OPTIONS.tol)
 
 
@@ -491,6 +665,25 @@ def _step_scale(problem: ContactProblem, phase: object):  # type: ignore[no-unty
         return np.array([1.0, grow, *tail, grow if lengthy else 1.0])
 
     return scale
+
+
+def _left_branch(problem: ContactProblem, phase: object, points: list[Any]) -> int | None:
+    """Index of the first traced point outside the physical domain, or None.
+
+    A corrector that converges far from its predictor can land on a solution of the
+    residual that is no contact state (a contact point beyond the tip or behind the base,
+    a load past the lock limit). Such a point ends the sweep as a failure, never as a
+    state or an event.
+    """
+    z_limit = math.asinh(problem.force_limit) + 1.0
+    tol = 1e-9 * problem.length
+    for k, p in enumerate(points):
+        x = p.x
+        if not np.all(np.isfinite(x)) or abs(float(x[0])) > z_limit:
+            return k
+        if not isinstance(phase, Tip) and not -tol <= float(x[1]) <= problem.length + tol:
+            return k
+    return None
 
 
 def _events(problem: ContactProblem, phase: object) -> list[Event]:

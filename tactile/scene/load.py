@@ -5,6 +5,7 @@ from __future__ import annotations
 import os
 import tomllib
 
+from tactile.errors import TactileTypeError
 from tactile.scene.schema import Scene, SceneError
 
 __all__ = ["DEFAULT_SCENE_TOML", "default_scene", "load_scene", "loads_scene"]
@@ -62,11 +63,26 @@ def loads_scene(text: str, *, source: str = "<string>") -> Scene:
     source : str
         Where it came from, named in the message of a :class:`SceneError` for invalid
         TOML; an invalid scene raises as :meth:`Scene.from_dict` does.
+
+    Raises
+    ------
+    TypeError
+        (:class:`tactile.errors.TactileTypeError`) if ``text`` or ``source`` is not a
+        ``str`` (bytes must be decoded first; :func:`load_scene` reads a file).
     """
+    if not isinstance(text, str):
+        raise TactileTypeError(
+            f"text: must be a str of TOML (decode bytes first, or read a file with "
+            f"load_scene), got {type(text).__name__} {text!r:.80}"
+        )
+    if not isinstance(source, str):
+        raise TactileTypeError(f"source: must be a str, got {source!r}")
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as err:
         raise SceneError(f"{source}: invalid TOML: {err}") from None
+    except RecursionError:  # tomllib recurses once per level of nested arrays or tables
+        raise SceneError(f"{source}: invalid TOML: arrays or tables nested too deeply") from None
     return Scene.from_dict(data)
 
 
@@ -77,7 +93,19 @@ def load_scene(path: str | os.PathLike[str]) -> Scene:
     ----------
     path : str or path-like
         A ``.toml`` scene file: UTF-8 TOML as docs/scenes.md describes.
+
+    Raises
+    ------
+    TypeError
+        (:class:`tactile.errors.TactileTypeError`) if ``path`` is not a ``str`` or
+        path-like object (an integer would be read as an open file descriptor).
     """
+    if not isinstance(path, str | os.PathLike):
+        raise TactileTypeError(
+            f"path: must be a str or path-like, got {type(path).__name__} {path!r:.80}"
+        )
+    if not os.fspath(path):
+        raise SceneError(f"path: must name a scene file, got {path!r}")
     try:
         with open(path, "rb") as f:
             raw = f.read()
@@ -86,6 +114,8 @@ def load_scene(path: str | os.PathLike[str]) -> Scene:
         raise SceneError(f"{os.fspath(path)}: cannot read scene file: {err.strerror}") from None
     except UnicodeDecodeError as err:
         raise SceneError(f"{os.fspath(path)}: not UTF-8: {err.reason}") from None
+    except ValueError as err:  # a NUL inside the path
+        raise SceneError(f"path: cannot be opened ({err}), got {path!r}") from None
     return loads_scene(text, source=os.fspath(path))
 
 

@@ -18,6 +18,7 @@ them with the ``from_dict`` named constructors.
 from __future__ import annotations
 
 import math
+import numbers
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -54,6 +55,7 @@ __all__ = [
     "check_vector",
     "check_rows",
     "check_waypoints",
+    "check_sweep_arguments",
     "field_uniforms",
 ]
 
@@ -126,22 +128,26 @@ def check_tables(path: str, value: Any, *, min_count: int = 0) -> list[Any]:
 
 
 def check_real(path: str, value: Any) -> float:
-    """Return ``value`` as a float, or raise unless it is a finite number (not a bool)."""
-    if isinstance(value, bool) or not isinstance(value, int | float):
-        raise SceneError(f"{path}: must be a number, got {value!r}")
+    """Return ``value`` as a float, or raise unless it is a finite number of magnitude at
+    most :data:`MAX_MAGNITUDE`.
+
+    A number is what :func:`tactile.errors.check_finite` accepts (not a bool or a
+    string; numpy scalars are numbers); its errors are raised as :class:`SceneError`.
+    """
     try:
-        x = float(value)
-    except OverflowError:
-        raise SceneError(f"{path}: must be finite, got {value!r}") from None
-    if not math.isfinite(x):
-        raise SceneError(f"{path}: must be finite, got {value!r}")
+        x = errors.check_finite(path, value)
+    except errors.TactileTypeError:
+        raise SceneError(f"{path}: must be a number, got {value!r}") from None
+    except TactileInputError as err:
+        raise SceneError(str(err)) from None
     if abs(x) > MAX_MAGNITUDE:
         raise SceneError(f"{path}: must be at most {MAX_MAGNITUDE:g} in magnitude, got {value!r}")
     return x
 
 
 def _bounded(check: Callable[[str, float], float], path: str, value: Any) -> float:
-    """Apply a :mod:`tactile.errors` range check to a scene number, as a SceneError."""
+    """Apply a :mod:`tactile.errors` range check to a scene number (:func:`check_real`),
+    as a SceneError."""
     check_real(path, value)
     try:
         return check(path, value)
@@ -160,12 +166,13 @@ def check_nonnegative(path: str, value: Any) -> float:
 
 
 def check_integer(path: str, value: Any, *, minimum: int, maximum: int) -> int:
-    """Return ``value`` as an int, or raise unless it is an integer in the closed range."""
-    if isinstance(value, bool) or not isinstance(value, int):
+    """Return ``value`` as an int, or raise unless it is an integer (a Python or numpy
+    integer, not a bool) in the closed range."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
         raise SceneError(f"{path}: must be an integer, got {value!r}")
     if not minimum <= value <= maximum:
         raise SceneError(f"{path}: must be in [{minimum}, {maximum}], got {value!r}")
-    return value
+    return int(value)
 
 
 def check_string(path: str, value: Any) -> str:
@@ -815,3 +822,56 @@ def _check_bases_clear(scene: Scene) -> None:
             f" has its base at ({b[0]:.6g}, {b[1]:.6g}) m at t = 0, inside or on the obstacle,"
             f" got centre ({centres[k, 0]:.6g}, {centres[k, 1]:.6g}) m, radius {o.radius!r} m"
         )
+
+
+def check_sweep_arguments(
+    scene: Any, *, frames: Any = None, detail: Any = False, progress: Any = None
+) -> int | None:
+    """Check the arguments of :func:`tactile.simulate.sweep_scene` and return ``frames``.
+
+    Parameters
+    ----------
+    scene : Scene
+        The scene (a path is refused: read it with :func:`tactile.scene.load_scene`).
+    frames : int or None
+        How many of the sensor's frames to sweep: a Python or numpy integer ``>= 1``
+        (more than the scene has means all of them), or ``None`` for all.
+    detail : bool
+        Whether to return shapes and contacts.
+    progress : object or None
+        A progress display with ``update`` and ``close`` methods
+        (:class:`tactile.progress.Progress`).
+
+    Returns
+    -------
+    int or None
+        ``frames`` as a Python int.
+
+    Raises
+    ------
+    TypeError
+        (:class:`tactile.errors.TactileTypeError`) for an argument of the wrong type.
+    TactileInputError
+        For ``frames < 1``.
+    """
+    if not isinstance(scene, Scene):
+        hint = " (read the file with tactile.scene.load_scene)" if isinstance(scene, str) else ""
+        raise errors.TactileTypeError(
+            f"scene: must be a Scene{hint}, got {type(scene).__name__} {scene!r:.80}"
+        )
+    if frames is not None:
+        if isinstance(frames, bool) or not isinstance(frames, numbers.Integral):
+            raise errors.TactileTypeError(f"frames: must be an integer, got {frames!r}")
+        if frames < 1:
+            raise TactileInputError(f"frames: must be >= 1, got {frames!r}")
+        frames = int(frames)
+    if not isinstance(detail, bool):
+        raise errors.TactileTypeError(f"detail: must be True or False, got {detail!r}")
+    if progress is not None and not all(
+        callable(getattr(progress, name, None)) for name in ("update", "close")
+    ):
+        raise errors.TactileTypeError(
+            f"progress: must have update and close methods (tactile.progress.Progress), "
+            f"got {progress!r:.80}"
+        )
+    return frames

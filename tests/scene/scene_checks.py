@@ -26,12 +26,12 @@ def full_scale(signals) -> np.ndarray:  # type: ignore[no-untyped-def]
     return np.maximum(np.nanmax(np.abs(loads), axis=0, initial=0.0), np.finfo(float).tiny)
 
 
-def sampling_gap(scene, k: int) -> tuple[float, np.ndarray]:  # type: ignore[no-untyped-def]
+def sampling_gap(scene, k: int, sweeps=None) -> tuple[float, np.ndarray]:  # type: ignore[no-untyped-def]
     """The largest difference between a sweep and the same scene sampled ``k`` times as
     often, at the frames they share, per channel in units of its full scale; and the
-    per-frame differences (shape (frames * whiskers,))."""
-    a = sweep_scene(scene)
-    b = sweep_scene(at_rate(scene, k))
+    per-frame differences (shape (frames * whiskers,)). ``sweeps``: the two sweeps, if
+    done already."""
+    a, b = sweeps if sweeps is not None else (sweep_scene(scene), sweep_scene(at_rate(scene, k)))
     nw = len(scene.whiskers)
     rows = (np.arange(len(a.t)) // nw) * k * nw + np.arange(len(a.t)) % nw
     la = np.stack([a.fx, a.fy, a.m], axis=1)

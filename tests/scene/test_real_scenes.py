@@ -299,3 +299,91 @@ def test_a_frame_over_its_budget_ends_the_sweep_with_one_typed_line(tmp_path, mo
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("tactile: solver stalled: whisker 0")
     assert not (tmp_path / "o.csv").exists()
+
+
+#: A slip that comes to rest at the whisker's tip as its load vanishes (found by the scene
+#: property test): the stick phase's first corrector converged to a point 30 lengths out,
+#: whose loads overflowed. Such a point ends the core's sweep; the frames go on frame-wise.
+SLIP_TO_REST_AT_TIP = """
+[base]
+motion = [{kind = "whisk", frequency = 1.0, amplitude = 0.333984375, phase = 0.0}]
+[[whiskers]]
+name = "w0"
+length = 0.05446118523237884
+EI = 1e-05
+mu = 0.5
+[[obstacles]]
+centre = [0.040527195706583, 0.005092450311517749]
+radius = 0.00301713306936941
+[sensor]
+rate = 12.0
+frames = 12
+"""
+
+
+def test_a_slip_at_rest_at_the_tip_as_the_load_vanishes_is_no_crash():
+    scene = loads_scene(SLIP_TO_REST_AT_TIP)
+    s = sweep_scene(scene, detail=True)
+    check_sweep(scene, s)
+    assert not np.any(s.status)
+    assert s.contact[1:6].all() and not s.contact[6:].any()
+    assert any(e.kind == "release" for e in s.events)
+
+
+def test_the_core_ends_a_sweep_whose_corrector_leaves_the_branch():
+    from tactile.mechanics import quasistatic as qs
+
+    problem = ContactProblem(Rotation(0.05), 1.5, 0.3)
+    real = qs.trace
+
+    def astray(*args, **kwargs):  # type: ignore[no-untyped-def]
+        res = real(*args, **kwargs)
+        far = res.points[-1]
+        res.points.append(far._replace(x=np.array([far.x[0], 30.0, *far.x[2:]])))
+        return res
+
+    qs.trace = astray
+    try:
+        res = sweep(problem, until=0.5)
+    finally:
+        qs.trace = real
+    assert res.status == 2 and "left the branch" in res.message
+    assert res.points and all(p.unknowns[1] <= problem.length for p in res.points)
+
+
+#: A thin post (obstacle 1) swept across between two frames, at whose end the whisker
+#: meets a thicker one (obstacle 2) further in (found by the scene property test).
+THIN_POST_BEFORE_A_THICK_ONE = """
+[base]
+[[base.motion]]
+kind = "whisk"
+frequency = 5.785449963990628
+amplitude = 0.3439135560978719
+phase = 1e-08
+[[whiskers]]
+name = "w0"
+length = 0.08114333513482136
+EI = 0.00015424238757744693
+mu = 0.49743955914832205
+[[obstacles]]
+centre = [0.05498133687873254, -0.02595508963498096]
+radius = 0.004933198605795355
+[[obstacles]]
+centre = [0.04965346623661723, -0.005176073251703166]
+radius = 0.0005
+[[obstacles]]
+centre = [0.039559314101793766, -0.008019069966273343]
+radius = 0.002431275204010137
+[sensor]
+rate = 69.42539956788752
+frames = 29
+"""
+
+
+def test_the_earliest_touch_between_frames_starts_the_episode():
+    scene = loads_scene(THIN_POST_BEFORE_A_THICK_ONE)
+    s = sweep_scene(scene)
+    onsets = [e for e in s.events if e.kind == "onset"]
+    assert [e.obstacle for e in onsets] == [1, 1]
+    gap, _ = sampling_gap(scene, 3)
+    assert gap <= 1e-9
