@@ -4,14 +4,20 @@ The box is the stress suite's (:mod:`tactile.stress`): ``m = R/L`` in ``[0, 5]``
 ``[0, 2]``, ``L_w/L`` log-uniform on ``(1, 1e4]``, controls log-uniform from ``1e-10``,
 and for SI runs ``EI`` in ``[1e-12, 1e3]`` N m^2 and ``L`` in ``[1e-4, 10]`` m, both
 log-uniform. Everything else is nondimensional (``EI = 1``, ``L = 1``).
+
+The second half serves the fuzz tests of the external inputs (CLI arguments, scene
+files, signals CSVs): their strategies, a tiny scene, and an in-process CLI runner.
 """
 
 from __future__ import annotations
 
+import contextlib
 import copy
 import datetime
+import io
 import math
 
+import numpy as np
 from hypothesis import strategies as st
 
 from tactile.mechanics.drive import MODES
@@ -319,3 +325,153 @@ def text_edits(text: str) -> st.SearchStrategy[str]:
         return "".join(chars)
 
     return edit()
+
+
+# -- the fuzz harness (tests/fuzz, tests/unit/test_fuzz_inputs.py) -----------------------
+
+__all__ += [
+    "TINY_SCENE", "NUMBER_WORDS", "EDGE_FLOATS", "signals_csv", "run_cli", "toml_text",
+    "number_words", "wrong_values", "command_lines",
+]  # fmt: skip
+
+#: A scene of six frames (10 ms apart) that a sweep solves in milliseconds: one whisker
+#: whisked into one post, touching it from the second frame on.
+TINY_SCENE = """\
+name = "tiny"
+
+[[base.motion]]
+kind = "whisk"
+frequency = 2.0
+amplitude = 0.4
+
+[[whiskers]]
+name = "C1"
+length = 0.08
+EI = 2.3e-4
+mu = 0.2
+
+[[obstacles]]
+centre = [0.05, 0.004]
+radius = 0.003
+
+[sensor]
+rate = 100.0
+frames = 6
+seed = 1
+noise = { fx = 2e-4, fy = 2e-4, m = 4e-6 }
+"""
+
+#: What a user might type where a number belongs: edges, non-finite values, near misses.
+NUMBER_WORDS = (
+    "nan", "-nan", "NaN", "inf", "-inf", "Infinity", "1e308", "-1e308", "1e400", "1e-320",
+    "-0", "0", "-1", "0x10", "1_000", " 1", "1,2", "", "abc", "1e", "--", "True", "\u0661",
+)  # fmt: skip
+
+#: Floats at the edges: non-finite, the largest, signed zero, subnormal, negative.
+EDGE_FLOATS = (math.nan, math.inf, -math.inf, 1e308, -1e308, -0.0, 0.0, 5e-324, -1.0)
+
+
+def signals_csv(rows: int = 6) -> str:
+    """A valid signals CSV of one whisker: the eight input columns (no ``status``),
+    ``rows`` frames 10 ms apart with loads growing from zero."""
+    t = np.arange(rows) * 0.01
+    lines = ["t,whisker,base_x,base_y,base_angle,fx,fy,m"]
+    lines += [f"{x:.3f},0,0.0,0.0,{0.1 * x:.4f},{1e-3 * x:.5f},0.0,{1e-5 * x:.7f}" for x in t]
+    return "\n".join(lines) + "\n"
+
+
+def run_cli(argv: list[str]) -> tuple[int, str, str]:
+    """Run ``tactile.cli.main(argv)`` in this process: ``(status, stdout, stderr)``.
+
+    ``SystemExit`` (``--help``, ``--version``) gives its code as the status; any other
+    exception propagates.
+    """
+    from tactile.cli import main
+
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stderr(err), contextlib.redirect_stdout(out):
+        try:
+            status = main(argv)
+        except SystemExit as exc:
+            status = exc.code if isinstance(exc.code, int) else int(exc.code is not None)
+    return status, out.getvalue(), err.getvalue()
+
+
+def _toml_value(value: object) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, float):
+        if math.isfinite(value):
+            return repr(value)
+        return "nan" if value != value else ("inf" if value > 0 else "-inf")
+    if isinstance(value, int):
+        return str(value)
+    if isinstance(value, str):
+        return _toml_string(value)
+    if isinstance(value, datetime.date | datetime.time):
+        return value.isoformat()
+    if isinstance(value, dict):
+        items = ", ".join(f"{_toml_string(k)} = {_toml_value(v)}" for k, v in value.items())
+        return "{" + items + "}"
+    if isinstance(value, list):
+        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
+    raise TypeError(f"value: no TOML form for {value!r}")
+
+
+def _toml_string(text: str) -> str:
+    def char(c: str) -> str:
+        if c in '"\\':
+            return "\\" + c
+        return f"\\u{ord(c):04x}" if ord(c) < 0x20 or ord(c) == 0x7F else c
+
+    return '"' + "".join(char(c) for c in text) + '"'
+
+
+def toml_text(doc: dict) -> str:  # type: ignore[type-arg]
+    """``doc`` (a parsed TOML document, as :data:`toml_values` builds) written back as
+    TOML: one ``key = value`` line per top-level key, tables and arrays inline."""
+    return "".join(f"{_toml_string(k)} = {_toml_value(v)}\n" for k, v in doc.items())
+
+
+def number_words(valid: st.SearchStrategy[object] | None = None) -> st.SearchStrategy[str]:
+    """Text where a number belongs: :data:`NUMBER_WORDS`, any float's ``repr``, short
+    arbitrary text, and (when given) ``valid`` numbers written out (their ``repr``)."""
+    words = st.sampled_from(NUMBER_WORDS) | st.floats().map(repr) | st.text(max_size=5)
+    return words if valid is None else valid.map(repr) | words
+
+
+def wrong_values() -> st.SearchStrategy[object]:
+    """Python values an API argument should not get: edge floats, other types, nesting."""
+    return st.one_of(
+        st.sampled_from(EDGE_FLOATS),
+        st.none(),
+        st.booleans(),
+        st.integers(-3, 3),
+        st.integers(min_value=10**18),
+        st.text(max_size=4),
+        st.binary(max_size=4),
+        st.complex_numbers(max_magnitude=10),
+        st.lists(st.floats(), max_size=3),
+        st.dictionaries(st.text(max_size=2), st.floats(), max_size=2),
+        st.just(object()),
+    )
+
+
+def command_lines(
+    command: str, flags: dict[str, st.SearchStrategy[str] | None], *, fixed: tuple[str, ...] = ()
+) -> st.SearchStrategy[list[str]]:
+    """``[command, *fixed, ...]`` with a random subset of ``flags`` in random order: a flag
+    mapped to ``None`` is a switch, any other is followed by a value its strategy draws."""
+
+    @st.composite
+    def line(draw: st.DrawFn) -> list[str]:
+        names = draw(st.lists(st.sampled_from(sorted(flags)), unique=True, max_size=len(flags)))
+        argv = [command, *fixed]
+        for name in names:
+            argv.append(name)
+            values = flags[name]
+            if values is not None:
+                argv.append(draw(values))
+        return argv
+
+    return line()

@@ -5,38 +5,16 @@ typed ValueError in the API), never a traceback, and nothing is left at an outpu
 when the input is rejected.
 """
 
-import contextlib
-import io
-
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 
-from tactile.cli import main
 from tactile.errors import TactileInputError
 from tactile.estimate.signals import read_signals
-from tests.strategies import cli_arguments, csv_mutations
+from tests.strategies import cli_arguments, csv_mutations, run_cli, signals_csv
 
 SETTINGS = settings(max_examples=150, deadline=None, derandomize=True,
                     suppress_health_check=[HealthCheck.function_scoped_fixture])  # fmt: skip
-
-
-def _valid_csv() -> str:
-    t = np.arange(6) * 0.01
-    rows = ["t,whisker,base_x,base_y,base_angle,fx,fy,m"]
-    rows += [f"{x:.3f},0,0.0,0.0,{0.1 * x:.4f},{1e-3 * x:.5f},0.0,{1e-5 * x:.7f}" for x in t]
-    return "\n".join(rows) + "\n"
-
-
-def _run(argv: list[str]) -> tuple[int, str]:
-    err = io.StringIO()
-    with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
-        try:
-            status = main(argv)
-        except SystemExit as exc:  # --help / --version only
-            assert exc.code == 0, argv
-            status = 0
-    return status, err.getvalue()
 
 
 EXPENSIVE = {"bench", "demo", "reproduce", "view"}
@@ -49,7 +27,7 @@ def test_any_arguments_give_a_result_or_one_line_and_status_2(argv, tmp_path, mo
         argv = ["contact", *argv[1:]]  # those are fuzzed by their own tests' bad input
     monkeypatch.chdir(tmp_path)
     before = set(tmp_path.iterdir())
-    status, err = _run(argv)
+    status, _, err = run_cli(argv)
     assert status in (0, 1, 2), (argv, status)
     if status == 2:
         lines = err.strip().splitlines()
@@ -58,7 +36,7 @@ def test_any_arguments_give_a_result_or_one_line_and_status_2(argv, tmp_path, mo
 
 
 @SETTINGS
-@given(text=csv_mutations(_valid_csv()))
+@given(text=csv_mutations(signals_csv()))
 def test_any_mangled_signals_csv_reads_or_is_rejected_by_name(text, tmp_path):
     path = tmp_path / "signals.csv"
     path.write_text(text)
@@ -72,10 +50,10 @@ def test_any_mangled_signals_csv_reads_or_is_rejected_by_name(text, tmp_path):
         assert np.all(np.diff(frames.t[frames.whisker == w]) > 0)
 
 
-@pytest.mark.parametrize("text", [_valid_csv(), "t,whisker\n", ""])
+@pytest.mark.parametrize("text", [signals_csv(), "t,whisker\n", ""])
 def test_estimate_cli_on_fuzz_seeds_is_a_result_or_status_2(text, tmp_path):
     path = tmp_path / "s.csv"
     path.write_text(text)
-    status, err = _run(["estimate", str(path), "--length", "0.08", "--ei", "2e-4",
-                        "--method", "lookup"])  # fmt: skip
+    status, _, err = run_cli(["estimate", str(path), "--length", "0.08", "--ei", "2e-4",
+                              "--method", "lookup"])  # fmt: skip
     assert status in (0, 2) and (status == 0 or len(err.strip().splitlines()) == 1)
