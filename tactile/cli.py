@@ -312,18 +312,25 @@ def _check_output(name: str, path: str, inputs: Sequence[str] = ()) -> None:
         raise TactileInputError(f"{name}: no such directory {parent!r}")
     if not os.access(parent, os.W_OK):
         raise TactileInputError(f"{name}: directory not writable, got {parent!r}")
+    try:
+        longest = os.pathconf(parent, "PC_NAME_MAX")
+    except (OSError, ValueError):
+        longest = 255
+    if len(os.fsencode(os.path.basename(path))) > longest:
+        raise TactileInputError(f"{name}: file name longer than {longest} bytes, got {path!r:.80}")
 
 
 def _sweep(args: argparse.Namespace) -> int:
     """``tactile sweep``: load, simulate, measure, write; a summary line on stdout.
 
-    The recording (``--rrd``) is written last, from the same signals as the CSV, so a
-    sweep or CSV that fails leaves no new recording.
+    The recording (``--rrd``) is written from the same signals as the CSV, and the CSV
+    moves into place after it: a sweep, CSV or recording that fails leaves both old
+    files.
     """
     import os
 
     from tactile.scene import load_scene
-    from tactile.simulate import measured, sweep_scene, write_signals
+    from tactile.simulate import measured, sweep_scene
 
     if args.frames is not None and args.frames < 1:
         raise TactileInputError(f"--frames: must be >= 1, got {args.frames!r}")
@@ -343,11 +350,17 @@ def _sweep(args: argparse.Namespace) -> int:
     )
     if not args.no_noise:
         signals = measured(signals, scene.sensor)
-    write_signals(args.out, signals)
-    if args.rrd is not None:
-        from tactile.recording import write_recording
+    from tactile.fileio import atomic_path, csv_text
 
-        write_recording(args.rrd, scene, signals)
+    text = csv_text(signals.columns())
+    # The CSV moves into place once the recording is written: a recording that fails
+    # leaves the old CSV.
+    with atomic_path(args.out) as tmp:
+        tmp.write_text(text, encoding="utf-8")
+        if args.rrd is not None:
+            from tactile.recording import write_recording
+
+            write_recording(args.rrd, scene, signals)
     kinds: dict[str, int] = {}
     for e in signals.events:
         kinds[e.kind] = kinds.get(e.kind, 0) + 1

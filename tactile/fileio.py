@@ -41,7 +41,7 @@ from typing import TYPE_CHECKING, Any
 if TYPE_CHECKING:
     import numpy as np
 
-__all__ = ["WriteError", "atomic_path", "temporary_name", "write_text", "write_csv"]
+__all__ = ["WriteError", "atomic_path", "temporary_name", "write_text", "write_csv", "csv_text"]
 
 
 class WriteError(OSError):
@@ -220,20 +220,36 @@ def _cell(value: Any) -> Any:
 def write_csv(
     path: str | os.PathLike[str], table: dict[str, Sequence[Any]] | np.ndarray
 ) -> pathlib.Path:
-    """Write a table of equal-length columns as CSV, atomically.
+    """Write a table of equal-length columns as CSV (:func:`csv_text`), atomically.
 
     Parameters
     ----------
     path : str or path-like
         Destination.
     table : dict of sequences, or structured ndarray
-        Columns by name. Floats are written with full precision (``repr``); NaN (no
-        value) as an empty cell.
+        Columns by name.
 
     Returns
     -------
     pathlib.Path
         The destination.
+    """
+    return write_text(path, csv_text(table))
+
+
+def csv_text(table: dict[str, Sequence[Any]] | np.ndarray) -> str:
+    """A table of equal-length columns as CSV text.
+
+    Parameters
+    ----------
+    table : dict of sequences, or structured ndarray
+        Columns by name. Floats are written with full precision (``repr``); NaN (no
+        value) as an empty cell.
+
+    Returns
+    -------
+    str
+        A header line, then one line per row.
 
     Raises
     ------
@@ -244,7 +260,7 @@ def write_csv(
 
     if isinstance(table, np.ndarray):
         if table.dtype.names is None:
-            raise ValueError(f"{path}: an ndarray table must be structured (named columns)")
+            raise ValueError("an ndarray table must be structured (named columns)")
         table = {name: table[name] for name in table.dtype.names}
     columns = {
         k: list(np.asarray(v).tolist() if isinstance(v, np.ndarray) else v)
@@ -252,10 +268,10 @@ def write_csv(
     }
     lengths = {k: len(v) for k, v in columns.items()}
     if len(set(lengths.values())) > 1:
-        raise ValueError(f"{path}: columns differ in length: {lengths}")
+        raise ValueError(f"columns differ in length: {lengths}")
     buf = io.StringIO()
     writer = csv.writer(buf, lineterminator="\n")
     writer.writerow(columns)
     for row in zip(*columns.values(), strict=True):
         writer.writerow([_cell(v) for v in row])
-    return write_text(path, buf.getvalue())
+    return buf.getvalue()

@@ -49,12 +49,14 @@ and disconnected, and only then is the file moved into place (:mod:`tactile.file
 
 from __future__ import annotations
 
+import contextlib
 import math
 import os
 import pathlib
 import re
 import subprocess
 import sys
+from collections.abc import Iterator
 from typing import Any
 
 import numpy as np
@@ -474,7 +476,7 @@ def write_recording(
     if force_scale is None:
         force_scale = default_force_scale(scene, np.asarray(c.fx), np.asarray(c.fy))
     force_scale = check_positive("force_scale", force_scale)
-    with atomic_path(final) as tmp:
+    with atomic_path(final) as tmp, _sink_errors(path):
         stream = rr.RecordingStream("tactile")
         stream.save(tmp)
         try:
@@ -490,6 +492,22 @@ def write_recording(
         finally:
             stream.disconnect()  # writes the footer and closes the file before the rename
     return final
+
+
+@contextlib.contextmanager
+def _sink_errors(path: str | os.PathLike[str]) -> Iterator[None]:
+    """Within: a failed write of rerun's file sink (a full disk, a failing device; a
+    :class:`RuntimeError` "Failed to write") is a :class:`tactile.fileio.WriteError`
+    naming ``path``."""
+    try:
+        yield
+    except RuntimeError as exc:
+        if "failed to write" not in str(exc).lower():
+            raise
+        from tactile.fileio import WriteError
+
+        reason = str(exc).rsplit("Failed to write: ", 1)[-1]
+        raise WriteError(None, reason, os.fspath(path)) from exc
 
 
 #: Colours (RGBA) of the estimators in a belief recording, in order.

@@ -90,6 +90,8 @@ def check_jobs(jobs: int | None) -> int:
 
 def _check_out(out: str | os.PathLike[str]) -> pathlib.Path:
     """Create the output directory if needed and check that it is writable."""
+    if not os.fspath(out):
+        raise TactileInputError(f"--out: must be a directory path, got {out!r}")
     path = pathlib.Path(out)
     try:
         path.mkdir(parents=True, exist_ok=True)

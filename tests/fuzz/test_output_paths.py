@@ -1,8 +1,9 @@
 """Output paths of every command that writes: ``sweep --out`` and ``--rrd``, ``demo
 --out``, ``bench estimator --json`` and ``--rrd``, ``reproduce --out``.
 
-An output that is an input, empty, a directory, in a missing directory, or a device that
-cannot hold the file is refused before any work, and nothing is left behind; one that is
+An output that is an input, empty, a directory or in a missing directory is refused before
+any work, and a device that cannot hold the file when it is written; nothing is left
+behind; one that is
 a symbolic link is written through. The devices are made in the case's directory
 (``mknod``, the numbers of ``/dev/full`` and ``/dev/null``), never the machine's own,
 which an atomic rename onto the path would replace.
@@ -107,6 +108,10 @@ def test_output_file_paths(target, path_name, files):
         expect = REJECT if argv[0] == "sweep" else EITHER
     if path == "-" and suffix == ".rrd":
         expect = REJECT  # a recording must be named .rrd
+    if path_name == "a device like /dev/full" and not runs:
+        # A full device shows only when written, after the work (which stops at its start
+        # here): cannot write PATH, status 2, with the work run (the sweep rows).
+        expect = EITHER
     cli_case(argv, inputs=[files.scene], outputs=outputs, expect=expect)
 
 
