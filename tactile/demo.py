@@ -41,7 +41,8 @@ class DemoRow:
     method : str
         Estimator name.
     obstacle : int
-        Index of the true post, ``-1`` for an estimate matched to none (spurious).
+        Index of the true post, ``-1`` for an estimate matched to none (spurious), ``-2``
+        for a track the method could not estimate (``valid`` false: no numbers).
     x, y, radius : float
         The estimate, m (``radius`` NaN for a position-only method, all NaN for a post
         the method missed).
@@ -109,7 +110,8 @@ def _rows(method: str, truth, estimates) -> list[DemoRow]:  # type: ignore[no-un
     for k in sorted(set(range(len(estimates))) - set(pairs.values())):
         e = estimates[k]
         radius = math.nan if e.radius is None else e.radius
-        out.append(DemoRow(method, -1, e.x, e.y, radius, math.nan, math.nan, e.frames))
+        out.append(DemoRow(method, -1 if e.valid else -2, e.x, e.y, radius, math.nan, math.nan,
+                           e.frames))  # fmt: skip
     return out
 
 
@@ -184,7 +186,8 @@ def format_table(result: DemoResult) -> str:
         lines.append(("truth", str(j), mm(x), mm(y), mm(r), "", "", "", "", ""))
     for row in result.rows:
         per = 1e6 * result.seconds[row.method] / max(result.frames, 1)
-        lines.append((row.method, "spurious" if row.obstacle < 0 else str(row.obstacle),
+        post = {-1: "spurious", -2: "invalid"}.get(row.obstacle, str(row.obstacle))
+        lines.append((row.method, post,
                       mm(row.x), mm(row.y), mm(row.radius), mm(row.centre_error),
                       pct(row.centre_error / result.length), pct(row.radius_error),
                       str(row.frames), f"{per:.0f}"))  # fmt: skip

@@ -3,7 +3,8 @@
 Every estimator, built-in or the user's, is a :data:`tactile.estimate.protocol.Factory`
 and is run the same way (:func:`run_estimator`): made from the sweep's
 :class:`~tactile.estimate.protocol.Setup` (the whisker, the noise of the draw, the
-known ``mu``), fed every frame in order, then asked for its estimates. The suite is
+known ``mu``), fed every frame in time order (by time, then whisker id), then asked
+for its estimates. The suite is
 :mod:`tactile.estimate.suite` (generated once, then read from its cache).
 
 Runs
@@ -39,7 +40,9 @@ A run **fails**, and is reported so while the benchmark carries on, when the est
 * raises (``raised``: the exception's type, its first line, and where: in the factory,
   at frame *k* of *n*, or in the final ``estimates()``);
 * returns an estimate whose ``x``, ``y`` or ``radius`` is NaN or infinite (``nan``), or
-  something without them (``invalid``);
+  something without them (``invalid``); a track the estimator itself reports as having
+  no valid estimate (:attr:`tactile.estimate.protocol.ObstacleEstimate.valid` false) is
+  no failure: it is counted in the run's ``withheld``, and neither matched nor spurious;
 * overruns its budget, :data:`DEFAULT_TIMEOUT` seconds per run unless told otherwise
   (``timeout``): checked between frames against a deadline and, on Unix in the main
   thread, also enforced inside a call by ``SIGALRM`` (an estimator stuck in Python code
@@ -56,7 +59,8 @@ The estimates of a run are matched to the true obstacles by the Hungarian method
 (:func:`scipy.optimize.linear_sum_assignment`) on centre distance, an estimate being
 allowed for an obstacle when its centre lies within :data:`MATCH_GATE` whisker lengths
 of the obstacle's boundary (:func:`match`). A true obstacle with no match is *missed*,
-an estimate with none *spurious*. Over the matched pairs of the runs of a
+an estimate with none *spurious* (tracks without a valid estimate are neither). Over the
+matched pairs of the runs of a
 family, noise level and variant:
 
 * centre error in % of the obstacle's ``L`` (base to contact at first touch): median
@@ -84,8 +88,8 @@ JSON document (``--json``), stable keys
                "missed", "spurious"}],
      "goals": [{"family", "key", "goal", "target", "measured", "met"}],
      "runs": [{"method", "knob", "default", "sweep", "family", "noise", "draw", "status",
-               "message", "frames", "us_per_frame", "estimates", "missed", "spurious",
-               "matched": [{"obstacle", "estimate", "centre_error", "centre_error_pct",
+               "message", "frames", "us_per_frame", "estimates", "withheld", "missed",
+               "spurious", "matched": [{"obstacle", "estimate", "centre_error", "centre_error_pct",
                             "radius_error_pct"}]}]}
 
 ``noise`` is the level (fraction of full scale), ``centre_error`` in m. ``version`` is
@@ -123,7 +127,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from tactile.errors import TactileInputError, check_positive
-from tactile.estimate.protocol import Factory, Setup
+from tactile.estimate.protocol import Factory, ObstacleEstimate, Setup
 from tactile.estimate.signals import Frames
 from tactile.estimate.suite import (
     FAMILIES,
@@ -257,13 +261,15 @@ class RunOutcome:
     message : str
         Why it failed (empty when ``ok``).
     estimates : tuple of ObstacleEstimate
-        The final estimates (empty unless ``ok``).
+        The final estimates (empty unless ``ok``), valid ones only.
     frames : int
         Frames fed.
     seconds : float
         Feeding them and asking for the estimates, s (NaN unless ``ok``).
     beliefs : tuple of (float, tuple of ObstacleEstimate)
         Sampled ``(t, estimates)`` when asked for, up to a failure.
+    withheld : int
+        Tracks of the final estimates without a valid estimate (not in ``estimates``).
     """
 
     status: str
@@ -272,6 +278,7 @@ class RunOutcome:
     frames: int
     seconds: float
     beliefs: tuple[tuple[float, tuple[Any, ...]], ...] = ()
+    withheld: int = 0
 
     @property
     def ok(self) -> bool:
@@ -408,6 +415,12 @@ def _alarm(seconds: float) -> Iterator[None]:
         signal.signal(signal.SIGALRM, old)
 
 
+def _withheld(estimate: Any) -> bool:
+    """Whether an estimate is a track its estimator reports as having no valid estimate
+    (an :class:`ObstacleEstimate` that is not :attr:`~ObstacleEstimate.valid`)."""
+    return isinstance(estimate, ObstacleEstimate) and not estimate.valid
+
+
 def _check_estimates(out: Sequence[Any]) -> tuple[str, str]:
     """``("ok", "")``, or the failure status and message of a run's estimates."""
     for i, e in enumerate(out):
@@ -452,7 +465,8 @@ def run_estimator(
     RunOutcome
         Never raises for what the estimator does (``KeyboardInterrupt`` passes through).
     """
-    feed = [frames.frame(k) for k in range(len(frames))]
+    ordered = frames.in_time_order()
+    feed = [ordered.frame(k) for k in range(len(ordered))]
     beliefs: list[tuple[float, tuple[Any, ...]]] = []
     done, stage = 0, 0  # stage: 0 the factory, 1 the frames, 2 the final estimates
     gc.collect()  # the earlier runs' garbage is theirs to pay for, not this run's
@@ -479,12 +493,13 @@ def run_estimator(
         first = (str(exc).splitlines() or [""])[0]
         return RunOutcome("raised", f"{type(exc).__name__}: {first} ({_where(stage, done, feed)})",
                           (), done, math.nan, tuple(beliefs))  # fmt: skip
-    status, message = _check_estimates(out)
+    claims = tuple(e for e in out if not _withheld(e))
+    status, message = _check_estimates(claims)
     if status != "ok":
         return RunOutcome(status, message, (), done, math.nan, tuple(beliefs))
     if sample_every and feed:
         beliefs.append((feed[-1].t, out))
-    return RunOutcome("ok", "", out, done, seconds, tuple(beliefs))
+    return RunOutcome("ok", "", claims, done, seconds, tuple(beliefs), len(out) - len(claims))
 
 
 # ----------------------------------------------------------------------------------------
@@ -519,10 +534,12 @@ def match(truth: Array, estimates: Sequence[Any], gate: float) -> list[tuple[int
         return []
     est = np.array([[e.x, e.y] for e in estimates], dtype=float)
     d = np.hypot(truth[:, None, 0] - est[None, :, 0], truth[:, None, 1] - est[None, :, 1])
-    allowed = d <= truth[:, 2:3] + gate
+    allowed = d <= truth[:, 2:3] + gate  # an invalid track (NaN centre) is never allowed
+    if not allowed.any():
+        return []
     # A pair outside the gate costs more than any assignment of allowed pairs, so it is
     # chosen only where nothing else is left, and is then dropped.
-    big = (float(np.max(truth[:, 2])) + gate) * (1.0 + len(truth) + len(estimates))
+    big = float(np.max(d[allowed]) + 1.0) * (1.0 + len(truth) + len(estimates))
     rows, cols = linear_sum_assignment(np.where(allowed, d, big))
     return [(int(i), int(j), float(d[i, j])) for i, j in zip(rows, cols, strict=True)
             if allowed[i, j]]  # fmt: skip
@@ -531,7 +548,8 @@ def match(truth: Array, estimates: Sequence[Any], gate: float) -> list[tuple[int
 def _score(sweep: Sweep, out: RunOutcome) -> dict[str, Any]:
     """The per-run record's scores (matched pairs, missed, spurious)."""
     if not out.ok:
-        return {"estimates": 0, "missed": None, "spurious": None, "matched": []}
+        return {"estimates": 0, "withheld": 0, "missed": None, "spurious": None,
+                "matched": []}  # fmt: skip
     gate = MATCH_GATE * max(w.length for w in sweep.whiskers)
     pairs = []
     for i, j, dist in match(sweep.truth, out.estimates, gate):
@@ -541,7 +559,8 @@ def _score(sweep: Sweep, out: RunOutcome) -> dict[str, Any]:
         pairs.append({"obstacle": i, "estimate": j, "centre_error": dist,
                       "centre_error_pct": 100.0 * dist / L,
                       "radius_error_pct": 100.0 * abs(r - R) / R if scored else None})  # fmt: skip
-    return {"estimates": len(out.estimates), "missed": len(sweep.truth) - len(pairs),
+    return {"estimates": len(out.estimates), "withheld": out.withheld,
+            "missed": len(sweep.truth) - len(pairs),
             "spurious": len(out.estimates) - len(pairs), "matched": pairs}  # fmt: skip
 
 
@@ -803,7 +822,8 @@ def _record(path: Any, sweeps: Sequence[Sweep], level: float, entries: Mapping[s
             out = run_estimator(fac, _setup(sweep, level), frames, timeout=timeout,
                                 sample_every=every)  # fmt: skip
             for t, estimates in out.beliefs:
-                drawn = [e for e in estimates if _check_estimates([e])[0] == "ok"]
+                drawn = [e for e in estimates
+                         if not _withheld(e) and _check_estimates([e])[0] == "ok"]  # fmt: skip
                 beliefs.append((t, name, drawn))
         panels.append((sweep.name, sweep.truth[:, :3], beliefs))
     write_beliefs(path, panels, title=f"tactile bench estimator: noise {100 * level:g}% of "

@@ -23,8 +23,8 @@ import numpy as np
 
 from tactile.errors import TactileInputError, check_positive
 from tactile.estimate.methods import MethodConfig, make
-from tactile.estimate.protocol import Setup, run
-from tactile.estimate.signals import Frames, Noise, estimate_noise, read_signals
+from tactile.estimate.protocol import WHISKER_RANGE, Setup, run
+from tactile.estimate.signals import NOISE_MIN, Frames, Noise, estimate_noise, read_signals
 from tactile.units import Whisker
 
 __all__ = ["estimate_file", "setup_for"]
@@ -66,20 +66,35 @@ def setup_for(
         if np.any(bias):
             frames = Frames(frames.t, frames.whisker, frames.base, frames.loads - bias)
     else:
-        whiskers = (
-            Whisker(check_positive("--length", length), check_positive("--ei", ei)),
-        ) * n_ids
+        whiskers = (Whisker(_check_range("--length", length, "length"),
+                            _check_range("--ei", ei, "EI")),) * n_ids  # fmt: skip
     if noise_force is not None and noise_moment is not None:
-        sf, sm = (
-            check_positive("--noise-force", noise_force),
-            check_positive("--noise-moment", noise_moment),
-        )
+        sf, sm = (_check_noise("--noise-force", noise_force),
+                  _check_noise("--noise-moment", noise_moment))  # fmt: skip
         noise = Noise((sf, sf, sm))
     elif scene is not None and (np.any(scene.sensor.noise) or np.any(scene.sensor.quantisation)):
         noise = Noise.from_sensor(scene.sensor, floor=estimate_noise(frames).array)
     else:
         noise = estimate_noise(frames)
     return Setup(whiskers, noise, mu), frames
+
+
+def _check_range(name: str, value: float, field: str) -> float:
+    """A whisker parameter of the command line, within :data:`WHISKER_RANGE`."""
+    x = check_positive(name, value)
+    lo, hi = WHISKER_RANGE[field]
+    if not lo <= x <= hi:
+        unit = "m" if field == "length" else "N·m²"
+        raise TactileInputError(f"{name}: must be in [{lo:g}, {hi:g}] {unit}, got {value!r}")
+    return x
+
+
+def _check_noise(name: str, value: float) -> float:
+    """A noise standard deviation: finite and at least :data:`NOISE_MIN`."""
+    x = check_positive(name, value)
+    if x < NOISE_MIN:
+        raise TactileInputError(f"{name}: must be >= {NOISE_MIN:g}, got {value!r}")
+    return x
 
 
 def estimate_file(

@@ -34,6 +34,13 @@ for whisking, the protraction into the post (the retraction that follows is not 
 Any other motion from its first frame on is a general path. The two baselines need no
 model of the motion. Each estimate's ``model`` names what informed it:
 ``lookup-rotation``, ``lookup-translation``, ``exact``, ``+``-joined when several did.
+
+Nothing is dropped silently and nothing raw is reported: every estimate is checked
+(:meth:`tactile.estimate.protocol.ObstacleEstimate.checked`: a finite centre, a radius
+``> 0``, ``mu >= 0``, a finite symmetric positive semi-definite covariance), and a track
+that fails, or an episode of at least ``min_frames`` contact frames that gives no
+estimate (too few usable frames, a failed fit), is reported as a track without a valid
+estimate (``valid`` false) whose ``reason`` says why. Shorter episodes do not count.
 """
 
 from __future__ import annotations
@@ -47,7 +54,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from tactile.errors import TactileInputError, check_positive
 from tactile.estimate.baselines import circle_from_normals, classic_point, world_normals
-from tactile.estimate.fit import PRIOR_M, FitResult, Observation, fit, fit_episode, refine
+from tactile.estimate.fit import MU_MAX, PRIOR_M, FitResult, Observation, fit, fit_episode, refine
 from tactile.estimate.lookup import RESOLUTIONS, scaled_spec
 from tactile.estimate.model import LookupModel, Motion
 from tactile.estimate.protocol import Factory, ObstacleEstimate, Setup
@@ -174,6 +181,14 @@ class _EpisodeMethod:
         self._feed.push(frame)
 
 
+def _check_table_mu(setup: Setup, method: str) -> None:
+    """Refuse a known ``mu`` beyond the lookup tables' range (:data:`MU_MAX`)."""
+    if setup.mu is not None and setup.mu > MU_MAX:
+        raise TactileInputError(
+            f"mu: the {method} method's tables cover 0 <= mu <= {MU_MAX:g}, got {setup.mu!r}"
+        )
+
+
 def _positive_definite(P: Array) -> bool:
     """Whether ``P`` is finite, symmetric positive definite (Cholesky succeeds)."""
     if not np.all(np.isfinite(P)):
@@ -190,26 +205,50 @@ def _centre_cov(cov: Array) -> Array:
 
 
 def _group(items: list[tuple[Array, Array]], gate: float) -> list[list[int]]:
-    """Greedy grouping of per-episode centres into tracks, fused in information form."""
+    """Greedy grouping of per-episode centres into tracks, fused in information form (an
+    item whose covariance is not positive definite is a track of its own)."""
     tracks: list[tuple[Array, Array]] = []
     members: list[list[int]] = []
     for i, (c, P) in enumerate(items):
-        j = associate(c, P, tracks, gate)
+        usable = _positive_definite(np.asarray(P)) and bool(np.all(np.isfinite(c)))
+        j = associate(c, P, tracks, gate) if usable else None
         if j is None:
             tracks.append((np.asarray(c), np.asarray(P)))
             members.append([i])
             continue
         members[j].append(i)
-        tracks[j] = _fuse([tracks[j], (c, P)])
+        fused = _fuse([tracks[j], (c, P)])
+        if fused is not None:
+            tracks[j] = fused
     return members
 
 
-def _fuse(items: list[tuple[Array, Array]]) -> tuple[Array, Array]:
-    """Inverse-covariance weighted mean of estimates and its covariance."""
-    info = sum(np.linalg.inv(P) for _, P in items)
-    vec = sum(np.linalg.solve(P, c) for c, P in items)
-    cov = np.linalg.inv(info)
+def _fuse(items: list[tuple[Array, Array]]) -> tuple[Array, Array] | None:
+    """Inverse-covariance weighted mean of estimates and its covariance, or ``None``
+    where a covariance is not positive definite or the information is singular."""
+    if not all(_positive_definite(np.asarray(P)) for _, P in items):
+        return None
+    try:
+        info = sum(np.linalg.inv(P) for _, P in items)
+        vec = sum(np.linalg.solve(P, c) for c, P in items)
+        cov = np.linalg.inv(info)
+    except np.linalg.LinAlgError:
+        return None
     return cov @ vec, cov
+
+
+def _unfitted(ep: EpisodeFrames, why: str, model: str) -> ObstacleEstimate:
+    """The track of an episode that gave no estimate (``why``), as
+    :meth:`ObstacleEstimate.invalid`."""
+    return ObstacleEstimate.invalid(
+        f"episode of whisker {ep.whisker} at t = {ep.t[0]:.6g}-{ep.t[-1]:.6g} s: {why}",
+        frames=len(ep.t), t_first=float(ep.t[0]), t_last=float(ep.t[-1]), model=model,
+    )  # fmt: skip
+
+
+def _few(ep: EpisodeFrames, usable: int, what: str, least: int, model: str) -> ObstacleEstimate:
+    """The track of an episode of enough contact frames of which too few are usable."""
+    return _unfitted(ep, f"{usable} of its {len(ep.t)} frames {what}, fewer than {least}", model)
 
 
 def _estimate_from_fit(res: FitResult, observations: list[Observation], mu: float | None):  # type: ignore[no-untyped-def]
@@ -218,7 +257,7 @@ def _estimate_from_fit(res: FitResult, observations: list[Observation], mu: floa
         x=res.x, y=res.y, radius=res.radius, mu=res.mu if mu is None else None,
         covariance=res.covariance, frames=res.frames, t_first=float(t.min()),
         t_last=float(t.max()), model=res.model,
-    )  # fmt: skip
+    ).checked()  # fmt: skip
 
 
 class LookupEstimator(_EpisodeMethod):
@@ -231,28 +270,39 @@ class LookupEstimator(_EpisodeMethod):
     name = "lookup"
 
     def __init__(self, setup: Setup, config: MethodConfig | None = None) -> None:
+        _check_table_mu(setup, self.name)
         super().__init__(setup, config)
         self._model = self.config.lookup_model(self.config.polish)
         self._fits: dict[tuple[int, ...], FitResult | None] = {}
 
-    def _observations(self) -> list[tuple[tuple[int, int], Observation, FitResult]]:
-        out = []
+    def _observations(
+        self,
+    ) -> tuple[list[tuple[tuple[int, int], Observation, FitResult]], list[ObstacleEstimate]]:
+        """The episodes' fits, and the tracks of the episodes whose fit failed."""
+        out, failed = [], []
+        least = self.config.min_frames
         for ep in self._feed.episodes:
-            _, obs = observation(ep, self.setup.whisker(ep.whisker))
-            if obs is None or len(obs.t) - obs.lead < self.config.min_frames:
+            motion, obs = observation(ep, self.setup.whisker(ep.whisker))
+            usable = 0 if obs is None else len(obs.t) - obs.lead
+            if usable < least:
+                if len(ep.t) >= least:
+                    failed.append(_few(ep, usable, _ADMITTED, least, f"lookup-{motion.kind}"))
                 continue
             key = (id(ep), len(ep.t))
             if key not in self._fits:
-                res = fit_episode(obs, self.setup.noise, self._model, mu=self.setup.mu)
-                self._fits[key] = res if res.success else None
+                self._fits[key] = fit_episode(obs, self.setup.noise, self._model,
+                                              mu=self.setup.mu)  # fmt: skip
             res = self._fits[key]
-            if res is not None:
+            if res is not None and res.success:
                 out.append((key, obs, res))
-        return out
+            elif res is not None:
+                failed.append(_unfitted(ep, _fit_failure(res), res.model))
+        return out, failed
 
     def estimates(self) -> list[ObstacleEstimate]:
-        """Per-track joint fits (see the module docstring)."""
-        items = self._observations()
+        """Per-track joint fits (see the module docstring), then the tracks of episodes
+        whose fit failed (not valid, with the reason)."""
+        items, failed = self._observations()
         groups = _group([(np.array([r.x, r.y]), _centre_cov(r.covariance))
                          for _, _, r in items], self.config.gate)  # fmt: skip
         out = []
@@ -264,8 +314,22 @@ class LookupEstimator(_EpisodeMethod):
                 res = self._fits[key] = fit(obs, self.setup.noise, self._model,
                                             mu=self.setup.mu,
                                             guesses=[items[i][2] for i in g])  # fmt: skip
-            out.append(_estimate_from_fit(res, obs, self.setup.mu))
-        return out
+            est = _estimate_from_fit(res, obs, self.setup.mu)
+            if not (est.valid or res.success):
+                est = est.rejected(_fit_failure(res))  # the fit's own reason
+            out.append(est)
+        return out + failed
+
+
+#: What the usable frames of a lookup or exact-model episode are.
+_ADMITTED = "follow a base motion the model admits"
+
+
+def _fit_failure(res: FitResult) -> str:
+    """Why a fit gave no estimate, one line."""
+    if not np.all(np.isfinite(res.covariance)):
+        return f"the fit of its {res.frames} frames has no finite covariance"
+    return f"the fit of its {res.frames} frames did not converge: {res.message}"
 
 
 @dataclass
@@ -274,9 +338,18 @@ class _Track:
 
     ``pending`` holds ``(motion, whisker id, base, loads, t, episode)`` of frames taken
     but not yet in the filter (fewer than a batch). ``history`` names the episode (its
-    ``id``) behind each change of the filter, in order; ``last`` is the latest
-    relinearised episode: its frames, the prior it was relinearised from, and the length
-    of the history right after.
+    ``id``) behind each change of the filter, in order.
+
+    Episodes feed the track in *groups*: a group begins when an episode joins (or
+    starts) the track while no episode of the track is open, takes every episode that
+    joins while one of its own is open (several whiskers on one post at once), and ends
+    with its last episode; its frames are then relinearised together
+    (:meth:`UKFEstimator._relinearise`). ``open`` holds the ids of the group's open
+    episodes, ``group`` each ended one's id and the frames it gave the track (``None``:
+    none), ``prior`` the track's state before the group began (``None`` for the group
+    that started it) and ``joined`` the length of the history then. ``last`` is the
+    latest relinearised group: its frames, the prior it was relinearised from, and the
+    length of the history right after.
     """
 
     filt: ObstacleFilter
@@ -286,7 +359,26 @@ class _Track:
     models: set[str]
     pending: list[tuple[Motion, int, Pose, ArrayLike, float, int]] = field(default_factory=list)
     history: list[int] = field(default_factory=list)
-    last: tuple[Observation, tuple[Array, Array] | None, int] | None = None
+    open: set[int] = field(default_factory=set)
+    group: list[tuple[int, Observation | None]] = field(default_factory=list)
+    prior: tuple[Array, Array] | None = None
+    joined: int = 0
+    last: tuple[list[Observation], tuple[Array, Array] | None, int] | None = None
+
+    def copy(self) -> _Track:
+        """A copy whose filter and bookkeeping change independently of this one's."""
+        return replace(self, filt=self.filt.copy(), pending=list(self.pending),
+                       models=set(self.models), history=list(self.history),
+                       open=set(self.open), group=list(self.group))  # fmt: skip
+
+    def join(self, episode: int, *, started: bool) -> None:
+        """Count episode ``episode`` (an ``id``) in the track's group, beginning a group
+        if none is open (``started``: the episode started the track)."""
+        if not self.open:
+            self.group = []
+            self.prior = None if started else (self.filt.u, self.filt.covariance)
+            self.joined = len(self.history)
+        self.open.add(episode)
 
     def took(self, frames: int, t_first: float, t_last: float) -> None:
         """Count ``frames`` more frames of the track, from ``t_first`` to ``t_last`` (s)."""
@@ -300,11 +392,8 @@ class _Track:
 
 @dataclass
 class _Open:
-    """The UKF's view of an episode: its motion, track and first and last admitted pose.
-
-    ``prior`` is its track's state (mean, covariance) before the episode joined it
-    (``None`` for the track it started) and ``joined`` the length of the track's history
-    then, ``used`` how many of its lookup frames went to the track.
+    """The UKF's view of an episode: its motion, track and first and last admitted pose,
+    and ``used``, how many of its lookup frames went to the track.
     """
 
     motion: Motion | None = None
@@ -315,8 +404,6 @@ class _Open:
     done: bool = False
     next_try: float = 0
     warm: FitResult | None = None
-    prior: tuple[Array, Array] | None = None
-    joined: int = 0
     used: int = 0
 
 
@@ -331,12 +418,14 @@ class UKFEstimator(_EpisodeMethod):
     name = "ukf"
 
     def __init__(self, setup: Setup, config: MethodConfig | None = None) -> None:
+        _check_table_mu(setup, self.name)
         super().__init__(setup, config)
         self._model = self.config.lookup_model(self.config.ukf.polish)
         self._tracks: list[_Track] = []
         self._state: dict[int, _Open] = {}
-        self._exact: dict[tuple[int, int], FitResult | None] = {}
-        self._refits: dict[tuple[int, int, bytes, bytes], FitResult | None] = {}
+        self._exact: dict[tuple[int, int], FitResult] = {}
+        self._failed: list[ObstacleEstimate] = []
+        self._refits: dict[tuple[Any, ...], FitResult | None] = {}
 
     def observe(self, frame: Frame) -> None:
         """Take one frame: segment it, start or join a track, update the filter."""
@@ -352,7 +441,7 @@ class UKFEstimator(_EpisodeMethod):
             return
         if st.track is None:
             if len(ep.t) >= st.next_try:
-                self._start(ep, st, self._tracks, final=False)
+                self._start(ep, st, self._tracks, final=False, failed=self._failed)
             return
         whisker = self.setup.whisker(ep.whisker)
         base = frame.base
@@ -369,16 +458,17 @@ class UKFEstimator(_EpisodeMethod):
 
     def _flush(self, filt: ObstacleFilter, tr: _Track, least: int = 1) -> None:
         """Update ``filt`` with ``tr``'s pending frames, in batches of the configured
-        size while at least ``least`` frames wait; frames of one whisker and motion
-        share a batch."""
+        size while at least ``least`` frames wait. A batch is the oldest waiting frame
+        and the next ones of its episode and motion, up to the size (the state is static,
+        so frames of several whiskers at once need not alternate)."""
         size = self.config.ukf.batch
         while len(tr.pending) >= least and tr.pending:
             head = tr.pending[0]
-            n = 1
-            while (n < min(size, len(tr.pending)) and tr.pending[n][5] == head[5]
-                   and tr.pending[n][0] == head[0]):  # fmt: skip
-                n += 1
-            batch, tr.pending = tr.pending[:n], tr.pending[n:]
+            take = [k for k, f in enumerate(tr.pending)
+                    if f[5] == head[5] and f[0] == head[0]][:size]  # fmt: skip
+            chosen = set(take)
+            batch = [tr.pending[k] for k in take]
+            tr.pending = [f for k, f in enumerate(tr.pending) if k not in chosen]
             tr.history.append(head[5])
             status = filt.update(head[0], self.setup.whisker(head[1]),
                                  np.array([f[2] for f in batch]),
@@ -390,27 +480,37 @@ class UKFEstimator(_EpisodeMethod):
     def _finish(self, ep: EpisodeFrames) -> None:
         st = self._state.pop(id(ep), _Open())
         if st.track is None and not st.done:
-            self._start(ep, st, self._tracks, final=True)
+            self._start(ep, st, self._tracks, final=True, failed=self._failed)
         if st.track is not None:
             self._relinearise(ep, st, self._tracks[st.track])
 
     def _relinearise(self, ep: EpisodeFrames, st: _Open, tr: _Track) -> None:
-        """At an episode's end, its frames' update of the track again, relinearised.
+        """At an episode's end, the update of the track by its group's frames again,
+        relinearised, once the group's last episode has ended (:class:`_Track`).
 
-        The filter used each batch of the episode linearised about its belief then; once
-        the episode is over its frames are one measurement, and the iterated update
+        The filter used each batch of the group linearised about its belief then; once
+        the group is over its frames are one measurement, and the iterated update
         (Gauss-Newton from the filter's state: :func:`tactile.estimate.fit.refine`) of
-        the track's state before the episode with all of them is the posterior a single
+        the track's state before the group with all of them is the posterior a single
         pass cannot reach where the model bends over the prior's spread (the radius of a
-        first whisk, poorly known, seen again). Only when no other episode fed the track
-        meanwhile; the filter restarts from the result. The episode's frames still
-        waiting for a batch update go into the relinearisation only (it takes all the
-        episode's frames, and its result replaces the filter's state); they update the
-        filter when it does not apply or fails.
+        first whisk, poorly known, seen again). Only when no episode outside the group fed
+        the track meanwhile; the filter restarts from the result. The group's frames
+        still waiting for a batch update go into the relinearisation only (it takes all
+        of them, and its result replaces the filter's state); they update the filter
+        when it does not apply or fails, and when an episode of the group is still open.
         """
         if any(f[5] != id(ep) for f in tr.pending):
             self._flush(tr.filt, tr)  # another episode's frames wait too: in order
-        res, frames = self._refit(ep, st, tr)
+        obs = None
+        if st.used:
+            _, obs = observation(ep, self.setup.whisker(ep.whisker))
+            obs = None if obs is None or obs.exact else obs.head(st.used)
+        tr.open.discard(id(ep))
+        tr.group.append((id(ep), obs))
+        if tr.open:
+            self._flush(tr.filt, tr)
+            return
+        res, frames = self._refit(tr)
         if res is None:
             self._flush(tr.filt, tr)
             return
@@ -423,29 +523,28 @@ class UKFEstimator(_EpisodeMethod):
                                  noise=self.setup.noise)  # fmt: skip
         tr.filt.counts = dict(counts)
         tr.history.append(id(ep))
-        tr.last = (frames[-1], st.prior, len(tr.history))
+        tr.last = (frames, tr.prior, len(tr.history))
 
-    def _refit(self, ep: EpisodeFrames, st: _Open,
-               tr: _Track) -> tuple[FitResult | None, list[Observation]]:  # fmt: skip
-        """The relinearisation of ``ep``'s frames into ``tr`` and the frames it took, or
-        ``None`` where it does not apply (no frames taken, another episode fed the track
-        since, a path episode) or failed; kept per episode, frame count and starting
-        state (repeated :meth:`estimates` cost nothing)."""
-        if not st.used or any(h != id(ep) for h in tr.history[st.joined :]):
+    def _refit(self, tr: _Track) -> tuple[FitResult | None, list[Observation]]:
+        """The relinearisation of the frames of ``tr``'s ended group and those frames, or
+        ``None`` where it does not apply (no frames taken, an episode outside the group
+        fed the track since it began) or failed; kept per group, frame counts and
+        starting state (repeated :meth:`estimates` cost nothing)."""
+        members = {i for i, _ in tr.group}
+        frames = [o for _, o in tr.group if o is not None]
+        if not frames or any(h not in members for h in tr.history[tr.joined :]):
             return None, []
-        _, obs = observation(ep, self.setup.whisker(ep.whisker))
-        if obs is None or obs.exact:
-            return None, []
-        frames, prior = [obs.head(st.used)], st.prior
-        if tr.last is not None and st.prior is not None and tr.last[2] == st.joined:
-            # The episode before was relinearised just before this one joined: both
+        used, prior = frames, tr.prior
+        if tr.last is not None and tr.prior is not None and tr.last[2] == tr.joined:
+            # The group before was relinearised just before this one began: both
             # together from the prior before that one (the first whisk's poorly known
             # radius is then not summarised by a Gaussian before it is seen again).
-            frames, prior = [tr.last[0], *frames], tr.last[1]
-        key = (id(ep), st.used, tr.filt.u.tobytes(), tr.filt.covariance.tobytes())
+            used, prior = [*tr.last[0], *frames], tr.last[1]
+        key = (tuple((i, 0 if o is None else len(o.t)) for i, o in tr.group),
+               tr.filt.u.tobytes(), tr.filt.covariance.tobytes())  # fmt: skip
         if key not in self._refits:
             cfg = self.config.ukf
-            res = refine(frames, self.setup.noise, self._model, anchor=tr.filt.anchor,
+            res = refine(used, self.setup.noise, self._model, anchor=tr.filt.anchor,
                          mu=self.setup.mu, prior=prior, prior_sd=cfg.prior_sd,
                          start=tr.filt.u, tol=cfg.init_tol)  # fmt: skip
             ok = res.success and _positive_definite(res.u_covariance)
@@ -453,23 +552,29 @@ class UKFEstimator(_EpisodeMethod):
         return self._refits[key], frames
 
     def _start(self, ep: EpisodeFrames, st: _Open, tracks: list[_Track], *,
-               final: bool) -> None:  # fmt: skip
+               final: bool, failed: list[ObstacleEstimate]) -> None:  # fmt: skip
         """Invert the episode's frames so far; once ``log m`` is known well enough (or at
         the episode's end), join or create a track in ``tracks`` and queue the rest.
 
         Until then the next attempt waits for twice as many frames, so the inversions
         cost at most twice a single one over the whole episode. A general base path is
-        fitted with the exact model once it has ended, and fused into its track.
+        fitted with the exact model once it has ended, and fused into its track. An
+        episode with enough frames whose inversion at its end gives no estimate goes to
+        ``failed`` as a track without a valid estimate, with the reason.
         """
         whisker = self.setup.whisker(ep.whisker)
         motion, obs = observation(ep, whisker)
-        if obs is None or len(obs.t) - obs.lead < self.config.min_frames:
+        least = self.config.min_frames
+        usable = 0 if obs is None else len(obs.t) - obs.lead
+        if usable < least:
+            if final and len(ep.t) >= least:
+                failed.append(_few(ep, usable, _ADMITTED, least, f"lookup-{motion.kind}"))
             st.done = final
             st.next_try = 2 * len(ep.t)
             return
         if obs.exact:
             if final:
-                self._start_exact(ep, obs, st, tracks)
+                self._start_exact(ep, obs, st, tracks, failed)
             else:
                 st.next_try = math.inf  # at the episode's end
             return
@@ -486,6 +591,10 @@ class UKFEstimator(_EpisodeMethod):
         finite = _positive_definite(res.u_covariance)
         st.warm = res if (finite and fits) else None  # the next attempt starts here
         if not (finite and (fits or final)):
+            if final:
+                n = len(obs.t)
+                why = f"the inversion of its {n} frames has no positive definite covariance"
+                failed.append(_unfitted(ep, why, res.model))
             st.done = final
             st.next_try = 2 * len(ep.t)
             return
@@ -505,11 +614,11 @@ class UKFEstimator(_EpisodeMethod):
             tracks.append(_Track(filt, len(obs.t), float(obs.t[0]), float(obs.t[-1]),
                                  {res.model}))  # fmt: skip
             j, rest = len(tracks) - 1, range(len(obs.t), len(obs.t))
+            tracks[j].join(id(ep), started=True)
         else:
             tracks[j].models.add(res.model)
             self._flush(tracks[j].filt, tracks[j])
-            st.prior = (tracks[j].filt.u, tracks[j].filt.covariance)
-            st.joined = len(tracks[j].history)
+            tracks[j].join(id(ep), started=False)
             rest = range(len(obs.t))
         st.track, st.last, st.used = j, obs.base[-1], len(obs.t)
         tr = tracks[j]
@@ -518,22 +627,23 @@ class UKFEstimator(_EpisodeMethod):
         st.active = len(obs.t) == len(ep.t)
         self._flush(tr.filt, tr, self.config.ukf.batch)
 
-    def _exact_fit(self, ep: EpisodeFrames, obs: Observation) -> FitResult | None:
+    def _exact_fit(self, ep: EpisodeFrames, obs: Observation) -> FitResult:
         """The exact model's fit of a path episode (kept per episode and frame count)."""
         key = (id(ep), len(ep.t))
         if key not in self._exact:
-            res = fit_episode(obs, self.setup.noise, self._model, mu=self.setup.mu,
-                              prior_sd=self.config.ukf.prior_sd)  # fmt: skip
-            ok = res.success and _positive_definite(res.u_covariance)
-            self._exact[key] = res if ok else None
+            self._exact[key] = fit_episode(obs, self.setup.noise, self._model,
+                                           mu=self.setup.mu,
+                                           prior_sd=self.config.ukf.prior_sd)  # fmt: skip
         return self._exact[key]
 
     def _start_exact(self, ep: EpisodeFrames, obs: Observation, st: _Open,
-                     tracks: list[_Track]) -> None:  # fmt: skip
-        """Fuse a path episode's exact fit into its track, or start a track from it."""
+                     tracks: list[_Track], failed: list[ObstacleEstimate]) -> None:  # fmt: skip
+        """Fuse a path episode's exact fit into its track, or start a track from it (a
+        failed fit goes to ``failed``)."""
         st.done = True
         res = self._exact_fit(ep, obs)
-        if res is None:
+        if not (res.success and _positive_definite(res.u_covariance)):
+            failed.append(_unfitted(ep, _fit_failure(res), res.model))
             return
         t = obs.t[obs.lead :]
         j = associate(np.array([res.x, res.y]), _centre_cov(res.covariance),
@@ -553,23 +663,24 @@ class UKFEstimator(_EpisodeMethod):
         tracks.append(_Track(filt, res.frames, float(t[0]), float(t[-1]), {res.model}))
 
     def estimates(self) -> list[ObstacleEstimate]:
-        """Each track's filter state, in SI (no side effects: see the class docstring).
+        """Each track's filter state, in SI (no side effects: see the class docstring),
+        then the tracks of episodes whose inversion gave no estimate (not valid, with the
+        reason).
 
         Copies of the tracks take what would happen if every open episode ended now, in
         the order the episodes began: frames still waiting for a batch update enter the
         filter, an episode whose track has not started yet starts (or joins) one from all
         its frames so far, and each episode's frames are relinearised.
         """
-        tracks = [replace(tr, filt=tr.filt.copy(), pending=list(tr.pending),
-                          models=set(tr.models), history=list(tr.history))
-                  for tr in self._tracks]  # fmt: skip
+        tracks = [tr.copy() for tr in self._tracks]
+        failed = list(self._failed)
         for ep in self._feed.episodes:
             st = self._state.get(id(ep))
             if st is None or ep.closed:
                 continue
             if st.track is None and not st.done:
                 st = replace(st)
-                self._start(ep, st, tracks, final=True)
+                self._start(ep, st, tracks, final=True, failed=failed)
             if st.track is not None:
                 self._relinearise(ep, st, tracks[st.track])
         out = []
@@ -580,8 +691,8 @@ class UKFEstimator(_EpisodeMethod):
                 x=float(c[0]), y=float(c[1]), radius=r, mu=mu, covariance=cov,
                 frames=tr.frames, t_first=tr.t_first, t_last=tr.t_last,
                 model="+".join(sorted(tr.models)),
-            ))  # fmt: skip
-        return out
+            ).checked())  # fmt: skip
+        return out + failed
 
     @property
     def filters(self) -> tuple[ObstacleFilter, ...]:
@@ -594,22 +705,31 @@ class InverseEstimator(_EpisodeMethod):
 
     name = "inverse"
 
-    def _episodes(self) -> list[tuple[Array, Array, Array]]:
+    def _episodes(self) -> tuple[list[tuple[Array, Array, Array]], list[ObstacleEstimate]]:
+        """Each episode's contact points, normals and times, and the tracks of the
+        episodes of at least ``min_frames`` frames too few of which invert."""
         inv_sigma = 1.0 / self.setup.noise.array
-        out = []
+        least = max(self.config.min_frames, 2)
+        out, failed = [], []
         for ep in self._feed.episodes:
             w = self.setup.whisker(ep.whisker)
             t, base, loads = ep.arrays()
             pts, nrm, used = world_normals(base, loads, w, snr=self.config.inverse_snr,
                                            inv_sigma=inv_sigma,
                                            steps=self.config.inverse_steps)  # fmt: skip
-            if len(pts) >= max(self.config.min_frames, 2):
+            if len(pts) >= least:
                 out.append((pts, nrm, t[used]))
-        return out
+            elif len(ep.t) >= least:
+                what = (f"are loaded enough (whitened load norm >= "
+                        f"{self.config.inverse_snr:g}) and invert to a contact point")  # fmt: skip
+                failed.append(_few(ep, len(pts), what, least, "inverse"))
+        return out, failed
 
     def estimates(self) -> list[ObstacleEstimate]:
-        """Per-track circle fits."""
-        eps = self._episodes()
+        """Per-track circle fits; a track whose circle has no positive radius is not
+        valid, and says so (the radius and its standard deviation); then the tracks of
+        episodes too few of whose frames invert."""
+        eps, failed = self._episodes()
         fits = [circle_from_normals(p, n) for p, n, _ in eps]
         groups = _group([(s[:2], _centre_cov(c)) for s, c in fits], self.config.gate)
         out = []
@@ -618,12 +738,21 @@ class InverseEstimator(_EpisodeMethod):
             nrm = np.concatenate([eps[i][1] for i in g])
             t = np.concatenate([eps[i][2] for i in g])
             sol, cov = circle_from_normals(pts, nrm)
-            out.append(ObstacleEstimate(
+            est = ObstacleEstimate(
                 x=float(sol[0]), y=float(sol[1]), radius=float(sol[2]), mu=None,
                 covariance=cov, frames=len(t), t_first=float(t.min()), t_last=float(t.max()),
                 model="inverse",
-            ))  # fmt: skip
-        return out
+            )  # fmt: skip
+            if math.isfinite(sol[2]) and not sol[2] > 0:
+                var = float(cov[2, 2])
+                sd = math.sqrt(var) if math.isfinite(var) and var >= 0 else math.inf
+                est = est.rejected(
+                    f"radius: must be > 0, got {1e3 * sol[2]:.3g} mm (standard deviation "
+                    f"{1e3 * sd:.3g} mm) from the circle fitted to the contact normals of "
+                    f"{len(t)} frames"
+                )
+            out.append(est.checked())
+        return out + failed
 
 
 class ClassicEstimator(_EpisodeMethod):
@@ -643,34 +772,52 @@ class ClassicEstimator(_EpisodeMethod):
                 )
         super().__init__(setup, config)
 
-    def _episodes(self) -> list[tuple[Array, Array, Array]]:
-        out = []
+    def _episodes(self) -> tuple[list[tuple[Array, Array, Array]], list[ObstacleEstimate]]:
+        """Each episode's onset point (point, covariance, times), and the tracks of the
+        episodes of at least ``min_frames`` frames without one."""
+        out, failed = [], []
         for ep in self._feed.episodes:
             w = self.setup.whisker(ep.whisker)
             motion, obs = lookup_observation(ep, w)
             if obs is None or len(obs.t) < 3:
+                least = max(self.config.min_frames, 3)
+                if len(ep.t) >= least:
+                    usable = 0 if obs is None else len(obs.t)
+                    failed.append(_few(ep, usable, _ADMITTED, 3, "classic"))
                 continue
             moment = np.abs(obs.loads[:, 2])
             small = moment <= self.config.classic_fraction * moment.max()
             n = max(3, int(np.argmin(small)) if not small.all() else len(small))
             got = classic_point(motion.kind, obs.base[:n], obs.loads[:n, 2], w)
-            if got is not None and np.all(np.isfinite(got[1])):
+            if got is not None and np.all(np.isfinite(got[0])) and np.all(np.isfinite(got[1])):
                 out.append((got[0], got[1], obs.t[:n]))
-        return out
+            elif len(obs.t) >= self.config.min_frames:
+                failed.append(_unfitted(ep, f"its first {n} frames' moment gives no contact "
+                                            f"distance on the whisker", "classic"))  # fmt: skip
+        return out, failed
 
     def estimates(self) -> list[ObstacleEstimate]:
-        """Per-track fused points."""
-        eps = self._episodes()
+        """Per-track fused points, then the tracks of episodes with no onset point (not
+        valid, with the reason)."""
+        eps, failed = self._episodes()
         groups = _group([(p, c) for p, c, _ in eps], self.config.gate)
         out = []
         for g in groups:
-            c, P = _fuse([(eps[i][0], eps[i][1]) for i in g])
+            fused = _fuse([(eps[i][0], eps[i][1]) for i in g])
             t = np.concatenate([eps[i][2] for i in g])
+            if fused is None:
+                out.append(ObstacleEstimate.invalid(
+                    f"covariance: the onset points of {len(g)} episode(s) have no finite "
+                    f"positive definite combined covariance", frames=len(t),
+                    t_first=float(t.min()), t_last=float(t.max()), model="classic",
+                ))  # fmt: skip
+                continue
+            c, P = fused
             out.append(ObstacleEstimate(
                 x=float(c[0]), y=float(c[1]), radius=None, mu=None, covariance=P,
                 frames=len(t), t_first=float(t.min()), t_last=float(t.max()), model="classic",
-            ))  # fmt: skip
-        return out
+            ).checked())  # fmt: skip
+        return out + failed
 
 
 #: The built-in estimators by method name.

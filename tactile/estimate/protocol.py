@@ -26,6 +26,7 @@ Units are SI in the world frame: m, rad, N, N·m.
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -37,7 +38,18 @@ from tactile.errors import TactileInputError, check_nonnegative
 from tactile.estimate.signals import Frame, Frames, Noise
 from tactile.units import Whisker
 
-__all__ = ["Setup", "ObstacleEstimate", "Estimator", "Factory", "RunResult", "run"]
+__all__ = [
+    "Setup", "ObstacleEstimate", "Estimator", "Factory", "RunResult", "WHISKER_RANGE",
+    "estimate_problem", "run",
+]  # fmt: skip
+
+
+#: The whisker lengths (m) and base bending stiffnesses (N·m²) an estimator accepts:
+#: every whisker and whisker-like probe lies well inside, and within them the loads'
+#: scales ``EI / L^2`` and ``EI / L`` of the nondimensional models, and loads within
+#: :data:`tactile.estimate.signals.LIMITS` divided by them, are normal floating-point
+#: numbers.
+WHISKER_RANGE = {"length": (1e-4, 1e2), "EI": (1e-20, 1e6)}
 
 
 @dataclass(frozen=True)
@@ -47,12 +59,21 @@ class Setup:
     Parameters
     ----------
     whiskers : tuple of tactile.units.Whisker
-        Length (m) and ``EI`` (N·m²) of each whisker, indexed by the frames' whisker id.
+        Length (m) and ``EI`` (N·m²) of each whisker, indexed by the frames' whisker id;
+        both within :data:`WHISKER_RANGE`.
     noise : tactile.estimate.signals.Noise
         Standard deviation of each load channel (N, N, N·m).
     mu : float or None
         Friction coefficient of whisker against obstacle when known; ``None`` asks the
         estimator to fit it (or to ignore it, if it cannot).
+
+    Raises
+    ------
+    TypeError
+        A whisker that is not a :class:`tactile.units.Whisker`, or a noise that is not a
+        :class:`tactile.estimate.signals.Noise`.
+    TactileInputError
+        No whisker, a whisker out of :data:`WHISKER_RANGE`, or a negative ``mu``.
     """
 
     whiskers: tuple[Whisker, ...]
@@ -62,6 +83,20 @@ class Setup:
     def __post_init__(self) -> None:
         if not self.whiskers:
             raise TactileInputError("whiskers: need at least one whisker, got none")
+        for i, w in enumerate(self.whiskers):
+            if not isinstance(w, Whisker):
+                raise TypeError(f"whiskers[{i}]: must be a tactile.units.Whisker, got "
+                                f"{type(w).__name__}")  # fmt: skip
+            for name, (lo, hi) in WHISKER_RANGE.items():
+                v = getattr(w, name)
+                if not lo <= v <= hi:
+                    raise TactileInputError(
+                        f"whiskers[{i}].{name}: must be in [{lo:g}, {hi:g}] "
+                        f"{'m' if name == 'length' else 'N·m²'}, got {v!r}"
+                    )
+        if not isinstance(self.noise, Noise):
+            raise TypeError(f"noise: must be a tactile.estimate.signals.Noise, got "
+                            f"{type(self.noise).__name__}")  # fmt: skip
         if self.mu is not None:
             check_nonnegative("mu", self.mu)
 
@@ -76,25 +111,30 @@ class Setup:
 
 @dataclass(frozen=True)
 class ObstacleEstimate:
-    """One obstacle as an estimator believes it to be (SI, world frame).
+    """One obstacle as an estimator believes it to be (SI, world frame), or a track for
+    which it has no valid estimate.
 
     Attributes
     ----------
     x, y : float
-        Centre, m.
+        Centre, m (NaN when :attr:`valid` is false).
     radius : float or None
-        m; ``None`` for a method that gives position only.
+        m, ``> 0``; ``None`` for a method that gives position only (and when not valid).
     mu : float or None
-        Friction coefficient when the method estimates it.
+        Friction coefficient, ``>= 0``, when the method estimates it.
     covariance : ndarray or None
-        Of ``(x, y[, radius[, mu]])`` in that order, for the components given.
+        Of ``(x, y[, radius[, mu]])`` in that order, for the components given: finite,
+        symmetric and positive semi-definite.
     frames : int
-        Frames that informed the estimate.
+        Frames that informed the estimate (or the track).
     t_first, t_last : float
         Time of the first and last of them, s.
     model : str
         The measurement model behind it (``"lookup-rotation"``, ``"lookup-translation"``,
         ``"exact"``, ``"classic"``, ``"inverse"``).
+    reason : str or None
+        Why the track has no valid estimate; ``None`` for a valid one. Made by
+        :meth:`rejected`, which also clears the numbers.
     """
 
     x: float
@@ -106,15 +146,103 @@ class ObstacleEstimate:
     t_first: float
     t_last: float
     model: str
+    reason: str | None = None
+
+    @property
+    def valid(self) -> bool:
+        """Whether this is an estimate (not a track the method could not estimate)."""
+        return self.reason is None
+
+    @classmethod
+    def invalid(cls, reason: str, *, frames: int, t_first: float, t_last: float,
+                model: str) -> ObstacleEstimate:  # fmt: skip
+        """A track without a valid estimate: ``reason`` says why, and nothing looks
+        measured (centre NaN, no radius, friction or covariance)."""
+        return cls(x=math.nan, y=math.nan, radius=None, mu=None, covariance=None,
+                   frames=frames, t_first=t_first, t_last=t_last, model=model,
+                   reason=reason)  # fmt: skip
+
+    def rejected(self, reason: str) -> ObstacleEstimate:
+        """This track as :meth:`invalid`, for ``reason``."""
+        return ObstacleEstimate.invalid(reason, frames=self.frames, t_first=self.t_first,
+                                        t_last=self.t_last, model=self.model)  # fmt: skip
+
+    def problem(self) -> str | None:
+        """What makes the numbers no valid estimate (:func:`estimate_problem`), or
+        ``None``; for an estimate already not :attr:`valid`, its :attr:`reason`."""
+        return self.reason if self.reason is not None else estimate_problem(self)
+
+    def checked(self) -> ObstacleEstimate:
+        """This estimate, or, if its numbers are no valid estimate, the track as
+        :meth:`invalid` with the reason (:func:`estimate_problem`)."""
+        if self.reason is not None:
+            return self
+        why = estimate_problem(self)
+        return self if why is None else self.rejected(why)
 
     def to_json(self) -> dict[str, Any]:
-        """The issue's JSON object for one obstacle."""
+        """The JSON object of one obstacle (``null`` for every number an invalid track
+        lacks)."""
         cov = None if self.covariance is None else np.asarray(self.covariance).tolist()
+        ok = self.reason is None
         return {
-            "x": self.x, "y": self.y, "radius": self.radius, "mu": self.mu,
-            "covariance": cov, "frames": self.frames, "t_first": self.t_first,
-            "t_last": self.t_last, "model": self.model,
+            "valid": ok, "reason": self.reason,
+            "x": self.x if ok else None, "y": self.y if ok else None,
+            "radius": self.radius, "mu": self.mu, "covariance": cov, "frames": self.frames,
+            "t_first": self.t_first, "t_last": self.t_last, "model": self.model,
         }  # fmt: skip
+
+
+def estimate_problem(estimate: Any) -> str | None:
+    """The first reason an estimate's numbers are no valid estimate, or ``None``.
+
+    Valid: a finite centre; a radius, when given, finite and ``> 0``; a friction
+    coefficient, when given, finite and ``>= 0``; a covariance, when given, of shape
+    ``(k, k)`` for the ``k`` components given (``x, y[, radius[, mu]]``), finite,
+    symmetric and positive semi-definite (both to rounding: ``1e-9`` of its largest
+    entry or eigenvalue).
+
+    Parameters
+    ----------
+    estimate : ObstacleEstimate or any object with its attributes
+
+    Returns
+    -------
+    str or None
+        One line naming the field and the value (lengths in mm).
+    """
+    x, y, r, mu = estimate.x, estimate.y, estimate.radius, estimate.mu
+    if not (_finite(x) and _finite(y)):
+        return f"centre: not finite, got ({x!r}, {y!r}) m"
+    if r is not None:
+        if not _finite(r):
+            return f"radius: not finite, got {r!r} m"
+        if not r > 0:
+            return f"radius: must be > 0, got {1e3 * float(r):.6g} mm"
+    if mu is not None and not (_finite(mu) and mu >= 0):
+        return f"mu: must be finite and >= 0, got {mu!r}"
+    if estimate.covariance is None:
+        return None
+    P = np.asarray(estimate.covariance, dtype=float)
+    k = 2 + (r is not None) + (mu is not None)
+    if P.shape != (k, k):
+        return f"covariance: must have shape ({k}, {k}), got {P.shape}"
+    if not np.all(np.isfinite(P)):
+        return "covariance: not finite"
+    scale = float(np.max(np.abs(P)))
+    if np.any(np.abs(P - P.T) > 1e-9 * scale):
+        return "covariance: not symmetric"
+    least = float(np.linalg.eigvalsh(0.5 * (P + P.T))[0])
+    if least < -1e-9 * scale:
+        return f"covariance: not positive semi-definite, least eigenvalue {least:.3g}"
+    return None
+
+
+def _finite(v: Any) -> bool:
+    try:
+        return math.isfinite(float(v))
+    except (TypeError, ValueError):
+        return False
 
 
 @runtime_checkable
@@ -124,7 +252,7 @@ class Estimator(Protocol):
     name: str
 
     def observe(self, frame: Frame) -> None:
-        """Take one frame (frames come in time order)."""
+        """Take one frame (frames come in time order: by time, then whisker id)."""
 
     def estimates(self) -> list[ObstacleEstimate]:
         """The current obstacle estimates."""
@@ -143,7 +271,8 @@ class RunResult:
     method : str
         The estimator's name.
     obstacles : tuple of ObstacleEstimate
-        Its estimates after the last frame.
+        Its estimates after the last frame, valid ones and tracks without a valid
+        estimate (:attr:`ObstacleEstimate.valid`).
     frames : int
         Frames fed.
     seconds : float
@@ -166,7 +295,13 @@ class RunResult:
 
 
 def run(estimator: Estimator, frames: Frames) -> RunResult:
-    """Feed every frame to ``estimator`` in order, then ask for its estimates.
+    """Feed every frame to ``estimator`` in time order, then ask for its estimates.
+
+    The frames go in their canonical order (:meth:`tactile.estimate.signals.Frames.
+    in_time_order`: by time, then whisker id), so the result does not depend on how the
+    rows of different whiskers are interleaved. Each :class:`ObstacleEstimate` is
+    :meth:`~ObstacleEstimate.checked`: one whose numbers are no valid estimate (a
+    negative radius, say) comes out as its track with ``valid`` false and the reason.
 
     Parameters
     ----------
@@ -179,9 +314,11 @@ def run(estimator: Estimator, frames: Frames) -> RunResult:
     -------
     RunResult
     """
-    feed = [frames.frame(k) for k in range(len(frames))]
+    ordered = frames.in_time_order()
+    feed = [ordered.frame(k) for k in range(len(ordered))]
     t0 = time.perf_counter()
     for f in feed:
         estimator.observe(f)
-    out = tuple(estimator.estimates())
+    out = tuple(e.checked() if isinstance(e, ObstacleEstimate) else e
+                for e in estimator.estimates())  # fmt: skip
     return RunResult(estimator.name, out, len(frames), time.perf_counter() - t0)

@@ -25,17 +25,20 @@ from __future__ import annotations
 import csv
 import math
 import os
+from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from tactile.errors import TactileInputError
+from tactile.errors import TactileInputError, check_finite
 
 __all__ = [
     "INPUTS",
     "CONTACT_THRESHOLD",
     "NOISE_FLOOR",
+    "NOISE_MIN",
+    "LIMITS",
     "SignalsError",
     "Frames",
     "Frame",
@@ -54,9 +57,24 @@ INPUTS = ("t", "whisker", "base_x", "base_y", "base_angle", "fx", "fy", "m")
 #: Contact when the whitened load norm exceeds this many noise standard deviations.
 CONTACT_THRESHOLD = 5.0
 
+#: Largest magnitude accepted in each input column (units of :data:`INPUTS`): far beyond
+#: any whisker and any robot (a meganewton on a whisker; a base a thousand kilometres
+#: away; a base turned through 160 000 revolutions; a recording of 30 years), and small
+#: enough that no sum, difference or square an estimator forms of them overflows. A
+#: larger value is refused as malformed input, not estimated from.
+LIMITS = {
+    "t": 1e9, "whisker": 2.0**31, "base_x": 1e6, "base_y": 1e6, "base_angle": 1e6,
+    "fx": 1e6, "fy": 1e6, "m": 1e6,
+}  # fmt: skip
+
 #: Noise-free signals still need a noise scale: this fraction of each channel's full
 #: scale (its largest magnitude) is the least noise assumed.
 NOISE_FLOOR = 1e-10
+
+#: Least noise standard deviation of any channel (N, N, N·m): far below any sensor, and
+#: large enough that loads within :data:`LIMITS` whitened by it, their squares and the
+#: covariances it scales stay normal floating-point numbers.
+NOISE_MIN = 1e-30
 
 Array = NDArray[np.float64]
 
@@ -90,7 +108,9 @@ class Frame:
 
 @dataclass(frozen=True)
 class Frames:
-    """Many frames as arrays, in input order (by time, then whisker).
+    """Many frames as arrays, in the order given (:func:`check_frames`, and so
+    :func:`read_signals` and :meth:`from_columns`, give them in time order,
+    :meth:`in_time_order`).
 
     Attributes
     ----------
@@ -127,37 +147,83 @@ class Frames:
         idx = np.asarray(rows)
         return Frames(self.t[idx], self.whisker[idx], self.base[idx], self.loads[idx])
 
+    def in_time_order(self) -> Frames:
+        """These frames in the canonical order: by time, then by whisker id (a stable
+        sort; ``self`` when already in it).
+
+        An online estimator takes frames as a robot receives them, in time; frames of
+        several whiskers at one time go by whisker id. The order of any permutation of
+        the same frames that keeps each whisker's in time order is this one, so an
+        estimator fed it gives the same result for all of them.
+        """
+        order = np.lexsort((self.whisker, self.t))
+        if np.array_equal(order, np.arange(len(self))):
+            return self
+        return self.take(order)
+
     @classmethod
-    def from_columns(cls, columns: dict[str, ArrayLike]) -> Frames:
+    def from_columns(cls, columns: Mapping[str, ArrayLike]) -> Frames:
         """Validated frames from ``{column: values}`` (extra columns are ignored, except
         ``status``: rows whose status is not 0, frames the simulator could not solve, are
-        left out).
+        left out), in time order (:meth:`in_time_order`).
+
+        Parameters
+        ----------
+        columns : mapping of str to array_like, shape (n,)
+            At least the columns :data:`INPUTS`, numbers.
 
         Raises
         ------
+        TypeError
+            ``columns`` is not a mapping.
         SignalsError
-            As :func:`check_frames`.
+            A column that is not one-dimensional numbers, columns of different lengths,
+            or as :func:`check_frames`.
         """
+        if not isinstance(columns, Mapping):
+            raise TypeError(f"columns: must be a mapping of column name to values, got "
+                            f"{type(columns).__name__}")  # fmt: skip
         missing = [c for c in INPUTS if c not in columns]
         if missing:
             raise SignalsError(f"{missing[0]}: required column missing")
-        values = {c: np.asarray(columns[c], dtype=float) for c in INPUTS}
-        if "status" in columns:
-            solved = np.asarray(columns["status"]) == 0
+        read = (*INPUTS, "status") if "status" in columns else INPUTS
+        values = {c: _column(c, columns[c]) for c in read}
+        lengths = {c: len(v) for c, v in values.items()}
+        if len(set(lengths.values())) != 1:
+            raise SignalsError(f"columns differ in length: {lengths}")
+        rows = np.arange(1, lengths["t"] + 1)
+        if "status" in values:
+            solved = values.pop("status") == 0
             values = {c: v[solved] for c, v in values.items()}
-        return check_frames(values)
+            rows = rows[solved]
+        return check_frames(values, rows=rows)
 
 
-def check_frames(values: dict[str, Array]) -> Frames:
-    """Validate the input columns and build :class:`Frames`.
+def _column(name: str, values: ArrayLike) -> Array:
+    """A column as a one-dimensional float array, or a :class:`SignalsError`."""
+    try:
+        out = np.asarray(values, dtype=float)
+    except (TypeError, ValueError):
+        raise SignalsError(f"{name}: must be numbers, got {type(values).__name__}") from None
+    if out.ndim != 1:
+        raise SignalsError(f"{name}: must be one-dimensional, got shape {out.shape}")
+    return out
 
-    Every value must be finite; ``whisker`` a non-negative integer; and each whisker's
-    times strictly increasing.
+
+def check_frames(values: Mapping[str, Array], *, rows: ArrayLike | None = None) -> Frames:
+    """Validate the input columns and build :class:`Frames`, in time order
+    (:meth:`Frames.in_time_order`).
+
+    Every value must be finite and within :data:`LIMITS`; ``whisker`` a non-negative
+    integer; and each whisker's times strictly increasing.
 
     Parameters
     ----------
-    values : dict of ndarray, shape (n,)
+    values : mapping of str to ndarray, shape (n,)
         The columns :data:`INPUTS` as floats.
+    rows : array_like of int, shape (n,), optional
+        The data row (1-based, the header not counted) of each value, for the messages
+        (default ``1..n``: rows left out before, unsolved frames, keep their numbers).
 
     Returns
     -------
@@ -166,47 +232,66 @@ def check_frames(values: dict[str, Array]) -> Frames:
     Raises
     ------
     SignalsError
-        Naming the column, the data row (1-based, the header not counted) and the value.
+        Naming the column, the data row and the value.
     """
     n = {len(values[c]) for c in INPUTS}
     if len(n) != 1:
         raise SignalsError(f"columns differ in length: { {c: len(values[c]) for c in INPUTS} }")
+    row = np.arange(1, n.pop() + 1) if rows is None else np.asarray(rows, dtype=np.int64)
     for c in INPUTS:
         bad = np.flatnonzero(~np.isfinite(values[c]))
         if bad.size:
             k = int(bad[0])
-            raise SignalsError(f"{c}: must be finite, got {float(values[c][k])!r} at row {k + 1}")
+            raise SignalsError(
+                f"{c}: must be finite, got {float(values[c][k])!r} at row {int(row[k])}"
+            )
+        bad = np.flatnonzero(np.abs(values[c]) > LIMITS[c])
+        if bad.size:
+            k = int(bad[0])
+            raise SignalsError(
+                f"{c}: magnitude must be at most {LIMITS[c]:g} {_UNITS[c]}, got "
+                f"{float(values[c][k])!r} at row {int(row[k])}"
+            )
     w = values["whisker"]
-    bad = np.flatnonzero((w < 0) | (w != np.round(w)) | (w > 2**31))
+    bad = np.flatnonzero((w < 0) | (w != np.round(w)))
     if bad.size:
         k = int(bad[0])
-        raise SignalsError(f"whisker: must be an integer >= 0, got {float(w[k])!r} at row {k + 1}")
+        raise SignalsError(
+            f"whisker: must be an integer >= 0, got {float(w[k])!r} at row {int(row[k])}"
+        )
     whisker = w.astype(np.int64)
     t = values["t"]
     for wid in np.unique(whisker):
-        rows = np.flatnonzero(whisker == wid)
-        step = np.diff(t[rows])
+        mine = np.flatnonzero(whisker == wid)
+        step = np.diff(t[mine])
         bad = np.flatnonzero(~(step > 0))
         if bad.size:
-            k = int(rows[bad[0] + 1])
+            k = int(mine[bad[0] + 1])
             raise SignalsError(
                 f"t: must increase strictly per whisker, got {float(t[k])!r} after "
-                f"{float(t[rows[bad[0]]])!r} for whisker {int(wid)} at row {k + 1}"
+                f"{float(t[mine[bad[0]]])!r} for whisker {int(wid)} at row {int(row[k])}"
             )
     base = np.stack([values["base_x"], values["base_y"], values["base_angle"]], axis=1)
     loads = np.stack([values["fx"], values["fy"], values["m"]], axis=1)
-    return Frames(t.copy(), whisker, base, loads)
+    return Frames(np.array(t, dtype=float), whisker, base, loads).in_time_order()
+
+
+#: The unit of each input column, for messages.
+_UNITS = {"t": "s", "whisker": "", "base_x": "m", "base_y": "m", "base_angle": "rad",
+          "fx": "N", "fy": "N", "m": "N·m"}  # fmt: skip
 
 
 def read_signals(path: str | os.PathLike[str]) -> Frames:
     """Read the signals CSV: only the columns :data:`INPUTS`; any others are ignored,
     except ``status``: a row whose status is not 0 (a frame the simulator could not
-    solve, its loads empty) is left out.
+    solve, its loads empty) is left out. The frames come in time order
+    (:meth:`Frames.in_time_order`).
 
     Parameters
     ----------
     path : str or path-like
-        A CSV with a header row (``tactile sweep`` writes one).
+        A CSV with a header row (``tactile sweep`` writes one), UTF-8 (a byte order mark
+        is allowed).
 
     Returns
     -------
@@ -214,13 +299,21 @@ def read_signals(path: str | os.PathLike[str]) -> Frames:
 
     Raises
     ------
+    TypeError
+        ``path`` is not a str or path-like.
     SignalsError
-        Unreadable file, missing column, a value that is not a finite number, a whisker
-        id that is not a non-negative integer, or time not increasing per whisker.
+        Unreadable file, missing column, a column read (:data:`INPUTS`, ``status``)
+        named twice, a value that is not a finite number or is beyond :data:`LIMITS`, a
+        whisker id that is not a non-negative integer, or time not increasing per
+        whisker.
     """
+    if not isinstance(path, (str, os.PathLike)):
+        raise TypeError(f"path: must be a str or path-like, got {type(path).__name__} {path!r}")
     name = os.fspath(path)
+    if "\0" in str(name):
+        raise SignalsError(f"path: contains a NUL character, got {name!r}")
     try:
-        with open(path, newline="", encoding="utf-8") as f:
+        with open(path, newline="", encoding="utf-8-sig") as f:
             rows = list(csv.reader(f))
     except OSError as err:
         raise SignalsError(f"{name}: cannot read signals: {err.strerror}") from None
@@ -231,6 +324,10 @@ def read_signals(path: str | os.PathLike[str]) -> Frames:
     if not rows:
         raise SignalsError(f"{name}: empty file, expected a header with {', '.join(INPUTS)}")
     header = [h.strip() for h in rows[0]]
+    for c in (*INPUTS, "status"):
+        if header.count(c) > 1:
+            raise SignalsError(f"{c}: column named {header.count(c)} times in the header, "
+                               f"expected once")  # fmt: skip
     where = {}
     for c in INPUTS:
         if c not in header:
@@ -248,7 +345,8 @@ def read_signals(path: str | os.PathLike[str]) -> Frames:
             continue
         for c, j in where.items():
             values[c][k] = _number(c, row[j], k)
-    return check_frames({c: v[kept] for c, v in values.items()})
+    rows_kept = np.flatnonzero(kept) + 1
+    return check_frames({c: v[kept] for c, v in values.items()}, rows=rows_kept)
 
 
 def _number(column: str, text: str, k: int) -> float:
@@ -265,7 +363,8 @@ class Noise:
     Parameters
     ----------
     sigma : tuple of 3 float
-        ``(sigma_fx, sigma_fy, sigma_m)``: N, N, N·m, all ``> 0``.
+        ``(sigma_fx, sigma_fy, sigma_m)``: N, N, N·m, all finite and ``>=``
+        :data:`NOISE_MIN`.
     """
 
     sigma: tuple[float, float, float]
@@ -274,8 +373,8 @@ class Noise:
         if len(self.sigma) != 3:
             raise TactileInputError(f"sigma: must have 3 channels, got {self.sigma!r}")
         for name, s in zip(("fx", "fy", "m"), self.sigma, strict=True):
-            if not (math.isfinite(s) and s > 0):
-                raise TactileInputError(f"noise {name}: must be finite and > 0, got {s!r}")
+            if check_finite(f"noise {name}", s) < NOISE_MIN:
+                raise TactileInputError(f"noise {name}: must be >= {NOISE_MIN:g}, got {s!r}")
 
     @classmethod
     def from_sensor(cls, sensor, floor: ArrayLike = (0.0, 0.0, 0.0)) -> Noise:  # type: ignore[no-untyped-def]
@@ -285,7 +384,7 @@ class Noise:
         sensor).
         """
         var = np.asarray(sensor.noise) ** 2 + np.asarray(sensor.quantisation) ** 2 / 12.0
-        s = np.maximum(np.sqrt(var), np.asarray(floor, dtype=float))
+        s = np.maximum(np.sqrt(var), np.maximum(np.asarray(floor, dtype=float), NOISE_MIN))
         return cls((float(s[0]), float(s[1]), float(s[2])))
 
     @property
@@ -302,7 +401,8 @@ def estimate_noise(frames: Frames) -> Noise:
     ``6 sigma^2``) up to a term of second order in the frame interval. Its median
     absolute value, ``0.6745 sqrt(6) sigma`` for Gaussian noise, is robust to the few
     kinks (onsets, releases) and does not need frames free of contact. A channel with no
-    noise (clean signals) gets :data:`NOISE_FLOOR` times its full scale.
+    noise (clean signals) gets :data:`NOISE_FLOOR` times its full scale, and none less
+    than :data:`NOISE_MIN`.
 
     Parameters
     ----------
@@ -315,7 +415,7 @@ def estimate_noise(frames: Frames) -> Noise:
     """
     y = frames.loads
     full = np.max(np.abs(y), axis=0) if len(frames) else np.ones(3)
-    floor = NOISE_FLOOR * np.where(full > 0, full, 1.0)
+    floor = np.maximum(NOISE_FLOOR * np.where(full > 0, full, 1.0), NOISE_MIN)
     parts = []
     for wid in np.unique(frames.whisker):
         series = y[frames.whisker == wid]

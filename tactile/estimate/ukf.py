@@ -283,10 +283,14 @@ class ObstacleFilter:
 
     def world(self) -> tuple[Array, float, float | None, Array]:
         """The estimate in SI: centre (2,), radius, ``mu`` (``None`` if known) and the
-        covariance of ``(x, y, R[, mu])`` (first order)."""
+        covariance of ``(x, y, R[, mu])`` (first order).
+
+        The state's ``mu`` may stray below 0, where the measurement model reads it as 0
+        (frictionless); the estimate is the friction the model uses, ``max(mu, 0)``.
+        """
         u = self._kf.x
         centre, radius = self.anchor.to_world(u)
-        mu = float(u[3]) if self.mu is None else None
+        mu = (float(u[3]) if u[3] > 0 else 0.0) if self.mu is None else None
         return centre[0], float(radius[0]), mu, self.anchor.covariance_to_world(u, self.covariance)
 
     def _predict(self, frames: float) -> Array:
@@ -418,7 +422,7 @@ class ObstacleFilter:
         def predict_h(sig: Array) -> Array:
             c, r = self.anchor.to_world(sig)
             out = anchor.from_world(c, r)
-            return out if self.mu is None else np.concatenate([out, sig[:, 3:4]], axis=1)
+            return out if self.mu is not None else np.concatenate([out, sig[:, 3:4]], axis=1)
 
         h = predict_h(self._predict(frames))
         z = np.asarray(u, dtype=float)[:n]

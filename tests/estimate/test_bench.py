@@ -395,6 +395,7 @@ def test_knobs_sweep_the_built_ins_into_rows_beside_their_defaults(tiny):
     assert doc["config"]["knobs"] == {k: [f, list(v)] for k, (f, v) in CHEAP_KNOBS.items()}
     assert plain["config"]["knobs"] == {} and doc["config"]["estimators"] == plain[
         "config"]["estimators"]  # fmt: skip
+    scored = []
     for family in ("whisk", "translate", "field"):
         rows = [r for r in doc["rows"] if r["family"] == family]
         assert [(r["method"], r["knob"], r["default"]) for r in rows] == [
@@ -402,10 +403,14 @@ def test_knobs_sweep_the_built_ins_into_rows_beside_their_defaults(tiny):
             ("inverse", {"inverse_steps": 25}, False), ("inverse", {"inverse_steps": 1000}, True),
             ("classic", {}, True)]  # fmt: skip
         assert all(r["failed"] == 0 and r["runs"] == 1 for r in rows)
-        # 25 Runge-Kutta steps already integrate far below the noise
+        # 25 Runge-Kutta steps already integrate far below the noise (a track whose
+        # circle has no positive radius is withheld at both: no centre error then)
         inv = [r for r in rows if r["method"] == "inverse"]
-        assert inv[0]["centre_median_pct"] == pytest.approx(inv[1]["centre_median_pct"],
-                                                            rel=1e-3)  # fmt: skip
+        a, b = inv[0]["centre_median_pct"], inv[1]["centre_median_pct"]
+        assert inv[0]["missed"] == inv[1]["missed"] and (a is None) == (b is None)
+        assert a is None or a == pytest.approx(b, rel=1e-3)
+        scored.append(a)
+    assert any(a is not None for a in scored)
 
     def scores(d):
         own = ("us_per_frame", "knob", "label")  # the run without knobs names none
