@@ -320,6 +320,49 @@ def _check_output(name: str, path: str, inputs: Sequence[str] = ()) -> None:
         raise TactileInputError(f"{name}: file name longer than {longest} bytes, got {path!r:.80}")
 
 
+#: Peak memory of ``tactile sweep`` per row (frame x whisker), bytes: the signals, their
+#: measured copy and the simulator's arrays (measured: 430 MB for 1e6 rows).
+SWEEP_BYTES_PER_ROW = 400
+#: Largest CSV row, bytes (13 columns at full precision).
+CSV_BYTES_PER_ROW = 260
+
+
+def _check_room(scene: Any, frames: int | None, out: str) -> None:
+    """Refuse a sweep whose rows would not fit in the memory available or whose CSV
+    might not fit on the output's file system, before any work, naming the sizes."""
+    import os
+    import shutil
+
+    rows = min(scene.sensor.frames, frames or scene.sensor.frames) * len(scene.whiskers)
+    need = rows * SWEEP_BYTES_PER_ROW
+    available = _available_memory()
+    if available is not None and need > available:
+        raise TactileInputError(
+            f"sensor: {rows} rows (frames x whiskers) need about {need / 1e9:.3g} GB of "
+            f"memory, {available / 1e9:.3g} GB available; shorten the scene's duration or "
+            f"sweep the first frames with --frames"
+        )
+    size = rows * CSV_BYTES_PER_ROW
+    free = shutil.disk_usage(os.path.dirname(os.path.abspath(out))).free
+    if size > free:
+        raise TactileInputError(
+            f"--out: the CSV of {rows} rows may take up to {size / 1e9:.3g} GB, "
+            f"{free / 1e9:.3g} GB free on its file system"
+        )
+
+
+def _available_memory() -> int | None:
+    """Memory available to a new allocation, bytes (Linux ``MemAvailable``), or None."""
+    try:
+        with open("/proc/meminfo", encoding="ascii") as f:
+            for line in f:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        return None
+    return None
+
+
 def _sweep(args: argparse.Namespace) -> int:
     """``tactile sweep``: load, simulate, measure, write; a summary line on stdout.
 
@@ -343,6 +386,7 @@ def _sweep(args: argparse.Namespace) -> int:
         if os.path.realpath(args.rrd) == os.path.realpath(args.out):
             raise TactileInputError(f"--rrd: the same file as --out, got {args.rrd!r}")
     scene = load_scene(args.scene)
+    _check_room(scene, args.frames, args.out)
     from tactile.progress import Progress
 
     signals = sweep_scene(
@@ -350,13 +394,13 @@ def _sweep(args: argparse.Namespace) -> int:
     )
     if not args.no_noise:
         signals = measured(signals, scene.sensor)
-    from tactile.fileio import atomic_path, csv_text
+    from tactile.fileio import atomic_path, write_table
 
-    text = csv_text(signals.columns())
     # The CSV moves into place once the recording is written: a recording that fails
     # leaves the old CSV.
     with atomic_path(args.out) as tmp:
-        tmp.write_text(text, encoding="utf-8")
+        with open(tmp, "w", encoding="utf-8", newline="") as f:
+            write_table(f, signals.columns())
         if args.rrd is not None:
             from tactile.recording import write_recording
 

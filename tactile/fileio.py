@@ -30,18 +30,17 @@ from __future__ import annotations
 
 import contextlib
 import csv
-import io
 import os
 import pathlib
 import re
 import stat
 from collections.abc import Iterator, Sequence
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, TextIO
 
 if TYPE_CHECKING:
     import numpy as np
 
-__all__ = ["WriteError", "atomic_path", "temporary_name", "write_text", "write_csv", "csv_text"]
+__all__ = ["WriteError", "atomic_path", "temporary_name", "write_text", "write_csv", "write_table"]
 
 
 class WriteError(OSError):
@@ -220,7 +219,7 @@ def _cell(value: Any) -> Any:
 def write_csv(
     path: str | os.PathLike[str], table: dict[str, Sequence[Any]] | np.ndarray
 ) -> pathlib.Path:
-    """Write a table of equal-length columns as CSV (:func:`csv_text`), atomically.
+    """Write a table of equal-length columns as CSV (:func:`write_table`), atomically.
 
     Parameters
     ----------
@@ -234,22 +233,28 @@ def write_csv(
     pathlib.Path
         The destination.
     """
-    return write_text(path, csv_text(table))
+    final = pathlib.Path(path)
+    with atomic_path(final) as tmp, open(tmp, "w", encoding="utf-8", newline="") as f:
+        write_table(f, table)
+    return final
 
 
-def csv_text(table: dict[str, Sequence[Any]] | np.ndarray) -> str:
-    """A table of equal-length columns as CSV text.
+#: Rows converted to text at a time by :func:`write_table`: its memory is bounded by a
+#: chunk, not by the table.
+CSV_CHUNK = 65536
+
+
+def write_table(f: TextIO, table: dict[str, Sequence[Any]] | np.ndarray) -> None:
+    """Write a table of equal-length columns as CSV text to an open file, in chunks of
+    :data:`CSV_CHUNK` rows.
 
     Parameters
     ----------
+    f : text file
+        Open for writing.
     table : dict of sequences, or structured ndarray
         Columns by name. Floats are written with full precision (``repr``); NaN (no
         value) as an empty cell.
-
-    Returns
-    -------
-    str
-        A header line, then one line per row.
 
     Raises
     ------
@@ -262,16 +267,17 @@ def csv_text(table: dict[str, Sequence[Any]] | np.ndarray) -> str:
         if table.dtype.names is None:
             raise ValueError("an ndarray table must be structured (named columns)")
         table = {name: table[name] for name in table.dtype.names}
-    columns = {
-        k: list(np.asarray(v).tolist() if isinstance(v, np.ndarray) else v)
-        for k, v in table.items()
-    }
-    lengths = {k: len(v) for k, v in columns.items()}
+    lengths = {k: len(v) for k, v in table.items()}
     if len(set(lengths.values())) > 1:
         raise ValueError(f"columns differ in length: {lengths}")
-    buf = io.StringIO()
-    writer = csv.writer(buf, lineterminator="\n")
-    writer.writerow(columns)
-    for row in zip(*columns.values(), strict=True):
-        writer.writerow([_cell(v) for v in row])
-    return buf.getvalue()
+    n = next(iter(lengths.values()), 0)
+    writer = csv.writer(f, lineterminator="\n")
+    writer.writerow(table)
+    for start in range(0, n, CSV_CHUNK):
+        chunk = [
+            np.asarray(v[start : start + CSV_CHUNK]).tolist()
+            if isinstance(v, np.ndarray)
+            else list(v[start : start + CSV_CHUNK])
+            for v in table.values()
+        ]
+        writer.writerows([_cell(v) for v in row] for row in zip(*chunk, strict=True))

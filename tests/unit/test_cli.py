@@ -164,3 +164,63 @@ def test_an_output_that_is_an_input_is_refused_before_any_work(tmp_path, capsys)
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and err[0].startswith("tactile: error: --")
     assert scene.read_bytes() == before
+
+
+_LONG_SCENE = """
+[base]
+motion = [{{kind = "whisk", frequency = 2.0, amplitude = 0.4}}]
+[[whiskers]]
+name = "w0"
+length = 0.08
+EI = 2.3e-4
+mu = 0.2
+[sensor]
+rate = 1000.0
+frames = {frames}
+"""
+
+
+def test_a_sweep_too_large_for_memory_or_disk_is_refused_up_front(tmp_path, capsys, monkeypatch):
+    import shutil
+
+    import tactile.cli as cli
+
+    scene = tmp_path / "long.toml"
+    scene.write_text(_LONG_SCENE.format(frames=999_999_999))
+    out = tmp_path / "s.csv"
+    status, _, err = _run(capsys, ["sweep", str(scene), "--out", str(out)])
+    assert status == 2 and err.count("\n") == 1
+    assert "999999999 rows" in err and "GB of memory" in err and not out.exists()
+    scene.write_text(_LONG_SCENE.format(frames=1000))
+    usage = shutil.disk_usage(tmp_path)
+    monkeypatch.setattr(shutil, "disk_usage", lambda p: usage._replace(free=1000))
+    status, _, err = _run(capsys, ["sweep", str(scene), "--out", str(out)])
+    assert status == 2 and "--out: the CSV of 1000 rows" in err and "GB free" in err
+    monkeypatch.setattr(cli, "_available_memory", lambda: 10_000)
+    status, _, err = _run(capsys, ["sweep", str(scene), "--out", str(out)])
+    assert status == 2 and "1000 rows" in err and "memory" in err and not out.exists()
+
+
+def test_a_long_sweeps_peak_memory_is_within_its_documented_bound(tmp_path):
+    """Peak RSS (``resource``, not time) of a 2e5-row sweep and its CSV, less that of the
+    same process before the sweep, within :data:`tactile.cli.SWEEP_BYTES_PER_ROW`."""
+    import subprocess
+    import sys
+
+    from tactile.cli import SWEEP_BYTES_PER_ROW
+
+    rows = 200_000
+    scene = tmp_path / "long.toml"
+    scene.write_text(_LONG_SCENE.format(frames=rows))
+    code = (
+        "import resource, sys\n"
+        "import tactile.simulate, tactile.scene, tactile.sensing, tactile.fileio\n"
+        "before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss\n"
+        "from tactile.cli import main\n"
+        f"assert main(['sweep', {str(scene)!r}, '--out', {str(tmp_path / 's.csv')!r}]) == 0\n"
+        "print(before, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True)  # fmt: skip
+    before, after = map(int, out.stdout.split()[-2:])  # KiB
+    assert (after - before) * 1024 <= rows * SWEEP_BYTES_PER_ROW
