@@ -158,8 +158,12 @@ def test_an_output_that_is_an_input_is_refused_before_any_work(tmp_path, capsys)
     before = scene.read_bytes()
     hard = tmp_path / "hard.csv"
     hard.hardlink_to(scene)
-    for argv in (["--out", str(scene)], ["--out", str(hard)], ["--out", ""],
-                 ["--out", str(tmp_path / "o.csv"), "--rrd", str(scene)]):
+    for argv in (
+        ["--out", str(scene)],
+        ["--out", str(hard)],
+        ["--out", ""],
+        ["--out", str(tmp_path / "o.csv"), "--rrd", str(scene)],
+    ):
         assert main(["sweep", str(scene), *argv]) == 2
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and err[0].startswith("tactile: error: --")
