@@ -16,7 +16,7 @@ import pytest
 
 from tactile import cli
 from tactile.cli import main
-from tactile.fileio import atomic_path, temporary_name, write_text
+from tactile.fileio import temporary_name, write_text
 from tactile.progress import Progress
 from tactile.reproduce import Figure, runner
 
@@ -194,21 +194,21 @@ def python_sigint():  # type: ignore[no-untyped-def]
 def test_a_signal_during_the_write_removes_the_temporary(
     tmp_path, capsys, monkeypatch, python_sigint, sig
 ):
-    import tactile.simulate as simulate
+    import tactile.fileio as fileio
 
     out = tmp_path / "signals.csv"
     out.write_text("old\n")
     seen = []
 
-    def write_signals(path, signals):  # type: ignore[no-untyped-def]
-        with atomic_path(path) as tmp:
-            tmp.write_text("half of the new file")
-            seen.append(_temporaries(tmp_path))
-            os.kill(os.getpid(), sig)
-            time.sleep(10)  # the handler raises before this ends
+    def write_table(f, table):  # type: ignore[no-untyped-def]
+        f.write("half of the new file")
+        f.flush()
+        seen.append(_temporaries(tmp_path))
+        os.kill(os.getpid(), sig)
+        time.sleep(10)  # the handler raises before this ends
         raise AssertionError("the signal did not unwind the write")
 
-    monkeypatch.setattr(simulate, "write_signals", write_signals)
+    monkeypatch.setattr(fileio, "write_table", write_table)
     before = signal.getsignal(signal.SIGTERM)
     start = time.monotonic()
     assert main(["sweep", str(SCENE), "--out", str(out), "--frames", "3"]) == STATUS[sig]
