@@ -14,8 +14,13 @@ from __future__ import annotations
 import contextlib
 import copy
 import datetime
+import fcntl
 import io
+import json
 import math
+import os
+import uuid
+from collections import Counter
 
 import numpy as np
 from hypothesis import strategies as st
@@ -475,3 +480,31 @@ def command_lines(
         return argv
 
     return line()
+
+
+#: This run: xdist's id shared by its workers, else one of this process.
+RUN = os.environ.get("PYTEST_XDIST_TESTRUNUID") or uuid.uuid4().hex
+
+
+def add_to_report(path: str, module: str, counts: dict[str, int]) -> None:
+    """Add a test module's ``counts`` to the JSON report at ``path``: ``{"run", "modules":
+    {module: counts}, "total"}``. The modules of one run (under xdist, in several
+    processes) add to one document; a document left by an earlier run is replaced."""
+    with open(path, "a+", encoding="utf-8") as f:
+        fcntl.flock(f, fcntl.LOCK_EX)
+        f.seek(0)
+        try:
+            doc = json.loads(f.read())
+        except ValueError:
+            doc = {}
+        if not isinstance(doc, dict) or doc.get("run") != RUN:
+            doc = {"run": RUN, "modules": {}}
+        doc["modules"][module] = counts
+        total: Counter[str] = Counter()
+        for each in doc["modules"].values():
+            total.update(each)
+        doc["total"] = dict(sorted(total.items()))
+        f.seek(0)
+        f.truncate()
+        json.dump(doc, f, indent=1)
+        f.write("\n")

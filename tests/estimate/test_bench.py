@@ -83,6 +83,7 @@ def test_same_seeds_give_the_same_suite_bit_for_bit(tiny):
     assert not np.array_equal(s.noisy(0.01, 0).loads, s.noisy(0.01, 1).loads)
 
 
+@pytest.mark.slow
 def test_the_tapered_family_is_made_by_the_simulator_and_repeats_bit_for_bit(tmp_path):
     """A tapered whisk: the rat preset, loads from the frame-wise simulator (not the
     tables the estimators use), a finite bound, and the same data when made again."""
@@ -98,6 +99,7 @@ def test_the_tapered_family_is_made_by_the_simulator_and_repeats_bit_for_bit(tmp
     _same(sweep, again)
 
 
+@pytest.mark.slow
 def test_the_curved_family_is_made_by_the_simulator_and_repeats_bit_for_bit(tmp_path):
     """A curved whisk: the rat preset curled to kappa0 L_w = 1, the post on its rest arc,
     loads from the frame-wise simulator, a finite bound, the same data made again."""

@@ -294,6 +294,7 @@ def test_concave_contacts_slide_toward_the_base_until_their_slip_turns(mode):
 # ----------------------------------------------------------------------------------------
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("mu", [0.0, MU])
 @pytest.mark.parametrize("side", [1, -1])
 @pytest.mark.parametrize("mode", ["rotation", "translation"])

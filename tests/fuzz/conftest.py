@@ -9,22 +9,15 @@ left by an earlier run is replaced.
 
 from __future__ import annotations
 
-import fcntl
-import json
 import os
 import pathlib
 import shutil
-import uuid
-from collections import Counter
 from types import SimpleNamespace
 
 import pytest
 
 from tests.fuzz.contract import COUNTS, Reached
-from tests.strategies import TINY_SCENE, run_cli
-
-#: This run: xdist's id shared by its workers, else one of this process.
-RUN = os.environ.get("PYTEST_XDIST_TESTRUNUID") or uuid.uuid4().hex
+from tests.strategies import TINY_SCENE, add_to_report, run_cli
 
 #: The functions where the heavy commands' work starts, after their arguments are checked.
 HEAVY = (
@@ -89,25 +82,4 @@ def _report(request):
     yield
     path = os.environ.get("TACTILE_FUZZ_REPORT")
     if path:
-        _add_to_report(path, request.module.__name__, dict(sorted(COUNTS.items())))
-
-
-def _add_to_report(path: str, module: str, counts: dict[str, int]) -> None:
-    with open(path, "a+", encoding="utf-8") as f:
-        fcntl.flock(f, fcntl.LOCK_EX)
-        f.seek(0)
-        try:
-            doc = json.loads(f.read())
-        except ValueError:
-            doc = {}
-        if not isinstance(doc, dict) or doc.get("run") != RUN:
-            doc = {"run": RUN, "modules": {}}
-        doc["modules"][module] = counts
-        total: Counter[str] = Counter()
-        for each in doc["modules"].values():
-            total.update(each)
-        doc["total"] = dict(sorted(total.items()))
-        f.seek(0)
-        f.truncate()
-        json.dump(doc, f, indent=1)
-        f.write("\n")
+        add_to_report(path, request.module.__name__, dict(sorted(COUNTS.items())))

@@ -1,160 +1,21 @@
-"""Scene-level properties over generated scenes: every sweep ends, every frame is solved or
-marked, no shape enters an obstacle, the base loads balance the contact forces, and the
-loads at common times agree between a scene's rate and three times it.
-
-The default run draws :data:`EXAMPLES` scenes; ``TACTILE_SCENE_EXAMPLES=5000`` draws more,
-and ``TACTILE_SCENE_REPORT=FILE`` writes the counts (scenes, rows, solved, marked by
-cause, frames off the sampling goal) there as JSON.
-"""
-
-from __future__ import annotations
-
-import json
-import math
-import os
-import time
-from collections import Counter
+"""The scene property test (tests/properties/scene_generation.py) on one whisker
+whisking in place or on a driving robot, at random rates."""
 
 import pytest
 from hypothesis import HealthCheck, given, settings
-from hypothesis import strategies as st
 
-from tactile.errors import SolverStalled
-from tactile.scene.schema import Scene
-from tactile.simulate import FRAME_BUDGET, sweep_scene
-from tests.scene.scene_checks import at_rate, check_sweep, sampling_gap
-
-EXAMPLES = int(os.environ.get("TACTILE_SCENE_EXAMPLES", "200"))
-#: Loads at common times agree to this fraction of each channel's full scale.
-SAMPLING_TOL = 1e-6
-
-COUNTS: Counter[str] = Counter()
+from tests.properties import scene_generation as gen
 
 
 @pytest.fixture(scope="module", autouse=True)
 def _report():
+    gen.COUNTS.clear()
     yield
-    path = os.environ.get("TACTILE_SCENE_REPORT")
-    if path:
-        with open(path, "w", encoding="utf-8") as f:
-            json.dump(dict(sorted(COUNTS.items())), f, indent=1)
+    gen.report(__name__)
 
 
-def _whisker(draw, name: str, kind: str, length: float, angle: float, offset) -> dict:  # type: ignore[no-untyped-def]
-    w = {"name": name, "length": length, "EI": draw(st.floats(1e-5, 3e-4)),
-         "mu": draw(st.floats(0.0, 1.0)), "angle": angle, "offset": list(offset)}  # fmt: skip
-    if kind == "tapered":
-        w["taper"] = draw(st.floats(1.5, 4.0))
-    elif kind == "curved":
-        w["rest_curvature"] = draw(st.floats(-15.0, 15.0))
-    return w
-
-
-def _posts(draw, count: int, reach: float, heading: float, moving: bool) -> list[dict]:  # type: ignore[no-untyped-def]
-    """Posts within reach on either side of a whisker pointing along ``heading``."""
-    posts = []
-    for _ in range(count):
-        d = draw(st.floats(0.3, 0.9)) * reach
-        a = heading + draw(st.sampled_from([-1.0, 1.0])) * draw(st.floats(0.05, 0.6))
-        post = {"centre": [d * math.cos(a), d * math.sin(a)], "radius": draw(st.floats(5e-4, 5e-3))}
-        if moving:
-            side = math.copysign(1.0, a - heading)
-            post["velocity"] = [0.0, -side * draw(st.floats(0.005, 0.05))]
-        posts.append(post)
-    return posts
-
-
-@st.composite
-def scenes(draw) -> tuple[Scene, str]:  # type: ignore[no-untyped-def]
-    """A generated scene and the name of its family."""
-    family = draw(st.sampled_from(["whisk", "whisk", "moving", "drive", "array", "shaped"]))
-    length = draw(st.floats(0.04, 0.1))
-    motions: list[dict] = []
-    frequency = draw(st.floats(1.0, 6.0))
-    whisk = {"kind": "whisk", "frequency": frequency, "amplitude": draw(st.floats(0.15, 0.6)),
-             "phase": draw(st.floats(0.0, 2 * math.pi))}  # fmt: skip
-    # The whisk's peaks on, near or between frames: a rate of k or k + 1/2 frames per
-    # half cycle, or a random one.
-    per_half = draw(st.integers(6, 30)) + draw(st.sampled_from([0.0, 0.5, 1e-6, 0.37]))
-    rate = 2.0 * frequency * per_half
-    frames = draw(st.integers(12, 30))
-    kinds = ["uniform"]
-    nw = 1
-    moving = False
-    if family == "whisk":
-        motions = [whisk]
-    elif family == "moving":
-        moving, rate = True, draw(st.floats(50.0, 400.0))
-    elif family == "drive":
-        speed = draw(st.floats(0.005, 0.05))
-        motions = [{"kind": "translation", "velocity": [speed, 0.0]}, whisk]
-    elif family == "array":
-        motions, nw = [whisk], draw(st.integers(2, 5))
-        frames = draw(st.integers(8, 14))
-    else:
-        motions, kinds = [whisk], [draw(st.sampled_from(["tapered", "curved"]))]
-        frames = draw(st.integers(5, 8))
-    whiskers = []
-    for k in range(nw):
-        angle = (k - (nw - 1) / 2) * 0.5
-        offset = (0.0, 0.01 * (k - (nw - 1) / 2))
-        whiskers.append(_whisker(draw, f"w{k}", kinds[0], length, angle, offset))
-    posts = _posts(draw, draw(st.integers(1, 4 if nw == 1 else 2)), length, 0.0, moving)
-    doc = {"base": {"motion": motions}, "whiskers": whiskers, "obstacles": posts,
-           "sensor": {"rate": rate, "frames": frames}}  # fmt: skip
-    return Scene.from_dict(doc), f"{family}-{kinds[0]}"
-
-
-def _sweep(scene, **kwargs):  # type: ignore[no-untyped-def]
-    """The sweep, or ``None`` if a frame went over :data:`FRAME_BUDGET` (a typed error
-    that names the frame and the obstacle: counted, not a failure of the invariants)."""
-    clock = time.perf_counter()
-    try:
-        s = sweep_scene(scene, **kwargs)
-    except SolverStalled as exc:
-        assert "frame" in str(exc) and "obstacle" in str(exc)
-        COUNTS["sweeps stopped by the frame budget"] += 1
-        return None
-    # A sweep that spins would not end: every frame within the budget.
-    assert time.perf_counter() - clock <= FRAME_BUDGET * scene.sensor.frames * len(scene.whiskers)
-    return s
-
-
-@settings(max_examples=EXAMPLES, deadline=None, derandomize=True, database=None,
+@settings(max_examples=gen.EXAMPLES, deadline=None, derandomize=True, database=None,
           suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])  # fmt: skip
-@given(scenes())
-def test_generated_scenes_keep_the_sweep_invariants(drawn):
-    scene, family = drawn
-    s = _sweep(scene, detail=True)
-    COUNTS["scenes"] += 1
-    COUNTS[f"scenes {family}"] += 1
-    if s is None:
-        return
-    counts = check_sweep(scene, s)
-    COUNTS["rows"] += counts["rows"]
-    COUNTS["rows marked unsolved"] += counts["unsolved"]
-    COUNTS[f"rows marked unsolved: {family}"] += counts["unsolved"]
-    for e in s.events:
-        if e.kind == "solver-failure":
-            COUNTS[f"unsolved runs: {e.message.split(':')[1].strip()[:60]}"] += 1
-    if not s.contact.any() or family.endswith(("tapered", "curved")):
-        return
-    fine = _sweep(at_rate(scene, 3))
-    if fine is None:
-        return
-    gap, per_frame = sampling_gap(scene, 3, (s, fine))
-    COUNTS["rows compared at 3x"] += len(per_frame)
-    framewise = {e.t for e in (*s.events, *fine.events)
-                 if e.kind in ("handover", "multi-contact", "snap")}  # fmt: skip
-    if not framewise:
-        # The contact core alone (no frame solved frame by frame): exact at any rate.
-        COUNTS["rows off the sampling goal (contact core)"] += int((per_frame > SAMPLING_TOL).sum())
-        assert gap <= SAMPLING_TOL, (family, gap)
-    else:
-        # Frames solved one by one follow the program through its stations, but locate a
-        # slip reversal, a slip-off or a new contact only to a sub-step, and two posts
-        # closing on the whisker from both sides have no unique quasi-static outcome:
-        # counted, not asserted (docs/mechanics.md, "frame-wise frames").
-        COUNTS["scenes with frame-wise frames"] += 1
-        COUNTS["rows off the sampling goal (frame-wise)"] += int((per_frame > SAMPLING_TOL).sum())
-        COUNTS["scenes with frame-wise frames off by more than 1e-2"] += int(gap > 1e-2)
+@given(gen.scenes(("whisk", "whisk", "drive")))
+def test_whisking_scenes_keep_the_sweep_invariants(drawn):
+    gen.check_generated(drawn)

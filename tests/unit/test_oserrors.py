@@ -77,13 +77,13 @@ def test_disk_full_while_writing_keeps_the_old_file_and_no_temporary(tmp_path, c
                                                                      monkeypatch):  # fmt: skip
     out = tmp_path / "signals.csv"
     out.write_text("old\n")
-    original = pathlib.Path.write_text
 
-    def write_half_then_fill(self, text, *args, **kwargs):  # type: ignore[no-untyped-def]
-        original(self, text[: len(text) // 2], *args, **kwargs)
+    def write_half_then_fill(f, table):  # type: ignore[no-untyped-def]
+        f.write("t,whisker\n0.0,")
+        f.flush()
         raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
 
-    monkeypatch.setattr(pathlib.Path, "write_text", write_half_then_fill)
+    monkeypatch.setattr(fileio, "write_table", write_half_then_fill)
     assert main(["sweep", str(SCENE), "--out", str(out), "--frames", "3"]) == 2
     assert _line(capsys) == f"tactile: error: cannot write {out}: No space left on device"
     monkeypatch.undo()
