@@ -6,6 +6,7 @@ from dataclasses import replace
 
 import numpy as np
 
+from tactile.mechanics.multicontact import TOL
 from tactile.scene import motion
 from tactile.simulate import sweep_scene
 
@@ -53,7 +54,8 @@ def check_sweep(scene, s) -> dict[str, int]:  # type: ignore[no-untyped-def]
     * no shape point (65 per whisker) of a solved row lies inside an obstacle by more
       than :data:`PENETRATION_TOL` of the whisker's length;
     * the base moment balances the contact forces: ``M = sum (p_i - b) x F_i``, and the
-      base force is their sum (both to 1e-9 of the sweep's full scale).
+      base force is their sum (both to 1e-9 of the sweep's full scale, or ten times the
+      frame-wise solver's tolerance in the whisker's units if larger).
     """
     nw = len(scene.whiskers)
     assert set(np.unique(s.status)) <= {0, 1}
@@ -85,7 +87,17 @@ def check_sweep(scene, s) -> dict[str, int]:  # type: ignore[no-untyped-def]
         mom = np.bincount(r, (c.x - s.base_x[r]) * c.fy - (c.y - s.base_y[r]) * c.fx, len(s.t))
         cos, sin = np.cos(s.base_angle), np.sin(s.base_angle)
         ok = ~bad
-        assert np.max(np.abs(cos * fx + sin * fy - s.fx)[ok]) <= 1e-9 * scale[0]
-        assert np.max(np.abs(-sin * fx + cos * fy - s.fy)[ok]) <= 1e-9 * scale[1]
-        assert np.max(np.abs(mom - s.m)[ok]) <= 1e-9 * scale[2]
+        # Also never below ten times the frame-wise solver's residual tolerance, in the
+        # row's own units (EI/L_w^2, EI/L_w): a grazing contact's tiny loads set a full
+        # scale that the solver's absolute tolerance can exceed.
+        ei = np.array([m.whisker.EI for m in scene.whiskers])[s.whisker]
+        lw = np.array([m.whisker.length for m in scene.whiskers])[s.whisker]
+        floor = 10.0 * TOL * ei / lw
+        assert np.all(
+            (np.abs(cos * fx + sin * fy - s.fx) <= np.maximum(1e-9 * scale[0], floor / lw))[ok]
+        )
+        assert np.all(
+            (np.abs(-sin * fx + cos * fy - s.fy) <= np.maximum(1e-9 * scale[1], floor / lw))[ok]
+        )
+        assert np.all((np.abs(mom - s.m) <= np.maximum(1e-9 * scale[2], floor))[ok])
     return {"rows": len(s.t), "unsolved": int(bad.sum()), "pairs": pairs}

@@ -387,3 +387,32 @@ def test_the_earliest_touch_between_frames_starts_the_episode():
     assert [e.obstacle for e in onsets] == [1, 1]
     gap, _ = sampling_gap(scene, 3)
     assert gap <= 1e-9
+
+
+def test_a_grazing_tapered_contact_balances_to_the_solver_tolerance():
+    """The opt-in property run's failure: a grazing contact's loads (full scale 1.8e-5 N·m)
+    balance to 7e-14 N·m, within the frame-wise solver's tolerance, not 1e-9 of them."""
+    scene = loads_scene(GRAZING_TAPERED)
+    s = sweep_scene(scene, detail=True)
+    assert s.contact[0] and not s.contact[1:].any()
+    check_sweep(scene, s)
+
+
+GRAZING_TAPERED = """
+[[base.motion]]
+kind = "whisk"
+frequency = 1.0
+amplitude = 0.5
+[[whiskers]]
+name = "w0"
+length = 0.08984375
+EI = 0.00025515456858920914
+taper = 2.0
+mu = 0.0
+[[obstacles]]
+centre = [0.06308995307658813, -0.003206543429266379]
+radius = 0.003353140854612315
+[sensor]
+rate = 12.0
+frames = 5
+"""
