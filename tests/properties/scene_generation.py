@@ -5,9 +5,11 @@ loads at common times agree between a scene's rate and three times it.
 
 Each test module draws :data:`EXAMPLES` scenes of its families (two modules, so that
 the default run's 200 scenes share the test workers); ``TACTILE_SCENE_EXAMPLES=2500``
-draws more per module, and ``TACTILE_SCENE_REPORT=FILE`` writes the counts (scenes,
-rows, solved, marked by cause, frames off the sampling goal) there as JSON, per module
-and in total.
+draws more per module, ``TACTILE_SCENE_SEED=N`` draws another set of scenes than the
+default (fixed) one, so that a long run can be spread over several runs of distinct
+scenes, and ``TACTILE_SCENE_REPORT=FILE`` writes the counts (scenes, rows, solved, marked
+by cause, frames off the sampling goal) there as JSON, per module and in total, after
+every scene, so that a run that is stopped keeps the counts of the scenes it checked.
 """
 
 from __future__ import annotations
@@ -17,6 +19,8 @@ import os
 import time
 from collections import Counter
 
+import hypothesis
+from hypothesis import HealthCheck
 from hypothesis import strategies as st
 
 from tactile.errors import SolverStalled
@@ -26,10 +30,20 @@ from tests.scene.scene_checks import at_rate, check_sweep, sampling_gap
 from tests.strategies import add_to_report
 
 EXAMPLES = int(os.environ.get("TACTILE_SCENE_EXAMPLES", "100"))
+_SEED = os.environ.get("TACTILE_SCENE_SEED")
 #: Loads at common times agree to this fraction of each channel's full scale.
 SAMPLING_TOL = 1e-6
 
 COUNTS: Counter[str] = Counter()
+
+
+def drawn_scenes(test):  # type: ignore[no-untyped-def]
+    """Hypothesis's settings of the scene property tests, applied to ``test``: the
+    default run draws a fixed set; ``TACTILE_SCENE_SEED`` another one."""
+    test = hypothesis.settings(
+        max_examples=EXAMPLES, deadline=None, derandomize=_SEED is None, database=None,
+        suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])(test)  # fmt: skip
+    return test if _SEED is None else hypothesis.seed(int(_SEED))(test)
 
 
 def report(module: str) -> None:
@@ -120,9 +134,16 @@ def _sweep(scene, **kwargs):  # type: ignore[no-untyped-def]
     return s
 
 
-def check_generated(drawn) -> None:  # type: ignore[no-untyped-def]
-    """Sweep a drawn scene, check its invariants and count what was seen."""
-    scene, family = drawn
+def check_generated(drawn, module: str) -> None:  # type: ignore[no-untyped-def]
+    """Sweep a drawn scene, check its invariants, count what was seen and report the
+    counts under ``module``."""
+    try:
+        _check(*drawn)
+    finally:
+        report(module)
+
+
+def _check(scene: Scene, family: str) -> None:
     s = _sweep(scene, detail=True)
     COUNTS["scenes"] += 1
     COUNTS[f"scenes {family}"] += 1

@@ -2,7 +2,7 @@
 across a fixed whisker, arrays of 2-5 whiskers, tapered and curved whiskers."""
 
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import given
 
 from tests.properties import scene_generation as gen
 
@@ -10,12 +10,9 @@ from tests.properties import scene_generation as gen
 @pytest.fixture(scope="module", autouse=True)
 def _report():
     gen.COUNTS.clear()
-    yield
-    gen.report(__name__)
 
 
-@settings(max_examples=gen.EXAMPLES, deadline=None, derandomize=True, database=None,
-          suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])  # fmt: skip
+@gen.drawn_scenes
 @given(gen.scenes(("moving", "array", "shaped")))
 def test_moving_array_and_shaped_scenes_keep_the_sweep_invariants(drawn):
-    gen.check_generated(drawn)
+    gen.check_generated(drawn, __name__)
