@@ -1,29 +1,29 @@
 """Sweeps of a scene: each whisker's base signals, frame by frame.
 
 For every whisker the frames alternate between *free* (the undeformed whisker misses
-every obstacle: zero loads, and the contact solver is skipped) and *contact episodes*
-with one obstacle. An episode starts at the exact time the undeformed whisker first
-touches the obstacle (located between frames by Brent's method); from there the base's
-motion relative to the obstacle, in units of the contact distance ``L`` at onset, is a
-:class:`tactile.mechanics.drive.PosePath` through the remaining frames, and the contact
-core traces it with its friction history (stick, reversed slip), detachment (pull-off,
-slip-off, release) and blocking. Loads convert to SI through ``EI/L^2`` and ``EI/L``.
+every obstacle: zero loads, and the contact solver is skipped) and contacts. A
+single-contact episode of a uniform, straight whisker starts at the exact time the
+undeformed whisker first touches the obstacle (located on the motion program, between
+frames) and the contact core traces the program from there
+(:class:`tactile.mechanics.drive.TimedPath`, in units of the contact distance ``L`` at
+onset) with its friction history (stick, reversed slip), detachment (pull-off,
+slip-off, release) and blocking. Several contacts at once, a first touch at the tip or
+the base, a snap onto an obstacle after a detachment, tapered and curved whiskers, and
+whatever the contact core stops short of are solved frame by frame
+(:mod:`tactile.mechanics.multicontact`) through the program's stations between frames.
+A frame nothing solves is marked (:data:`UNSOLVED`), never stored as a plausible state.
+Loads convert to SI through ``EI/L^2`` and ``EI/L``.
 
-What is not modelled yet, and reported as an event instead of being guessed:
-
-* a second obstacle touching a whisker that is already in contact (multi-contact);
-* a first touch at the very tip (no tangent contact to start from) or at the base;
-* an undeformed whisker that still meets the obstacle right after a detachment (a snap
-  onto the obstacle's other side).
-
-Signals follow the CSV contract of the README: the force the whisker exerts on its base
-in the base frame (``x`` along the clamped tangent, ``y`` 90 degrees counter-clockwise),
-the moment about the base point (counter-clockwise positive), SI units.
+Signals follow the CSV contract of docs/cli.md: the force the whisker exerts on its
+base in the base frame (``x`` along the clamped tangent, ``y`` 90 degrees
+counter-clockwise), the moment about the base point (counter-clockwise positive), SI.
 """
 
 from __future__ import annotations
 
 import math
+import os
+import pathlib
 import time
 from bisect import bisect_left, bisect_right
 from dataclasses import dataclass, replace
@@ -36,7 +36,7 @@ from tactile.errors import SolverStalled
 from tactile.scene import motion, program
 
 __all__ = [
-    "Event", "Signals", "ContactTable", "sweep_scene", "measured", "write_signals", "COLUMNS",
+    "Event", "Signals", "ContactTable", "sweep_scene", "measured", "COLUMNS",
     "SHAPE_POINTS", "SOLVED", "UNSOLVED", "FRAME_BUDGET",
 ]  # fmt: skip
 
@@ -87,7 +87,7 @@ class Event:
     message: str
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, repr=False)
 class Signals:
     """Per-frame signals of every whisker (arrays of shape ``(n_frames * n_whiskers,)``).
 
@@ -129,12 +129,31 @@ class Signals:
     shapes: NDArray[np.float64] | None = None
     contacts: ContactTable | None = None
 
+    def __len__(self) -> int:
+        return len(self.t)
+
+    def __repr__(self) -> str:
+        n = len(self.t)
+        span = f", t={self.t[0]:.6g}..{self.t[-1]:.6g} s" if n else ""
+        detail = ", detail" if self.shapes is not None else ""
+        unsolved = int((self.status != SOLVED).sum())
+        return (f"Signals(rows={n}, whiskers={len(np.unique(self.whisker))}{span}, "
+                f"contact={int(self.contact.sum())}, unsolved={unsolved}, "
+                f"events={len(self.events)}{detail})")  # fmt: skip
+
     def columns(self) -> dict[str, NDArray[np.generic]]:
         """The signals as ``{column: array}`` in CSV order."""
         return {name: getattr(self, name) for name in COLUMNS}
 
+    def to_csv(self, path: str | os.PathLike[str]) -> pathlib.Path:
+        """Write the signals CSV (:data:`COLUMNS`, SI; unsolved loads as empty cells)
+        atomically; returns the path."""
+        from tactile.fileio import write_csv
 
-@dataclass(frozen=True)
+        return write_csv(path, self.columns())
+
+
+@dataclass(frozen=True, repr=False)
 class ContactTable:
     """Every contact of a sweep, one entry per (row, obstacle) in contact.
 
@@ -157,6 +176,12 @@ class ContactTable:
     y: NDArray[np.float64]
     fx: NDArray[np.float64]
     fy: NDArray[np.float64]
+
+    def __len__(self) -> int:
+        return len(self.row)
+
+    def __repr__(self) -> str:
+        return f"ContactTable(contacts={len(self.row)}, rows={len(np.unique(self.row))})"
 
 
 def _gap(pose: NDArray[np.float64], centre: NDArray[np.float64], radius: float,
@@ -784,8 +809,3 @@ def measured(signals: Signals, sensor, rng: np.random.Generator | None = None) -
     return replace(signals, fx=noisy[:, 0], fy=noisy[:, 1], m=noisy[:, 2])
 
 
-def write_signals(path, signals: Signals):  # type: ignore[no-untyped-def]
-    """Write the signals CSV (:data:`COLUMNS`, SI) atomically; returns the path."""
-    from tactile.fileio import write_csv
-
-    return write_csv(path, signals.columns())

@@ -39,7 +39,7 @@ from tactile.estimate.signals import Frame, Frames, Noise
 from tactile.units import Whisker
 
 __all__ = [
-    "Setup", "ObstacleEstimate", "Estimator", "Factory", "RunResult", "WHISKER_RANGE",
+    "Setup", "ObstacleEstimate", "Estimator", "Factory", "Estimates", "WHISKER_RANGE",
     "estimate_problem", "run",
 ]  # fmt: skip
 
@@ -262,8 +262,8 @@ class Estimator(Protocol):
 Factory = Callable[[Setup], Estimator]
 
 
-@dataclass(frozen=True)
-class RunResult:
+@dataclass(frozen=True, repr=False)
+class Estimates:
     """An estimator's output over a recording, and what it cost.
 
     Attributes
@@ -284,6 +284,12 @@ class RunResult:
     frames: int
     seconds: float
 
+    def __repr__(self) -> str:
+        valid = sum(o.valid for o in self.obstacles)
+        return (f"Estimates(method={self.method!r}, obstacles={valid} valid of "
+                f"{len(self.obstacles)}, frames={self.frames}, "
+                f"seconds={self.seconds:.3g})")  # fmt: skip
+
     def to_json(self) -> dict[str, Any]:
         """The JSON document of ``tactile estimate``."""
         per = 1e6 * self.seconds / self.frames if self.frames else None
@@ -294,7 +300,7 @@ class RunResult:
         }
 
 
-def run(estimator: Estimator, frames: Frames) -> RunResult:
+def run(estimator: Estimator, frames: Frames) -> Estimates:
     """Feed every frame to ``estimator`` in time order, then ask for its estimates.
 
     The frames go in their canonical order (:meth:`tactile.estimate.signals.Frames.
@@ -312,7 +318,7 @@ def run(estimator: Estimator, frames: Frames) -> RunResult:
 
     Returns
     -------
-    RunResult
+    Estimates
     """
     ordered = frames.in_time_order()
     feed = [ordered.frame(k) for k in range(len(ordered))]
@@ -321,4 +327,4 @@ def run(estimator: Estimator, frames: Frames) -> RunResult:
         estimator.observe(f)
     out = tuple(e.checked() if isinstance(e, ObstacleEstimate) else e
                 for e in estimator.estimates())  # fmt: skip
-    return RunResult(estimator.name, out, len(frames), time.perf_counter() - t0)
+    return Estimates(estimator.name, out, len(frames), time.perf_counter() - t0)

@@ -174,7 +174,7 @@ class Detachment:
     message: str | None = None
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, repr=False)
 class SweepResult:
     """A quasi-static contact history and its outcome.
 
@@ -215,6 +215,11 @@ class SweepResult:
     release_control: float | None
     macro_friction: float | None
     nfev: int = 0
+
+    def __repr__(self) -> str:
+        return (f"SweepResult(success={self.success}, points={len(self.points)}, "
+                f"detachment={self.detachment.kind!r}, release_control={self.release_control!r}, "
+                f"message={self.message!r})")  # fmt: skip
 
 
 class _Segment(NamedTuple):

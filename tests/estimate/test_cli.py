@@ -9,7 +9,7 @@ import pytest
 from tactile.cli import main
 from tactile.fileio import write_csv
 from tactile.scene import load_scene
-from tactile.simulate import measured, sweep_scene, write_signals
+from tactile.simulate import measured, sweep_scene
 
 SCENES = pathlib.Path(__file__).resolve().parents[2] / "scenes"
 SCENE = SCENES / "single_post_whisk.toml"
@@ -19,7 +19,7 @@ SCENE = SCENES / "single_post_whisk.toml"
 def signals_csv(tmp_path_factory):
     scene = load_scene(SCENE)
     path = tmp_path_factory.mktemp("est") / "signals.csv"
-    write_signals(path, measured(sweep_scene(scene, frames=300), scene.sensor))
+    measured(sweep_scene(scene, frames=300), scene.sensor).to_csv(path)
     return path
 
 

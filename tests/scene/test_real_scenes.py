@@ -16,7 +16,7 @@ from tactile.mechanics import multicontact as mc
 from tactile.mechanics.drive import Rotation, TimedPath
 from tactile.mechanics.quasistatic import ContactProblem, sweep
 from tactile.scene import default_scene, load_scene, loads_scene, motion, program
-from tactile.simulate import UNSOLVED, sweep_scene, write_signals
+from tactile.simulate import UNSOLVED, sweep_scene
 from tests.scene.scene_checks import check_sweep, full_scale, sampling_gap
 
 SCENES = ("array5", "moving_obstacle", "paper_rotation", "paper_translation", "post_field",
@@ -239,7 +239,7 @@ def test_unsolved_frames_are_marked_never_written_as_free(tmp_path, monkeypatch,
     assert [e.kind for e in s.events].count("solver-failure") >= 1
     # The CSV leaves the loads empty and an estimator reads only the solved rows.
     out = tmp_path / "s.csv"
-    write_signals(out, s)
+    s.to_csv(out)
     rows = out.read_text().splitlines()
     assert rows[0].endswith(",status")
     cells = rows[1 + first].split(",")
