@@ -13,7 +13,7 @@ the writing process, ``XXXXXXXX`` eight random hexadecimal digits. An exception,
 interrupt (SIGINT) or SIGTERM (which :func:`tactile.cli.main` turns into an exception)
 removes it on the way out. A process killed by SIGKILL, or a machine that loses power,
 cannot: its temporary file stays. The next atomic write to the same destination removes
-the temporary files of that destination whose process no longer exists (checked with
+the temporary files of that destination whose process has exited (checked with
 ``os.kill(pid, 0)``); it leaves alone those of live processes, those of other destinations
 and every file that does not match the pattern exactly. The check is meaningful on one
 machine only: a folder shared by several machines over a network can hold the live
@@ -87,7 +87,7 @@ def _alive(pid: int) -> bool:
 
 
 def _remove_stale(final: pathlib.Path) -> None:
-    """Remove the temporary files of ``final`` left by processes that no longer exist."""
+    """Remove the temporary files of ``final`` left by processes that have exited."""
     pattern = _temporary_pattern(final.name)
     with contextlib.suppress(OSError), os.scandir(final.parent) as entries:
         for entry in entries:
@@ -133,7 +133,7 @@ def atomic_path(path: str | os.PathLike[str]) -> Iterator[pathlib.Path]:
     older complete version, or nothing). A ``path`` that is a symbolic link is written
     through: the file it points to is replaced, the link stays. A ``path`` that is a
     device or a FIFO is yielded itself, to be written directly. Temporary files of
-    ``path`` left by processes that no longer exist are removed first (module docstring).
+    ``path`` left by processes that have exited are removed first (module docstring).
 
     Parameters
     ----------

@@ -394,7 +394,8 @@ class Residuals:
         the same start when they fail or end where the model holds fewer frames than at
         the start: from a rough start the damped steps can leave the minimum's basin for
         a point where the model holds no frame, whose cost is then nearly zero
-        (BENCHMARKS.md, "Session 10" and "Session 11").
+        (BENCHMARKS.md, "damped Gauss-Newton from near starts" and "the start's
+        inversion by damped steps").
 
         With a polishing model the runs first use the model's interpolation alone
         (:meth:`tactile.estimate.model.LookupModel.unpolished`), and one polished run
@@ -603,7 +604,7 @@ def fit_episode(
     guesses_m : tuple of float
         The starting ``m`` of a lookup episode (each is one run; the best wins).
     warm : FitResult, optional
-        An earlier fit of the same episode (on fewer frames): the one start instead.
+        A fit of the same episode on fewer of its frames: the one start instead.
     tol : float
         Relative tolerance of the optimiser (its ``xtol``, ``ftol`` and ``gtol``).
     damped : bool

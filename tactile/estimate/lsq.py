@@ -3,14 +3,14 @@
 The relinearisation of an episode (:func:`tactile.estimate.fit.refine`) minimises
 ``F(x) = |r(x)|^2 / 2`` over three or four box-bounded coordinates from a filter's
 state, with the Jacobian read from the lookup table together with the residuals.
-:func:`scipy.optimize.least_squares` (``trf``) spends about 0.3 ms of Python per
-iteration on such a problem, as long as one evaluation of the model on a few hundred
-frames; these are the same damped Gauss-Newton steps at a fraction of that
-(BENCHMARKS.md, "Session 10"). The UKF's first inversion of a track uses them too,
-from a rough start, where they may leave the minimum's basin for a point at which the
-model holds no frame: a run that ends holding fewer frames than its start did is redone
-by ``trf`` (:meth:`tactile.estimate.fit.Residuals.solve`); the ``lookup`` method's
-searches keep ``trf``.
+The bookkeeping of :func:`scipy.optimize.least_squares` (``trf``) per iteration on such
+a problem costs about as much as one evaluation of the model on a few hundred frames;
+these are the same damped Gauss-Newton steps at a fraction of that cost (BENCHMARKS.md,
+"damped Gauss-Newton from near starts", has the times). The UKF's first inversion of a
+track uses them too, from a rough start, where they may leave the minimum's basin for a
+point at which the model holds no frame: a run that ends holding fewer frames than its
+start did is redone by ``trf`` (:meth:`tactile.estimate.fit.Residuals.solve`); the
+``lookup`` method's searches keep ``trf``.
 
 Each iteration solves ``(J^T J + lam D) dx = -J^T r`` over the free coordinates, those
 not held at a bound by the gradient (a coordinate at its bound that the gradient would

@@ -117,9 +117,8 @@ class MethodConfig:
         (:func:`tactile.estimate.lookup.scaled_spec`), within
         :data:`tactile.estimate.lookup.RESOLUTIONS`. The interpolation error falls as
         the fourth power of the spacing; a table not yet cached is built on first use
-        (on a 2-core machine about 3 s per mode at 1, 15-20 s at 2). A tapered
-        whisker's tables (one per mode and taper, :meth:`tactile.estimate.lookup.
-        TableSpec.tapered`) take about 25 s per mode at 1.
+        (BENCHMARKS.md, "Estimator", has the build times), a tapered whisker's too (one
+        per mode and taper, :meth:`tactile.estimate.lookup.TableSpec.tapered`).
     inverse_steps : int
         Runge-Kutta steps over the whisker's length of the ``inverse`` method's
         integration (:func:`tactile.estimate.baselines.contact_points`; ``>= 1``): its

@@ -16,8 +16,8 @@ so ``R = I``; the prediction ``h(u)`` is the lookup measurement model
 frames in batches (:meth:`ObstacleFilter.update`): one predict (``Q`` times the frames)
 and one update with the batch's stacked measurements, every sigma point of every frame
 predicted in one call of the lookup. For a static state this is the sequential filter
-linearised once per batch; it divides filterpy's fixed cost per step (about 100 us)
-among the batch's frames.
+linearised once per batch; it divides filterpy's fixed cost per step among the batch's
+frames (BENCHMARKS.md, "Estimator", has the time per frame).
 
 Numerical care, each tested:
 
@@ -87,19 +87,19 @@ class UKFConfig:
         share filterpy's fixed cost per step, a batch's frames being linearised at the
         same prior. The filter's state lags by at most ``batch - 1`` frames, but the
         estimator's :meth:`estimates` includes the frames still waiting, so what it
-        reports does not lag. The default, 16, is measured against 8 in BENCHMARKS.md
-        ("Session 8").
+        reports does not lag. BENCHMARKS.md ("batches of 16") measures the default,
+        16, against 8.
     init_frames : int
         Contact frames of an episode first inverted by least squares to start a track
         (with a weak prior on ``m = R/L``, :func:`tactile.estimate.fit.fit_episode`);
         the inversion is repeated on twice as many frames until ``log m`` is known
         within ``init_log_m_sd`` and the residuals look like noise. Until then the
         belief (:meth:`tactile.estimate.methods.UKFEstimator.estimates`) is that
-        inversion of the frames so far, made when asked. The default, 40 (20 until
-        session 11): an evaluation of the model costs about as much on 40 frames as on
-        20, so the inversion costs the same, and the 20 frames between would have cost a
-        filter update and the several steps of its first one from the start's wide
-        spread; the errors are the same (BENCHMARKS.md, "Session 11").
+        inversion of the frames so far, made when asked. The default is 40: an
+        evaluation of the model costs about as much on 40 frames as on 20, so the
+        inversion costs the same, and the 20 frames between cost no filter update and
+        none of the several steps of a first update from the start's wide spread; the
+        errors are those of 20 (BENCHMARKS.md, "40 frames before a track starts").
     init_log_m_sd : float
         Largest standard deviation of ``log m`` a track starts with (the default, 1,
         is the prior's: any good fit starts it; the relinearisation at the episode's end
@@ -116,10 +116,10 @@ class UKFConfig:
         The relative tolerance of that inversion and of the relinearisation at an
         episode's end (:func:`tactile.estimate.fit.refine`): the filter refines the
         start, and an episode that ends before its track starts keeps it as its
-        estimate. At the default, 1e-6 (1e-8 until session 10), the relinearisation
-        stops when its Gauss-Newton step promises less than 1e-6 of the cost, a step of
-        a few hundredths of the posterior's standard deviation over a few hundred
-        frames; BENCHMARKS.md ("Session 10") has the errors and times of both.
+        estimate. At the default, 1e-6, the relinearisation stops when its Gauss-Newton
+        step promises less than 1e-6 of the cost, a step of a few hundredths of the
+        posterior's standard deviation over a few hundred frames; BENCHMARKS.md ("two
+        UKF defaults") has the errors and times of 1e-6 and 1e-8.
     prior_inflation : float
         Factor on the covariance of that inversion when it becomes the filter's prior.
     progressive : float
@@ -127,9 +127,9 @@ class UKFConfig:
         shrink the spread of the prediction (``> 0``;
         :meth:`ObstacleFilter._progressive`): an update
         that says more takes several steps, relinearised in between. The default, 8
-        (a factor of 9; 3 until session 10), took 100 steps for the tapered family's 85
-        updates at 1% noise where 3 took 129, with the same errors (BENCHMARKS.md,
-        "Session 10").
+        (a factor of 9), takes fewer steps than 3 with the same errors: 100 against 129
+        for the tapered family's 85 updates at 1% noise (BENCHMARKS.md, "two UKF
+        defaults").
     max_steps : int
         Most steps of one measurement update.
     polish : bool

@@ -34,7 +34,7 @@ Friction modes follow the rules of :mod:`tactile.mechanics.multicontact`. On the
 step from first touch each configuration tries sliding toward the tip; if its slip then
 runs the other way, sticking at the first-touch slip coordinate; if that has no
 equilibrium near or needs more than ``mu N``, sliding toward the base. On every later
-step a state whose mode no longer holds (its slip turned against its friction) ends its
+step a state whose mode does not hold (its slip turned against its friction) ends its
 branch: status 3. With ``fixed`` one law ``T = mu N`` is kept throughout, unchecked
 (docs/mechanics.md, "Curved whiskers in the tables").
 """
@@ -424,7 +424,7 @@ class _March:
         docstring): sliding toward the tip, else sticking, else (or where it cannot
         stick anywhere near: Newton fails) sliding toward the base; a switched state
         starts from its solution in the old mode (loaded, so that the friction ratio has
-        an effect). On later steps a state whose mode no longer holds has *changed* (the
+        an effect). On later steps a state whose mode does not hold has *changed* (the
         end of its branch). From an ``extrapolated`` guess, a solution far from it is a
         jump to another branch and counts as failed.
 
