@@ -426,13 +426,13 @@ def _bench_estimator(args: argparse.Namespace) -> int:
     stdout, or the JSON document there (``--json``) or in a file (``--json OUT``)."""
     import os
 
-    from tactile.errors import check_positive
-    from tactile.estimate.bench import (
+    from tactile.bench.estimator import (
         DEFAULT_TIMEOUT,
         estimator_benchmark,
         format_estimator_report,
         load_factory,
     )
+    from tactile.errors import check_positive
 
     if args.quick and args.suite == "standard":
         raise TactileInputError("--quick: contradicts --suite standard")

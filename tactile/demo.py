@@ -8,7 +8,7 @@ quantisation) it
 2. runs every built-in estimator on the measured signals only (base pose and loads; no
    ground-truth column is read);
 3. matches each method's obstacles to the true posts (minimum total centre distance,
-   :func:`tactile.estimate.bench.match` without a gate) and tabulates the errors;
+   :func:`tactile.estimate.scoring.match` without a gate) and tabulates the errors;
 4. writes a rerun recording of the sweep (``demo.rrd``; :mod:`tactile.recording`).
 
 Errors are reported in mm and as a percentage of the whisker length ``L_w`` (centre) or of
@@ -93,9 +93,9 @@ class DemoResult:
 
 
 def _rows(method: str, truth, estimates) -> list[DemoRow]:  # type: ignore[no-untyped-def]
-    from tactile.estimate.bench import match
+    from tactile.estimate.scoring import match
 
-    # The benchmark's assignment, with no gate: every estimate may take any post.
+    # No gate: every estimate may take any post.
     matched = match(np.array(truth, dtype=float).reshape(-1, 3), estimates, math.inf)
     pairs = {i: j for i, j, _ in matched}
     out = []

@@ -64,6 +64,7 @@ __all__ = [
     "load_table",
     "cache_dir",
     "cache_key",
+    "solver_hash",
     "rest_centres",
     "trace_from_rest",
 ]
@@ -943,7 +944,7 @@ def _assemble(grid: tuple[int, int, int, int], onset: Array, fields: Array) -> A
 
 
 @lru_cache(maxsize=1)
-def _solver_hash() -> str:
+def solver_hash() -> str:
     """Hash of the solver modules' source and of this one (which converts the tapered
     solutions' units), as first read in this process (the code that runs)."""
     root = pathlib.Path(__file__).resolve().parents[1] / "mechanics"
@@ -958,7 +959,7 @@ def cache_key(spec: TableSpec) -> str:
     the solver's source hash (hex, 20 characters)."""
     from tactile import __version__
 
-    text = repr((TABLE_FORMAT, __version__, _solver_hash(), sorted(asdict(spec).items())))
+    text = repr((TABLE_FORMAT, __version__, solver_hash(), sorted(asdict(spec).items())))
     return hashlib.sha256(text.encode()).hexdigest()[:20]
 
 

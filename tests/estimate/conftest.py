@@ -8,7 +8,7 @@ import os
 import numpy as np
 import pytest
 
-from tactile.estimate.suite import whisked_post
+from tactile.bench.suite import whisked_post
 from tactile.units import Whisker
 
 #: A robot whisker: 80 mm, EI of a 0.25 mm nitinol wire (N m^2).
@@ -46,6 +46,6 @@ def noise_free_estimate(method, whisker, frames, mu, *, resolution, directory):
 
 
 def whisk_frames(*, L=0.05, m=0.1, mu=0.3, controls=None, **options):
-    """:func:`tactile.estimate.bench.whisked_post` with the tests' defaults."""
+    """:func:`tactile.bench.suite.whisked_post` with the tests' defaults."""
     controls = np.linspace(0.004, 0.3, 60) if controls is None else np.asarray(controls)
     return whisked_post(L=L, m=m, mu=mu, controls=controls, whisker=WHISKER, **options)

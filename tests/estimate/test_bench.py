@@ -16,21 +16,15 @@ import time
 import numpy as np
 import pytest
 
-from tactile.cli import main
-from tactile.errors import TactileInputError
-from tactile.estimate import bench as bench_module
-from tactile.estimate import suite as suite_module
-from tactile.estimate.bench import (
+from tactile.bench import estimator as bench_module
+from tactile.bench import suite as suite_module
+from tactile.bench.estimator import (
     estimator_benchmark,
     format_estimator_report,
     load_factory,
-    match,
     run_estimator,
 )
-from tactile.estimate.methods import UKFEstimator
-from tactile.estimate.model import LookupModel, classify_motion
-from tactile.estimate.protocol import ObstacleEstimate, Setup
-from tactile.estimate.suite import (
+from tactile.bench.suite import (
     BENCH_WHISKER,
     SUITES,
     SuiteSpec,
@@ -39,6 +33,12 @@ from tactile.estimate.suite import (
     single_post,
     suite_key,
 )
+from tactile.cli import main
+from tactile.errors import TactileInputError
+from tactile.estimate.methods import UKFEstimator
+from tactile.estimate.model import LookupModel, classify_motion
+from tactile.estimate.protocol import ObstacleEstimate, Setup
+from tactile.estimate.scoring import match
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 EXAMPLE = ROOT / "docs" / "examples" / "toy_estimator.py"
@@ -245,8 +245,8 @@ def test_factories_load_from_a_spec():
     ("mod:", "must be package.module:Factory"),
     ("mod:1x", "must be package.module:Factory"),
     ("tactile.no_such_module:X", "cannot import 'tactile.no_such_module': ModuleNotFoundError"),
-    ("tactile.estimate.bench:Nope", "has no attribute 'Nope'"),
-    ("tactile.estimate.bench:METHOD_ORDER", "is not callable"),
+    ("tactile.bench.estimator:Nope", "has no attribute 'Nope'"),
+    ("tactile.bench.estimator:METHOD_ORDER", "is not callable"),
 ])  # fmt: skip
 def test_bad_factory_specs_are_one_line_errors(spec, text):
     with pytest.raises(TactileInputError, match="--estimator") as err:
@@ -366,7 +366,7 @@ def test_a_one_time_cost_longer_than_a_run_is_paid_in_the_warm_up(tiny):
     one run (0.5 s against 0.3 s) completes there, so no timed run pays for it or times
     out. Within one run's budget the build would be cut off, and so would every run
     after it."""
-    from tactile.estimate.bench import WARMUP_FACTOR
+    from tactile.bench.estimator import WARMUP_FACTOR
 
     assert WARMUP_FACTOR * 0.3 > 0.5
     BuildsOnce.built = False

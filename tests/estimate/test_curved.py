@@ -9,13 +9,14 @@ the convex and concave tables of each motion (resolution 0.5, 3-20 s each here) 
 once per module into a temporary directory and shared (:func:`model`). Posts are first
 touched at ``0.6 L_w`` with ``m = 0.1`` (:data:`DISTANCE`, :data:`M`); their loads come from
 the scene simulator (:func:`tactile.estimate.model.exact_loads` through
-:func:`tactile.estimate.suite.single_post`), independent of the tables."""
+:func:`tactile.bench.suite.single_post`), independent of the tables."""
 
 import math
 
 import numpy as np
 import pytest
 
+from tactile.bench.suite import single_post
 from tactile.errors import TactileInputError
 from tactile.estimate.lookup import TableSpec, build_table, trace_from_rest
 from tactile.estimate.methods import MethodConfig, make
@@ -29,7 +30,6 @@ from tactile.estimate.model import (
 from tactile.estimate.onset import Anchor
 from tactile.estimate.protocol import Setup
 from tactile.estimate.signals import Noise
-from tactile.estimate.suite import single_post
 from tactile.mechanics.profile import Profile
 from tactile.scene.schema import Scene
 from tactile.simulate import sweep_scene

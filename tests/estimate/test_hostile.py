@@ -129,7 +129,7 @@ class _Withholds(_Negative):
 
 
 def test_the_benchmark_counts_withheld_tracks_apart_and_feeds_frames_in_time_order():
-    from tactile.estimate.bench import run_estimator
+    from tactile.bench.estimator import run_estimator
 
     made = []
 

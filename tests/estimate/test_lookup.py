@@ -69,7 +69,7 @@ def test_cache_is_reused_keyed_and_rebuilt_when_damaged(tmp_path, monkeypatch):
 
 def test_solver_source_enters_the_key(monkeypatch):
     before = cache_key(SMALL)
-    monkeypatch.setattr(lookup, "_solver_hash", lambda: "changed")
+    monkeypatch.setattr(lookup, "solver_hash", lambda: "changed")
     assert cache_key(SMALL) != before
 
 

@@ -5,16 +5,16 @@ The whisker (:data:`SAMPLED`) is 40 mm long and uniform in section, its curvatur
 linearly from ``25`` to ``12.5`` 1/m (``kappa0 L_w`` from 1 to 0.5), given as five samples
 (a cubic spline through samples of a line is that line). Its tables (resolution 0.5) are
 built once per module into a temporary directory. The posts' loads come from the scene
-simulator (:func:`tactile.estimate.suite.single_post`), independent of the tables."""
+simulator (:func:`tactile.bench.suite.single_post`), independent of the tables."""
 
 import math
 
 import numpy as np
 import pytest
 
+from tactile.bench.suite import single_post
 from tactile.estimate.lookup import TableSpec, build_table
 from tactile.estimate.model import LookupModel, classify_motion
-from tactile.estimate.suite import single_post
 from tactile.scene.schema import Scene, SceneError
 from tactile.units import Whisker
 

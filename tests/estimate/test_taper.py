@@ -53,7 +53,7 @@ def _post(mode, whisker, *, distance=0.5, m=0.1, onset=0.1, free=5, n=40, end=0.
     """A post first touched at ``distance * L_w`` on the whisker's left when the base, at
     the origin, has the angle ``onset``; the base then turns about its point (rotation,
     ``end`` rad) or moves along the whisker's normal at the fixed angle (translation,
-    ``end`` units of ``L``), as :func:`tactile.estimate.suite.single_post` poses it. The
+    ``end`` units of ``L``), as :func:`tactile.bench.suite.single_post` poses it. The
     loads come from :func:`exact_loads`, the scene simulator (independent of the tables)."""
     L = distance * whisker.length
     R = m * L

@@ -22,7 +22,7 @@ from tests.strategies import TINY_SCENE, add_to_report, run_cli
 #: The functions where the heavy commands' work starts, after their arguments are checked.
 HEAVY = (
     "tactile.bench.run_bench",
-    "tactile.estimate.bench.estimator_benchmark",
+    "tactile.bench.estimator.estimator_benchmark",
     "tactile.reproduce.import_figures",
     "tactile.recording.launch_viewer",
     "tactile.scene.default_scene",  # the demo's first step after checking --out

@@ -12,11 +12,11 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, assume, given, settings
 
+from tactile.bench.suite import whisked_post
 from tactile.estimate.fit import Observation, fit_episode
 from tactile.estimate.lookup import TableSpec
 from tactile.estimate.model import LookupModel, classify_motion
 from tactile.estimate.signals import Noise
-from tactile.estimate.suite import whisked_post
 from tactile.estimate.ukf import ObstacleFilter, UKFConfig
 from tactile.units import Whisker
 from tests.strategies import filter_stress, lookup_obstacles

@@ -178,7 +178,7 @@ def test_pose_path_target_closer_to_onset_than_the_first_step_is_landed_exactly(
 
 
 def _whisked_post(whisker: dict, frames: int = 60):
-    from tactile.bench_sweep import profile_scene
+    from tactile.bench.sweep import profile_scene
 
     return profile_scene(frames, whisker)
 

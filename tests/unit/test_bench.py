@@ -1,7 +1,7 @@
 """Smoke test of ``tactile bench contact --quick --json``: exit status and document shape.
 
 Timings are never asserted (the machine is shared and noisy); only the structure of the
-JSON document, whose keys are documented in :mod:`tactile.bench`.
+JSON document, whose keys are documented in :mod:`tactile.bench.contact`.
 """
 
 from __future__ import annotations
@@ -12,7 +12,7 @@ import json
 
 import pytest
 
-from tactile.bench import GOALS, QUICK
+from tactile.bench.contact import GOALS, QUICK
 from tactile.cli import main
 
 ROW_KEYS = {

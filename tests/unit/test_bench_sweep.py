@@ -1,7 +1,7 @@
 """Smoke test of ``tactile bench sweep --quick --json``: exit status and document shape.
 
 Timings are never asserted (the machine is shared and noisy); only the structure of the
-JSON document, whose keys are documented in :mod:`tactile.bench_sweep`, and that every
+JSON document, whose keys are documented in :mod:`tactile.bench.sweep`, and that every
 figure is a positive finite number.
 """
 
@@ -14,7 +14,7 @@ import math
 
 import pytest
 
-from tactile.bench_sweep import GOALS, QUICK, format_report
+from tactile.bench.sweep import GOALS, QUICK, format_report
 from tactile.cli import main
 
 ROW_KEYS = {
@@ -78,7 +78,7 @@ def test_table_names_every_row(doc: dict) -> None:  # type: ignore[type-arg]
 def test_scene_rows_sweep_the_examples_and_the_frame_rate_check():
     import dataclasses
 
-    from tactile.bench_sweep import QUICK, _scene_rows
+    from tactile.bench.sweep import QUICK, _scene_rows
 
     rows = _scene_rows(dataclasses.replace(QUICK, scenes=("single_post_whisk", "no_such")))
     assert [r["key"] for r in rows] == ["scene", "sampling"]

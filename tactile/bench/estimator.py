@@ -5,7 +5,7 @@ and is run the same way (:func:`run_estimator`): made from the sweep's
 :class:`~tactile.estimate.protocol.Setup` (the whisker, the noise of the draw, the
 known ``mu``), fed every frame in time order (by time, then whisker id), then asked
 for its estimates. The suite is
-:mod:`tactile.estimate.suite` (generated once, then read from its cache).
+:mod:`tactile.bench.suite` (generated once, then read from its cache).
 
 Runs
 ----
@@ -26,14 +26,15 @@ each of the knob's values as well as at its default, a :class:`Variant` each, on
 same frames; each gives its own rows, so a family's table reads, per noise level, as
 the run time against the error of every method and setting. The goals read the rows at
 the defaults (``default``); the recording runs the defaults only. The knobs are swept on
-the uniform whisker's families; the tapered whisks (``taper``) run the defaults only (a
-tapered table at twice the resolution has 16 times the sliding states, minutes to build).
+the uniform whisker's families; the tapered and curved whisks (``taper``, ``curve``) run
+the defaults only (a tapered table at twice the resolution has 16 times the sliding
+states, minutes to build).
 
 Goals
 -----
-Issue 5's goals (:data:`GOALS`) are checked on the ``ukf`` rows of the whisked posts
-(``whisk``), and again, as issue 7 asks, on those of the tapered whisks (``taper``):
-each goal entry names its family.
+The goals (:data:`GOALS`) are checked on the ``ukf`` rows of the whisked posts of each
+family of :data:`GOAL_FAMILIES`: the uniform whisker's (``whisk``), the tapered one's
+(``taper``) and the curved one's (``curve``). Each goal entry names its family.
 
 A run **fails**, and is reported so while the benchmark carries on, when the estimator
 
@@ -58,10 +59,9 @@ Scores
 The estimates of a run are matched to the true obstacles by the Hungarian method
 (:func:`scipy.optimize.linear_sum_assignment`) on centre distance, an estimate being
 allowed for an obstacle when its centre lies within :data:`MATCH_GATE` whisker lengths
-of the obstacle's boundary (:func:`match`). A true obstacle with no match is *missed*,
-an estimate with none *spurious* (tracks without a valid estimate are neither). Over the
-matched pairs of the runs of a
-family, noise level and variant:
+of the obstacle's boundary (:func:`tactile.estimate.scoring.match`). A true obstacle with
+no match is *missed*, an estimate with none *spurious* (tracks without a valid estimate
+are neither). Over the matched pairs of the runs of a family, noise level and variant:
 
 * centre error in % of the obstacle's ``L`` (base to contact at first touch): median
   and 95th percentile;
@@ -93,11 +93,11 @@ JSON document (``--json``), stable keys
                             "radius_error_pct"}]}]}
 
 ``noise`` is the level (fraction of full scale), ``centre_error`` in m. ``version`` is
-tactile's, ``suite.version`` :data:`tactile.estimate.suite.SUITE_VERSION`. ``knob`` is
+tactile's, ``suite.version`` :data:`tactile.bench.suite.SUITE_VERSION`. ``knob`` is
 ``{field: value}`` of a :class:`Variant` (``{}`` for a method without one), ``label``
 its ``field=value`` text, and ``default`` whether it is the method at its defaults: the
-rows with ``default`` true are one per family, noise level and method, as before the
-knobs. Values that could not be measured are ``null``.
+rows with ``default`` true are one per family, noise level and method. Values that could
+not be measured are ``null``.
 
 Recording (``--rrd``)
 ---------------------
@@ -126,10 +126,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from tactile.errors import TactileInputError, check_positive
-from tactile.estimate.protocol import Factory, ObstacleEstimate, Setup
-from tactile.estimate.signals import Frames
-from tactile.estimate.suite import (
+from tactile.bench.report import clean, column, document, finished, heading, table
+from tactile.bench.suite import (
     FAMILIES,
     SUITE_VERSION,
     SUITES,
@@ -137,6 +135,10 @@ from tactile.estimate.suite import (
     Sweep,
     load_suite,
 )
+from tactile.errors import TactileInputError, check_positive
+from tactile.estimate.protocol import Factory, ObstacleEstimate, Setup
+from tactile.estimate.scoring import match
+from tactile.estimate.signals import Frames
 
 __all__ = [
     "METHOD_ORDER",
@@ -152,7 +154,6 @@ __all__ = [
     "load_factory",
     "run_estimator",
     "variants",
-    "match",
     "estimator_benchmark",
     "format_estimator_report",
 ]
@@ -165,9 +166,9 @@ METHOD_ORDER = ("ukf", "lookup", "inverse", "classic")
 #: for the suite's longest sweeps (1000 frames), and room for a Python estimator.
 DEFAULT_TIMEOUT = 20.0
 
-#: The warm-up run's budget, in run budgets (module docstring, "Runs"): on this 2-core
-#: machine the translation table at resolution 2 took 24 s to build (session 8), more
-#: than a run's 20 s.
+#: The warm-up run's budget, in run budgets (module docstring, "Runs"): building a table
+#: at twice the standard resolution can take longer than a run's budget on a 2-core
+#: machine.
 WARMUP_FACTOR = 10.0
 
 #: Largest distance of a matched estimate's centre from the obstacle's boundary, in
@@ -507,44 +508,6 @@ def run_estimator(
 # ----------------------------------------------------------------------------------------
 
 
-def match(truth: Array, estimates: Sequence[Any], gate: float) -> list[tuple[int, int, float]]:
-    """Truth-to-estimate assignment of least total centre distance, within a gate.
-
-    An estimate may be matched to an obstacle when its centre lies within ``gate`` of the
-    obstacle's boundary (centre distance ``<= R + gate``), so a method that finds the
-    contact point of a large post, about ``R`` from its centre, still estimates it.
-
-    Parameters
-    ----------
-    truth : ndarray, shape (k, >= 3)
-        True centres ``x, y`` and radii ``R`` (m) in the first three columns.
-    estimates : sequence of ObstacleEstimate
-        With ``x``, ``y`` (m).
-    gate : float
-        m.
-
-    Returns
-    -------
-    list of (int, int, float)
-        ``(truth index, estimate index, centre distance)`` of each matched pair.
-    """
-    from scipy.optimize import linear_sum_assignment
-
-    if len(truth) == 0 or len(estimates) == 0:
-        return []
-    est = np.array([[e.x, e.y] for e in estimates], dtype=float)
-    d = np.hypot(truth[:, None, 0] - est[None, :, 0], truth[:, None, 1] - est[None, :, 1])
-    allowed = d <= truth[:, 2:3] + gate  # an invalid track (NaN centre) is never allowed
-    if not allowed.any():
-        return []
-    # A pair outside the gate costs more than any assignment of allowed pairs, so it is
-    # chosen only where nothing else is left, and is then dropped.
-    big = float(np.max(d[allowed]) + 1.0) * (1.0 + len(truth) + len(estimates))
-    rows, cols = linear_sum_assignment(np.where(allowed, d, big))
-    return [(int(i), int(j), float(d[i, j])) for i, j in zip(rows, cols, strict=True)
-            if allowed[i, j]]  # fmt: skip
-
-
 def _score(sweep: Sweep, out: RunOutcome) -> dict[str, Any]:
     """The per-run record's scores (matched pairs, missed, spurious)."""
     if not out.ok:
@@ -594,7 +557,7 @@ def _row(family: str, level: float, variant: Variant, runs: list[dict[str, Any]]
     }  # fmt: skip
 
 
-#: Issue 5's goals, checked on the ``ukf`` rows of each family of :data:`GOAL_FAMILIES`:
+#: The goals, checked on the ``ukf`` rows of each family of :data:`GOAL_FAMILIES`:
 #: (key, goal, target, "max" if the value must not exceed it).
 GOALS = (
     ("centre_1pct", "median centre error at 1% noise, % of L", 1.0, "max"),
@@ -687,7 +650,7 @@ def estimator_benchmark(
     estimators : mapping of str to Factory, optional
         The user's estimators by table name, after the built-ins.
     suite : SuiteSpec or {"quick", "standard"}
-        The suite (:data:`tactile.estimate.suite.SUITES`).
+        The suite (:data:`tactile.bench.suite.SUITES`).
     builtins : sequence of str
         Built-in methods to include (any of :data:`METHOD_ORDER`; ``()`` for none).
     timeout : float
@@ -695,7 +658,7 @@ def estimator_benchmark(
     rrd : path-like, optional
         Also write the beliefs beside the truth to this recording (``.rrd``).
     directory : path-like, optional
-        Suite cache directory (default: the user cache, :mod:`tactile.estimate.suite`).
+        Suite cache directory (default: the user cache, :mod:`tactile.bench.suite`).
     knobs : mapping of str to (str, sequence of float), optional
         The built-ins' knobs to sweep, ``method: (MethodConfig field, values)``
         (default :data:`KNOBS`; ``{}``: every method at its defaults only).
@@ -718,7 +681,6 @@ def estimator_benchmark(
     >>> doc = estimator_benchmark({"mine": MyEstimator}, suite="quick")  # doctest: +SKIP
     >>> print(format_estimator_report(doc))  # doctest: +SKIP
     """
-    from tactile.bench import _clean, _document, _finished
     from tactile.progress import Progress
 
     timeout = check_positive("timeout", timeout)
@@ -736,7 +698,7 @@ def estimator_benchmark(
     rows_of = variants(entries, knobs)
     swept = {n: (k, tuple(v)) for n, (k, v) in knobs.items() if n in entries}
     config = Config(spec, timeout, tuple((n, _source(f)) for n, f in entries.items()), swept)
-    doc = _document("estimator", config, spec.name == "quick")
+    doc = document("estimator", config, spec.name == "quick")
     t0 = time.perf_counter()
     loaded = load_suite(spec, directory=directory, progress=Progress("bench estimator: suite", 0))
     doc["suite"] = {"name": spec.name, "version": SUITE_VERSION, "key": loaded.key,
@@ -794,7 +756,7 @@ def estimator_benchmark(
     doc["runs"] = runs
     if rrd is not None:
         _record(rrd, sweeps, spec.levels[len(spec.levels) // 2], entries, timeout)
-    return _clean(_finished(doc))
+    return clean(finished(doc))
 
 
 def _swept(rows_of: Sequence[Variant], sweep: Sweep) -> list[Variant]:
@@ -843,12 +805,11 @@ def _knob(r: dict[str, Any]) -> str:
 
 def format_estimator_report(doc: dict[str, Any]) -> str:
     """The document as plain-text tables: one per family, then goals and failures."""
-    from tactile.bench import _col, _heading, _table
 
     s = doc["suite"]
     names = ", ".join(f"{n} ({src})" for n, src in doc["config"]["estimators"])
     parts = [
-        *_heading(doc),
+        *heading(doc),
         f"suite {s['name']} v{s['version']} ({s['sweeps']} sweeps, key {s['key']}, "
         f"{'from the cache' if s['cached'] else 'generated'} in {s['seconds']:.1f} s); "
         f"budget {doc['config']['timeout']:g} s per run",
@@ -857,16 +818,16 @@ def format_estimator_report(doc: dict[str, Any]) -> str:
     ]
     columns = [
         ("noise", lambda r: f"{100 * r['noise']:g}%", ""),
-        _col("method", "method"),
+        column("method", "method"),
         ("knob", _knob, ""),
-        _col("us/frame", "us_per_frame"),
-        _col("centre med %L", "centre_median_pct"),
-        _col("centre p95 %L", "centre_p95_pct"),
-        _col("radius med %", "radius_median_pct"),
-        _col("radius p95 %", "radius_p95_pct"),
-        _col("RMS/CRLB", "rms_over_crlb"),
+        column("us/frame", "us_per_frame"),
+        column("centre med %L", "centre_median_pct"),
+        column("centre p95 %L", "centre_p95_pct"),
+        column("radius med %", "radius_median_pct"),
+        column("radius p95 %", "radius_p95_pct"),
+        column("RMS/CRLB", "rms_over_crlb"),
         ("missed", lambda r: f"{r['missed']}/{r['obstacles']}", ""),
-        _col("spurious", "spurious"),
+        column("spurious", "spurious"),
         ("failed", lambda r: f"{r['failed']}/{r['runs']}", ""),
     ]
     titles = {"whisk": "Whisked single posts (rotation about the base)",
@@ -878,7 +839,7 @@ def format_estimator_report(doc: dict[str, Any]) -> str:
     for family in FAMILIES:
         rows = [r for r in doc["rows"] if r["family"] == family]
         if rows:
-            parts.append(_table(titles[family], columns, rows, [], text=3))
+            parts.append(table(titles[family], columns, rows, [], text=3))
     notes = [
         "knob: the accuracy setting swept (MethodConfig; * its default, the row the goals "
         "read): table_resolution, the lookup tables' nodes per axis relative to the standard "
@@ -903,12 +864,12 @@ def format_estimator_report(doc: dict[str, Any]) -> str:
         goals = [g for g in doc["goals"] if g["measured"] is not None and g["family"] == family]
         if not goals:
             continue
-        parts.append(_table(f"Goals (issue 5), ukf on {where[family]}", [
-            _col("goal", "goal"),
+        parts.append(table(f"Goals (issue 5), ukf on {where[family]}", [
+            column("goal", "goal"),
             ("target", lambda g: ("<= " if g["key"] != "versus_classic" else ">= ")
              + f"{g['target']:g}", ""),
-            _col("measured", "measured"),
-            _col("met", "met"),
+            column("measured", "measured"),
+            column("met", "met"),
         ], goals, []))  # fmt: skip
     failed = [r for r in doc["runs"] if r["status"] != "ok"]
     if failed:

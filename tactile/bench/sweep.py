@@ -1,4 +1,4 @@
-"""Benchmarks of scene sweeps: ``tactile bench sweep`` puts their costs side by side.
+"""``tactile bench sweep``: the costs of scene sweeps side by side.
 
 Everything is measured in one run (``time.perf_counter``; medians of repeats, the pairs
 that are compared interleaved pass by pass, so a burst of load from other processes
@@ -114,7 +114,8 @@ from typing import Any
 
 import numpy as np
 
-from tactile.bench import _col, _document, _finished, _heading, _progress, _table, _timed
+from tactile.bench.report import column, document, finished, heading, table
+from tactile.bench.timing import progress_note, timed
 
 __all__ = [
     "SweepConfig",
@@ -187,8 +188,15 @@ FULL = SweepConfig(
     table_configs=400,
     repeats=3,
     startup_repeats=5,
-    scenes=("array5", "moving_obstacle", "paper_rotation", "paper_translation", "post_field",
-            "rat_array", "single_post_whisk"),
+    scenes=(
+        "array5",
+        "moving_obstacle",
+        "paper_rotation",
+        "paper_translation",
+        "post_field",
+        "rat_array",
+        "single_post_whisk",
+    ),
 )
 
 #: A tiny configuration for smoke tests (a few seconds).
@@ -212,8 +220,11 @@ GOALS = {
     "many_obstacles": ("1e4 obstacles / 10 obstacles, same path", 2.0, "ratio"),
     "recording": ("recording overhead per frame (us)", 20.0, "value"),
     "scene": ("example scene at full length, no unsolved frame (s)", 10.0, "value"),
-    "sampling": ("built-in scene at 3x its rate, largest load difference (of full scale)",
-                 1e-6, "value"),
+    "sampling": (
+        "built-in scene at 3x its rate, largest load difference (of full scale)",
+        1e-6,
+        "value",
+    ),
 }
 
 _RATE = 1000.0  # Hz: frames per second of every benchmark scene
@@ -269,8 +280,8 @@ def _interleaved(jobs: dict[str, Callable[[], Any]], repeats: int) -> dict[str, 
     last: dict[str, Any] = {}
     for r in range(max(1, repeats)):
         for name, job in jobs.items():
-            _progress(f"sweep: {name} (pass {r + 1} of {max(1, repeats)})")
-            seconds, last[name] = _timed(job, 1)
+            progress_note(f"sweep: {name} (pass {r + 1} of {max(1, repeats)})")
+            seconds, last[name] = timed(job, 1)
             times[name].append(seconds)
     return {name: (float(np.median(times[name])), last[name]) for name in jobs}
 
@@ -501,13 +512,13 @@ def _scene_rows(config: SweepConfig) -> list[dict[str, Any]]:
     from tactile.scene import default_scene, load_scene
     from tactile.simulate import sweep_scene
 
-    folder = pathlib.Path(__file__).resolve().parents[1] / "scenes"
+    folder = pathlib.Path(__file__).resolve().parents[2] / "scenes"
     rows = []
     for name in config.scenes:
         path = folder / f"{name}.toml"
         if not path.is_file():
             continue
-        _progress(f"sweep: scenes/{name}.toml")
+        progress_note(f"sweep: scenes/{name}.toml")
         scene = load_scene(path)
         t0 = time.perf_counter()
         s = sweep_scene(scene)
@@ -549,7 +560,7 @@ def _startup_seconds(argv: list[str], repeats: int) -> float:
 
 
 def _startup_rows(config: SweepConfig) -> list[dict[str, Any]]:
-    _progress("sweep: interpreter start-up")
+    progress_note("sweep: interpreter start-up")
     modules = [*_FULL_STACK, *(["filterpy"] if importlib.util.find_spec("filterpy") else [])]
     full = _startup_seconds(["-c", "import " + ", ".join(modules)], config.startup_repeats)
     bare = _startup_seconds(["-m", "tactile.cli", "--help"], config.startup_repeats)
@@ -588,7 +599,7 @@ def sweep_benchmark(config: SweepConfig | None = None, *, quick: bool = False) -
         :func:`tactile.bench.run_bench` maps it to ``null``).
     """
     config = config or (QUICK if quick else FULL)
-    doc = _document("sweep", config, quick)
+    doc = document("sweep", config, quick)
     _warm_up()
     rows = [*_free_rows(config), *_long_rows(config), *_many_rows(config),
             *_profile_rows(config), *_table_rows(config), *_scene_rows(config),
@@ -600,7 +611,7 @@ def sweep_benchmark(config: SweepConfig | None = None, *, quick: bool = False) -
              "profile_table_sampled",
              "skip_broad_phase", "skip_shapes", "skip_recording", "skip_imports"]  # fmt: skip
     doc["rows"] = sorted(rows, key=lambda r: order.index(r["key"]))
-    return _finished(doc)
+    return finished(doc)
 
 
 def _goal_cell(row: dict[str, Any]) -> str:
@@ -612,16 +623,16 @@ def _goal_cell(row: dict[str, Any]) -> str:
 
 def format_report(doc: dict[str, Any]) -> str:
     """Render the document as a plain-text table (the default output)."""
-    table = _table(
+    text = table(
         "Scene sweeps: costs side by side (medians; ratio = value / versus)",
         [
-            _col("row", "label"),
-            _col("case", "case"),
-            _col("value", "value"),
-            _col("unit", "unit"),
+            column("row", "label"),
+            column("case", "case"),
+            column("value", "value"),
+            column("unit", "unit"),
             ("versus", lambda r: r["versus"] or "-", ""),
-            _col("value", "versus_value"),
-            _col("ratio", "ratio"),
+            column("value", "versus_value"),
+            column("ratio", "ratio"),
             ("goal", _goal_cell, ""),
             ("met", lambda r: {None: "-", True: "met", False: "MISSED"}[r["met"]], ""),
         ],
@@ -634,4 +645,4 @@ def format_report(doc: dict[str, Any]) -> str:
         ],
         text=2,
     )
-    return "\n".join([*_heading(doc), table])
+    return "\n".join([*heading(doc), text])

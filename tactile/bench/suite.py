@@ -67,7 +67,7 @@ Suites are cached as one ``.npz`` file in the tables' cache directory
 (:func:`tactile.estimate.lookup.cache_dir`; ``$TACTILE_CACHE_DIR`` moves both), named
 ``suite-<name>-<key>.npz``. The key hashes :data:`SUITE_VERSION`, the tactile version,
 the solver's source hash of the lookup tables (:func:`tactile.estimate.lookup.
-cache_key`'s) and that of the other modules the suite is computed with, and the spec; a
+solver_hash`) and that of the other modules the suite is computed with, and the spec; a
 file that does not load, or whose recorded key differs, is generated again. SI units
 throughout: s, m, rad, N, N·m.
 """
@@ -150,7 +150,7 @@ _FIELD_ATTEMPTS = 20
 _SOURCES = (
     "mechanics/quasistatic.py", "mechanics/continuation.py", "mechanics/multicontact.py",
     "simulate.py", "scene/world.py", "scene/motion.py", "scene/schema.py",
-    "estimate/suite.py", "estimate/crlb.py", "estimate/fit.py", "estimate/model.py",
+    "bench/suite.py", "estimate/crlb.py", "estimate/fit.py", "estimate/model.py",
     "estimate/lookup.py",
 )  # fmt: skip
 
@@ -254,7 +254,7 @@ QUICK = SuiteSpec(
     tapers=1, curves=1, levels=(0.001, 0.01), draws=1, frames=(100, 150),
 )  # fmt: skip
 
-#: The full grid of issue 5: 27 whisked posts (``L`` 0.3, 0.6, 0.9 ``L_w``; ``m`` 0.02,
+#: The full grid: 27 whisked posts (``L`` 0.3, 0.6, 0.9 ``L_w``; ``m`` 0.02,
 #: 0.1, 0.5; ``mu`` 0, 0.25, 0.5), 9 translations, 6 fields; noise 0.1%, 1%, 3%; 2 draws.
 STANDARD = SuiteSpec("standard")
 
@@ -646,9 +646,9 @@ def _source_hash() -> str:
 def suite_key(spec: SuiteSpec) -> str:
     """The cache key of ``spec`` (module docstring; hex, 20 characters)."""
     from tactile import __version__
-    from tactile.estimate.lookup import _solver_hash
+    from tactile.estimate.lookup import solver_hash
 
-    text = repr((SUITE_VERSION, __version__, _solver_hash(), _source_hash(),
+    text = repr((SUITE_VERSION, __version__, solver_hash(), _source_hash(),
                  sorted(asdict(spec).items())))  # fmt: skip
     return hashlib.sha256(text.encode()).hexdigest()[:20]
 

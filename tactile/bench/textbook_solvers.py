@@ -1,4 +1,4 @@
-"""Textbook baseline solvers for the sliding tangent contact, for benchmarks only.
+"""Textbook solvers for the sliding tangent contact, for the contact benchmark only.
 
 Two independent ways to solve the monotonic slide state (``T = mu N``) of the paper's
 setups, written with numpy and scipy alone and sharing no code with the fast path
@@ -44,7 +44,7 @@ Methods
     (``theta'`` changing sign) has no such parameterisation, and the solve fails (reported,
     never hidden).
 
-Both return :class:`BaselineState`; non-convergence is reported in ``success`` and
+Both return :class:`TextbookState`; non-convergence is reported in ``success`` and
 ``message``, never raised.
 """
 
@@ -60,7 +60,7 @@ from scipy.optimize import fsolve
 
 from tactile.errors import TactileInputError
 
-__all__ = ["BaselineState", "SlideCase", "bvp_slide_state", "shooting_slide_state"]
+__all__ = ["TextbookState", "SlideCase", "bvp_slide_state", "shooting_slide_state"]
 
 _BAD = 1e3  # residual returned where the integral formulation is undefined
 
@@ -77,8 +77,8 @@ class SlideCase(NamedTuple):
     length: float
 
 
-class BaselineState(NamedTuple):
-    """A slide state from a baseline solver (nondimensional, world frame).
+class TextbookState(NamedTuple):
+    """A slide state from a textbook solver (nondimensional, world frame).
 
     Attributes
     ----------
@@ -234,7 +234,7 @@ def bvp_slide_state(
     tol: float = 1e-6,
     nodes: int = 11,
     max_nodes: int = 20_000,
-) -> BaselineState:
+) -> TextbookState:
     """Slide state at one control by collocation (:func:`scipy.integrate.solve_bvp`).
 
     Parameters
@@ -255,7 +255,7 @@ def bvp_slide_state(
 
     Returns
     -------
-    BaselineState
+    TextbookState
         ``success`` requires ``solve_bvp``'s success and an admissible state. ``warm``
         is the ``solve_bvp`` solution object.
     """
@@ -296,8 +296,8 @@ def _state(
     loads: tuple[float, float, float, float, float],
     nfev: int,
     warm: Any,
-) -> BaselineState:
-    """A :class:`BaselineState` from ``(Fx, Fy, M, s_c, theta_c)``, checked for admissibility."""
+) -> TextbookState:
+    """A :class:`TextbookState` from ``(Fx, Fy, M, s_c, theta_c)``, checked for admissibility."""
     fx, fy, _, sc, theta_c = loads
     normal = fx * math.sin(theta_c) - fy * math.cos(theta_c)
     admissible = normal > 0.0 and 0.0 < sc <= case.length
@@ -305,7 +305,7 @@ def _state(
         message = (
             f"inadmissible state: N = {normal:.3g}, s_c = {sc:.6g} (need N > 0, 0 < s_c <= L_w)"
         )
-    return BaselineState(converged and admissible, message, *loads, nfev, warm)
+    return TextbookState(converged and admissible, message, *loads, nfev, warm)
 
 
 # ----------------------------------------------------------------------------------------
@@ -390,7 +390,7 @@ class _Shooting:
 
 def shooting_slide_state(
     case: SlideCase, control: float, *, guess: Any = None, tol: float = 1e-9
-) -> BaselineState:
+) -> TextbookState:
     """Slide state at one control from the paper's integral formulation (``fsolve`` + ``quad``).
 
     Parameters
@@ -405,7 +405,7 @@ def shooting_slide_state(
 
     Returns
     -------
-    BaselineState
+    TextbookState
         ``success`` requires ``fsolve``'s ``ier == 1``, a defined residual and an
         admissible state. ``warm`` is the solved ``(Fx, Fy, theta_c)``.
     """
@@ -420,6 +420,6 @@ def shooting_slide_state(
     fx, fy, theta_c = (float(v) for v in z)
     if out is None:
         msg = "theta' vanishes inside the interval: no monotone-angle parameterisation"
-        return BaselineState(False, msg, fx, fy, math.nan, math.nan, theta_c, fun.nfev, z)
+        return TextbookState(False, msg, fx, fy, math.nan, math.nan, theta_c, fun.nfev, z)
     _, sc, moment = out
     return _state(case, ier == 1, str(msg), (fx, fy, moment, sc, theta_c), fun.nfev, z)

@@ -1,4 +1,4 @@
-"""Benchmarks: ``tactile bench contact`` puts the contact solvers side by side.
+"""``tactile bench contact``: the contact solvers side by side.
 
 Everything is measured in one run on the machine at hand (``time.perf_counter``, medians
 of repeats or of many warm-started states), so the ratios between methods are meaningful
@@ -19,7 +19,7 @@ Sections
     (:mod:`tactile.mechanics.reference`, DOP853 ``rtol``), collocation with
     :func:`scipy.integrate.solve_bvp` (``tol`` and initial mesh ``nodes``) and the
     paper-style integral formulation with ``fsolve`` and ``quad`` (``tol``), the last two
-    from :mod:`tactile.mechanics.baselines`. "Truth" is the reference at ``rtol=1e-12``.
+    from :mod:`tactile.bench.textbook_solvers`. "Truth" is the reference at ``rtol=1e-12``.
 ``batch``
     Throughput of :func:`tactile.mechanics.batch.solve_batch` on seeded random
     configurations, and its agreement with the sequential sweep on a sample: the first
@@ -77,23 +77,18 @@ Times are in the units their keys name (``_us``: microseconds, ``_ms``: millisec
 
 from __future__ import annotations
 
-import gc
-import json
 import math
-import os
-import platform
-import sys
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, replace
-from datetime import UTC, datetime
 from typing import Any
 
 import numpy as np
 
-from tactile import __version__
+from tactile.bench.report import cell, column, document, finished, heading, table
+from tactile.bench.timing import clear_caches, progress_note, timed
 
-__all__ = ["Case", "Config", "FULL", "QUICK", "contact_benchmark", "format_report", "run_bench"]
+__all__ = ["Case", "Config", "FULL", "QUICK", "GOALS", "contact_benchmark", "format_report"]
 
 
 @dataclass(frozen=True)
@@ -216,34 +211,6 @@ Solver = Callable[[float, Any], tuple[bool, Loads3, Any]]
 # ----------------------------------------------------------------------------------------
 
 
-def _progress(message: str) -> None:
-    """A progress line for the benchmarks (terminal only, :func:`tactile.progress.note`)."""
-    from tactile.progress import note
-
-    note("bench", message)
-
-
-def _clear_caches() -> None:
-    """Forget the fast path's memoised evaluations, so a timed repeat starts cold, and
-    collect the garbage of what ran before, so a repeat does not pay for it (the cyclic
-    collector's passes grow with every object still alive from earlier rows)."""
-    from tactile.mechanics.contact import clear_cache
-
-    clear_cache()
-    gc.collect()
-
-
-def _timed(fn: Callable[[], Any], repeats: int) -> tuple[float, Any]:
-    """Median wall time (s) of ``repeats`` cold calls, and the last result."""
-    times, out = [], None
-    for _ in range(max(1, repeats)):
-        _clear_caches()
-        t0 = time.perf_counter()
-        out = fn()
-        times.append(time.perf_counter() - t0)
-    return float(np.median(times)), out
-
-
 def _problem(case: Case):  # type: ignore[no-untyped-def]
     from tactile.mechanics.drive import MODES
     from tactile.mechanics.quasistatic import ContactProblem
@@ -282,19 +249,6 @@ def _error(values: np.ndarray, ok: np.ndarray, truth: np.ndarray, scale: np.ndar
 
 def _median(values: Sequence[float]) -> float:
     return float(np.median(values)) if len(values) else float("nan")
-
-
-def _clean(obj: Any) -> Any:
-    """JSON-safe copy: NaN and infinities become ``None``, numpy scalars Python ones."""
-    if isinstance(obj, dict):
-        return {k: _clean(v) for k, v in obj.items()}
-    if isinstance(obj, list | tuple):
-        return [_clean(v) for v in obj]
-    if isinstance(obj, np.generic):
-        obj = obj.item()
-    if isinstance(obj, float) and not math.isfinite(obj):
-        return None
-    return obj
 
 
 # ----------------------------------------------------------------------------------------
@@ -359,12 +313,12 @@ def _fast_steps(config: Config) -> dict[str, Any]:
     step_s = [np.empty((repeats, len(steps))) for _, steps in replays]
     newton: list[list[int]] = [[] for _ in replays]
     for r in range(repeats):
-        _progress(f"fast steps: pass {r + 1} of {repeats}")
+        progress_note(f"fast steps: pass {r + 1} of {repeats}")
         for i, problem in enumerate(problems):
-            sweep_s[r, i] = _timed(lambda p=problem: sweep(p), 1)[0]
+            sweep_s[r, i] = timed(lambda p=problem: sweep(p), 1)[0]
             fun, steps = replays[i]
             for j, args in enumerate(steps):
-                _clear_caches()
+                clear_caches()
                 t0 = time.perf_counter()
                 out = correct(fun, *args)
                 step_s[i][r, j] = time.perf_counter() - t0
@@ -483,7 +437,7 @@ class _Row:
 
 def _pareto_case(case: Case, config: Config, rows: dict[tuple[str, str], _Row]) -> None:
     """Measure every method and knob on one case, accumulating into ``rows``."""
-    from tactile.mechanics.baselines import bvp_slide_state, shooting_slide_state
+    from tactile.bench.textbook_solvers import bvp_slide_state, shooting_slide_state
     from tactile.mechanics.continuation import Options
     from tactile.mechanics.quasistatic import sweep
 
@@ -507,8 +461,8 @@ def _pareto_case(case: Case, config: Config, rows: dict[tuple[str, str], _Row]) 
 
     for step_max in config.step_max:
         opts = Options(step_max=step_max)
-        t_state, res = _timed(lambda o=opts: sweep(problem, options=o), config.repeats)
-        t_at, res_at = _timed(lambda o=opts: sweep(problem, at=controls, options=o), config.repeats)
+        t_state, res = timed(lambda o=opts: sweep(problem, options=o), config.repeats)
+        t_at, res_at = timed(lambda o=opts: sweep(problem, at=controls, options=o), config.repeats)
         pts = _match(res_at.points, controls)
         ok = np.array([p is not None for p in pts]) & res_at.success
         loads = np.array([[p.loads.Fx, p.loads.Fy, p.loads.M] if p else [np.nan] * 3 for p in pts])
@@ -542,7 +496,7 @@ def _anchors(rows: list[dict[str, Any]]) -> tuple[dict[str, Any], dict[str, Any]
 def _pareto(config: Config) -> dict[str, Any]:
     rows: dict[tuple[str, str], _Row] = {}
     for case in config.cases:
-        _progress(f"run time vs error: {case.label}")
+        progress_note(f"run time vs error: {case.label}")
         _pareto_case(case, config, rows)
     out = [r.as_dict() for r in rows.values()]
     base, ref = _anchors(out)
@@ -593,9 +547,9 @@ def _batch(config: Config) -> dict[str, Any]:
     controls = np.linspace(FIRST_CONTROL, 1.0, k)
     rows = []
     for mode in ("rotation", "translation"):
-        _progress(f"batch: {mode}")
+        progress_note(f"batch: {mode}")
         solve_batch(mode, radius[:4], mu[:4], length[:4], controls[:2])  # warm-up
-        seconds, res = _timed(
+        seconds, res = timed(
             lambda m=mode: solve_batch(m, radius, mu, length, controls), config.batch_repeats
         )
         flagged = np.flatnonzero(~np.all(res.success, axis=1))
@@ -641,10 +595,10 @@ def _fold(config: Config) -> dict[str, Any]:
 
     rows = []
     for case in config.fold_cases:
-        _progress(f"fold: {case.label}")
+        progress_note(f"fold: {case.label}")
         problem = _problem(case)
-        t_fast, res = _timed(lambda p=problem: sweep(p), config.repeats)
-        t_ref, ref = _timed(lambda c=case: reference_fold(c.mode, c.radius, c.mu, c.length), 1)
+        t_fast, res = timed(lambda p=problem: sweep(p), config.repeats)
+        t_ref, ref = timed(lambda c=case: reference_fold(c.mode, c.radius, c.mu, c.length), 1)
         fast = res.detachment.control if res.detachment.kind == "slip-off" else None
         slow = ref.fold_control if ref.success else None
         rows.append(
@@ -687,8 +641,8 @@ def _skips(config: Config) -> dict[str, Any]:
     for key, what, field, tiny in _SKIPS:
         base = Case("rotation", 0.1, 0.2)
         skipped, forced = replace(base, **{field: 0.0}), replace(base, **{field: tiny})
-        t_skip, r_skip = _timed(lambda c=skipped: sweep(_problem(c)), config.repeats)
-        t_full, r_full = _timed(lambda c=forced: sweep(_problem(c)), config.repeats)
+        t_skip, r_skip = timed(lambda c=skipped: sweep(_problem(c)), config.repeats)
+        t_full, r_full = timed(lambda c=forced: sweep(_problem(c)), config.repeats)
         rows.append({
             "skip": key, "what": what, "with_skip": skipped.label, "without": forced.label,
             "with_skip_ms": 1e3 * t_skip, "without_ms": 1e3 * t_full,
@@ -720,21 +674,6 @@ def _goals(doc: dict[str, Any]) -> list[dict[str, Any]]:
     return out
 
 
-def _machine() -> dict[str, Any]:
-    import scipy
-
-    load = os.getloadavg() if hasattr(os, "getloadavg") else None
-    return {
-        "platform": platform.platform(),
-        "processor": platform.processor() or platform.machine(),
-        "cpu_count": os.cpu_count(),
-        "python": platform.python_version(),
-        "numpy": np.__version__,
-        "scipy": scipy.__version__,
-        "load_average": list(load) if load else None,
-    }
-
-
 def contact_benchmark(config: Config = FULL, *, quick: bool = False) -> dict[str, Any]:
     """Run every section of the contact benchmark and return the JSON document.
 
@@ -749,96 +688,16 @@ def contact_benchmark(config: Config = FULL, *, quick: bool = False) -> dict[str
     -------
     dict
         The document described in the module docstring; values not measured are NaN
-        here (:func:`run_bench` maps them to ``null``).
+        here (:func:`tactile.bench.run_bench` maps them to ``null``).
     """
-    doc = _document("contact", config, quick)
+    doc = document("contact", config, quick)
     doc["fast_steps"] = _fast_steps(config)
     doc["pareto"] = _pareto(config)
     doc["batch"] = _batch(config)
     doc["fold"] = _fold(config)
     doc["skips"] = _skips(config)
     doc["goals"] = _goals(doc)
-    return _finished(doc)
-
-
-def _document(benchmark: str, config: Any, quick: bool) -> dict[str, Any]:
-    """The keys every benchmark document starts with (``config`` is a dataclass)."""
-    return {
-        "benchmark": benchmark,
-        "version": __version__,
-        "quick": quick,
-        "date": datetime.now(UTC).isoformat(timespec="seconds"),
-        "machine": _machine(),
-        "config": asdict(config),
-    }
-
-
-def _finished(doc: dict[str, Any]) -> dict[str, Any]:
-    """The document with the machine's load average at the end of the run."""
-    doc["machine"]["load_average_end"] = (
-        list(os.getloadavg()) if hasattr(os, "getloadavg") else None
-    )
-    return doc
-
-
-def _heading(doc: dict[str, Any]) -> list[str]:
-    """Title and machine lines of a report (command, version, date, load average)."""
-    m = doc["machine"]
-    load = [(v or [None])[0] for v in (m["load_average"], m["load_average_end"])]
-    return [
-        f"tactile bench {doc['benchmark']}{' --quick' if doc['quick'] else ''}  "
-        f"(tactile {doc['version']}, {doc['date']})",
-        f"machine: {m['platform']}, {m['cpu_count']} cpus, python {m['python']}, numpy "
-        f"{m['numpy']}, scipy {m['scipy']}; 1-min load average {_fmt(load[0])} at start, "
-        f"{_fmt(load[1])} at end",
-        "",
-    ]
-
-
-def _fmt(value: Any, spec: str = ".3g") -> str:
-    """A table cell: ``-`` for missing values, ``yes``/``NO`` for flags."""
-    if isinstance(value, str):
-        return value
-    if value is None or (isinstance(value, float) and not math.isfinite(value)):
-        return "-"
-    if isinstance(value, bool):
-        return "yes" if value else "NO"
-    if isinstance(value, int):
-        return str(value)
-    return format(value, spec)
-
-
-Column = tuple[str, Callable[[dict[str, Any]], Any], str]
-
-
-def _table(
-    title: str,
-    columns: Sequence[Column],
-    rows: Sequence[dict[str, Any]],
-    notes: Sequence[str],
-    text: int = 1,
-) -> str:
-    """A plain-text table of ``rows`` (dicts) with ``(header, getter, format)`` columns.
-
-    The first ``text`` columns are left-aligned, the rest right-aligned.
-    """
-    cells = [[h for h, _, _ in columns]]
-    cells += [[_fmt(get(r), spec) for _, get, spec in columns] for r in rows]
-    widths = [max(len(row[i]) for row in cells) for i in range(len(columns))]
-
-    def fmt(row: Sequence[str]) -> str:
-        return "  ".join(
-            c.ljust(w) if i < text else c.rjust(w)
-            for i, (c, w) in enumerate(zip(row, widths, strict=True))
-        ).rstrip()
-
-    line = "  ".join("-" * w for w in widths)
-    body = [fmt(row) for row in cells[1:]]
-    return "\n".join([title, "", fmt(cells[0]), line, *body, line, *notes, ""])
-
-
-def _col(header: str, key: str, spec: str = ".3g") -> Column:
-    return header, lambda r: r[key], spec
+    return finished(doc)
 
 
 _MAX_GOALS = {key for key, _, _, kind in GOALS if kind == "max"}
@@ -847,7 +706,7 @@ _MAX_GOALS = {key for key, _, _, kind in GOALS if kind == "max"}
 def _goal_text(g: dict[str, Any]) -> str:
     sign = "<=" if g["key"] in _MAX_GOALS else ">="
     verdict = "met" if g["met"] else "MISSED"
-    return f"goal: {g['goal']} {sign} {g['target']:g}: measured {_fmt(g['measured'])} -> {verdict}"
+    return f"goal: {g['goal']} {sign} {g['target']:g}: measured {cell(g['measured'])} -> {verdict}"
 
 
 def format_report(doc: dict[str, Any]) -> str:
@@ -859,36 +718,36 @@ def format_report(doc: dict[str, Any]) -> str:
 
     fs, pr = doc["fast_steps"], doc["pareto"]
     parts = [
-        *_heading(doc),
-        _table(
+        *heading(doc),
+        table(
             "1. Fast path: time per quasi-static step (warm start, medians)",
             [
-                _col("case", "case"),
-                _col("states", "states"),
-                _col("sweep ms", "sweep_ms"),
-                _col("us/state", "us_per_state"),
-                _col("PC steps", "pc_steps"),
-                _col("us/PC step", "pc_us"),
-                _col("Newton evals", "pc_newton"),
+                column("case", "case"),
+                column("states", "states"),
+                column("sweep ms", "sweep_ms"),
+                column("us/state", "us_per_state"),
+                column("PC steps", "pc_steps"),
+                column("us/PC step", "pc_us"),
+                column("Newton evals", "pc_newton"),
             ],
             fs["cases"],
             [
-                f"median over cases: {_fmt(fs['us_per_state'])} us/state (whole sweep: events, "
-                f"loads, energies included); {_fmt(fs['pc_us'])} us per replayed "
+                f"median over cases: {cell(fs['us_per_state'])} us/state (whole sweep: events, "
+                f"loads, energies included); {cell(fs['pc_us'])} us per replayed "
                 "predictor-corrector step (all steps pooled).",
                 *notes("fast_step_us", "fast_state_us"),
             ],
         ),
-        _table(
+        table(
             "2. Run time vs error at the same controls (Pareto front)",
             [
-                _col("method", "method"),
-                _col("knob", "label"),
-                _col("us/state", "us_per_state"),
-                _col("us/control", "us_per_control"),
-                _col("x fast", "x_fast"),
-                _col("x ref", "x_reference"),
-                _col("max error", "max_error", ".1e"),
+                column("method", "method"),
+                column("knob", "label"),
+                column("us/state", "us_per_state"),
+                column("us/control", "us_per_control"),
+                column("x fast", "x_fast"),
+                column("x ref", "x_reference"),
+                column("max error", "max_error", ".1e"),
                 ("failures", lambda r: f"{r['failures']}/{r['states']}", ""),
             ],
             pr["rows"],
@@ -903,20 +762,20 @@ def format_report(doc: dict[str, Any]) -> str:
             ],
             text=2,
         ),
-        _table(
+        table(
             "3. Batched throughput (solve_batch, seeded random m in [0,1], mu in [0,0.5], "
             "L_w in [2,5], controls in [0.02, 1])",
             [
-                _col("mode", "mode"),
+                column("mode", "mode"),
                 ("n x k", lambda r: f"{r['n']} x {r['k']}", ""),
-                _col("seconds", "seconds"),
-                _col("solves/s", "solves_per_s"),
-                _col("converged", "converged_fraction", ".4f"),
-                _col("flagged cfgs", "flagged_configs"),
+                column("seconds", "seconds"),
+                column("solves/s", "solves_per_s"),
+                column("converged", "converged_fraction", ".4f"),
+                column("flagged cfgs", "flagged_configs"),
                 ("compared", lambda r: f"{r['compared']} ({r['sample']} cfgs)", ""),
-                _col("max error", "max_error", ".1e"),
-                _col("missed", "missed"),
-                _col("extra", "extra"),
+                column("max error", "max_error", ".1e"),
+                column("missed", "missed"),
+                column("extra", "extra"),
             ],
             doc["batch"]["rows"],
             [
@@ -928,28 +787,28 @@ def format_report(doc: dict[str, Any]) -> str:
                 *notes("batch_solves_per_s"),
             ],
         ),
-        _table(
+        table(
             "4. Fold (slip-off) location: fast sweep vs reference_fold",
             [
-                _col("case", "case"),
-                _col("fast", "fast_control", ".12f"),
-                _col("reference", "reference_control", ".12f"),
-                _col("|difference|", "difference", ".1e"),
-                _col("fast ms", "fast_ms"),
-                _col("reference ms", "reference_ms"),
+                column("case", "case"),
+                column("fast", "fast_control", ".12f"),
+                column("reference", "reference_control", ".12f"),
+                column("|difference|", "difference", ".1e"),
+                column("fast ms", "fast_ms"),
+                column("reference ms", "reference_ms"),
             ],
             doc["fold"]["rows"],
             notes("fold_difference"),
         ),
-        _table(
+        table(
             "5. Skipping what a case does not need: a parameter exactly 0 vs a tiny value",
             [
-                _col("skip", "what"),
-                _col("with skip", "with_skip"),
-                _col("ms", "with_skip_ms"),
-                _col("without", "without"),
-                _col("ms", "without_ms"),
-                _col("ratio", "ratio"),
+                column("skip", "what"),
+                column("with skip", "with_skip"),
+                column("ms", "with_skip_ms"),
+                column("without", "without"),
+                column("ms", "without_ms"),
+                column("ratio", "ratio"),
             ],
             doc["skips"]["rows"],
             [
@@ -957,68 +816,20 @@ def format_report(doc: dict[str, Any]) -> str:
                 "whole sweeps to detachment, median of the timing repeats.",
             ],
         ),
-        _table(
+        table(
             "Goals",
             [
-                _col("goal", "goal"),
+                column("goal", "goal"),
                 (
                     "target",
                     lambda g: ("<= " if g["key"] in _MAX_GOALS else ">= ") + f"{g['target']:g}",
                     "",
                 ),
-                _col("measured", "measured"),
-                _col("met", "met"),
+                column("measured", "measured"),
+                column("met", "met"),
             ],
             doc["goals"],
             [],
         ),
     ]
     return "\n".join(parts)
-
-
-def _target(target: str, quick: bool) -> tuple[dict[str, Any], Callable[[dict[str, Any]], str]]:
-    """One benchmark's JSON document (NaN as null) and its report formatter."""
-    if target == "sweep":
-        from tactile import bench_sweep
-
-        return _clean(bench_sweep.sweep_benchmark(quick=quick)), bench_sweep.format_report
-    if target == "estimator":
-        from tactile.estimate.bench import estimator_benchmark, format_estimator_report
-
-        doc = estimator_benchmark({}, suite="quick" if quick else "standard")
-        return _clean(doc), format_estimator_report
-    return _clean(contact_benchmark(QUICK if quick else FULL, quick=quick)), format_report
-
-
-def run_bench(target: str, *, as_json: bool = False, quick: bool = False) -> int:
-    """Entry point of ``tactile bench``; prints tables (or JSON) and returns the exit status.
-
-    Parameters
-    ----------
-    target : {"contact", "sweep", "estimator", "all"}
-        What to benchmark (``sweep``: :mod:`tactile.bench_sweep`; ``estimator``: the
-        built-ins on the standard suite, :mod:`tactile.estimate.bench`; ``all``: the
-        three in turn, one JSON document with a key each).
-    as_json : bool
-        Print one JSON document (keys in the module docstring) instead of tables.
-    quick : bool
-        Use the tiny configuration (a few seconds) instead of the full one.
-
-    Returns
-    -------
-    int
-        0 on success, 2 for an unknown target.
-    """
-    if target == "all":
-        docs = {name: _target(name, quick) for name in ("contact", "sweep", "estimator")}
-        doc = {"benchmark": "all", "quick": quick, **{k: d for k, (d, _) in docs.items()}}
-        text = "\n".join(report(d) for d, report in docs.values())
-        sys.stdout.write(json.dumps(doc, allow_nan=False) + "\n" if as_json else text)
-        return 0
-    if target in ("contact", "sweep", "estimator"):
-        doc, report = _target(target, quick)
-    else:
-        print(f"tactile: error: bench: unknown target {target!r}", file=sys.stderr)
-        return 2
-    sys.stdout.write(json.dumps(doc, allow_nan=False) + "\n" if as_json else report(doc))
-    return 0

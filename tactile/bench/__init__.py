@@ -1,0 +1,81 @@
+"""Benchmarks: ``tactile bench TARGET`` and the modules behind it.
+
+* :mod:`tactile.bench.contact`: the contact solvers side by side (``contact``);
+* :mod:`tactile.bench.sweep`: the costs of scene sweeps (``sweep``);
+* :mod:`tactile.bench.estimator`: estimators on the standard suite (``estimator``),
+  whose sweeps are :mod:`tactile.bench.suite`;
+* :mod:`tactile.bench.textbook_solvers`: hand-written solvers the contact benchmark
+  compares the library's with;
+* :mod:`tactile.bench.report` and :mod:`tactile.bench.timing`: what every benchmark
+  shares (documents, tables, cold timing).
+
+:func:`run_bench` is the command's entry point. Each benchmark is imported only when it
+runs, so importing this package imports no numerics.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from collections.abc import Callable
+from typing import Any
+
+__all__ = ["TARGETS", "run_bench"]
+
+#: The targets of ``tactile bench`` that ``all`` runs, in its order.
+TARGETS = ("contact", "sweep", "estimator")
+
+
+def _target(target: str, quick: bool) -> tuple[dict[str, Any], Callable[[dict[str, Any]], str]]:
+    """One benchmark's JSON document (NaN as null) and its report formatter."""
+    from tactile.bench.report import clean
+
+    if target == "sweep":
+        from tactile.bench import sweep
+
+        return clean(sweep.sweep_benchmark(quick=quick)), sweep.format_report
+    if target == "estimator":
+        from tactile.bench.estimator import estimator_benchmark, format_estimator_report
+
+        doc = estimator_benchmark({}, suite="quick" if quick else "standard")
+        return clean(doc), format_estimator_report
+    from tactile.bench import contact
+
+    config = contact.QUICK if quick else contact.FULL
+    return clean(contact.contact_benchmark(config, quick=quick)), contact.format_report
+
+
+def run_bench(target: str, *, as_json: bool = False, quick: bool = False) -> int:
+    """Entry point of ``tactile bench``; prints tables (or JSON) and returns the exit status.
+
+    Parameters
+    ----------
+    target : {"contact", "sweep", "estimator", "all"}
+        What to benchmark (``contact``: :mod:`tactile.bench.contact`; ``sweep``:
+        :mod:`tactile.bench.sweep`; ``estimator``: the built-ins on the standard suite,
+        :mod:`tactile.bench.estimator`; ``all``: the three in turn, one JSON document
+        with a key each).
+    as_json : bool
+        Print one JSON document (keys in each benchmark's module docstring) instead of
+        tables.
+    quick : bool
+        Use the tiny configuration (a few seconds) instead of the full one.
+
+    Returns
+    -------
+    int
+        0 on success, 2 for an unknown target.
+    """
+    if target == "all":
+        docs = {name: _target(name, quick) for name in TARGETS}
+        doc = {"benchmark": "all", "quick": quick, **{k: d for k, (d, _) in docs.items()}}
+        text = "\n".join(report(d) for d, report in docs.values())
+        sys.stdout.write(json.dumps(doc, allow_nan=False) + "\n" if as_json else text)
+        return 0
+    if target in TARGETS:
+        doc, report = _target(target, quick)
+    else:
+        print(f"tactile: error: bench: unknown target {target!r}", file=sys.stderr)
+        return 2
+    sys.stdout.write(json.dumps(doc, allow_nan=False) + "\n" if as_json else report(doc))
+    return 0
