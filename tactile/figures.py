@@ -15,6 +15,11 @@ keys ``series`` and optionally ``xlabel``, ``ylabel``, ``title``, ``circles`` (a
 :class:`Canvas` binds the helpers to an output directory: it is what the reproduction
 runner hands to each figure's ``plot`` function.
 
+:func:`sweep_figure` draws a scene sweep: the whisker's shape at several frames among
+the posts, and the base signals against time. The README's picture,
+``docs/figures/sweep.png``, is the built-in default scene drawn by it (the command is in
+the README, under the picture).
+
 Examples
 --------
 >>> import numpy as np, pathlib, tempfile
@@ -32,9 +37,12 @@ import pathlib
 from collections.abc import Mapping, Sequence
 from typing import Any
 
+import numpy as np
+
+from tactile.errors import TactileInputError, TactileTypeError
 from tactile.fileio import atomic_path
 
-__all__ = ["Canvas", "line_plot", "panel_plot"]
+__all__ = ["Canvas", "line_plot", "panel_plot", "sweep_figure"]
 
 _SERIES_KEYS = {"x", "y", "label", "fmt", "color"}
 _PANEL_KEYS = {
@@ -206,3 +214,206 @@ class Canvas:
         target = self.path(path)
         panel_plot(target, *args, **kwargs)
         self.written.append(target)
+
+
+#: SI prefixes a signal panel may use, largest first: (factor, prefix).
+_PREFIXES = ((1.0, ""), (1e-3, "m"), (1e-6, "µ"), (1e-9, "n"))
+
+
+def _prefixed(values: np.ndarray) -> tuple[float, str]:
+    """The SI prefix under which the largest finite ``|values|`` reads as 1 to 1000."""
+    finite = np.abs(values[np.isfinite(values)])
+    peak = float(finite.max()) if finite.size else 0.0
+    if peak == 0.0:
+        return _PREFIXES[0]
+    for factor, prefix in _PREFIXES:
+        if peak >= factor:
+            return factor, prefix
+    return _PREFIXES[-1]
+
+
+def _snapshot_frames(snapshots: int | Sequence[float], times: np.ndarray) -> np.ndarray:
+    """Frame indices of the snapshots: ``snapshots`` evenly spaced frames, or the frames
+    nearest the given times (s)."""
+    if isinstance(snapshots, bool):
+        raise TactileTypeError(f"snapshots: must be a count or times, got {snapshots!r}")
+    if isinstance(snapshots, int | np.integer):
+        if snapshots < 1:
+            raise TactileInputError(f"snapshots: must be >= 1, got {snapshots!r}")
+        return np.unique(np.linspace(0, len(times) - 1, int(snapshots)).round().astype(int))
+    wanted = np.asarray(snapshots, dtype=float).ravel()
+    if wanted.size == 0 or not np.all(np.isfinite(wanted)):
+        raise TactileInputError(f"snapshots: must be finite times, at least one, got {snapshots!r}")
+    return np.unique(np.abs(times[None, :] - wanted[:, None]).argmin(axis=1))
+
+
+def _contact_spans(t: np.ndarray, touching: np.ndarray) -> list[tuple[float, float]]:
+    """``(start, end)`` times of the runs of frames in which ``touching`` is true."""
+    edges = np.diff(np.concatenate(([0], touching.astype(int), [0])))
+    starts, ends = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1) - 1
+    return [(float(t[a]), float(t[b])) for a, b in zip(starts, ends, strict=True)]
+
+
+def _draw_sweep(fig: Any, scene: Any, signals: Any, snapshots: int | Sequence[float]) -> None:
+    """Draw :func:`sweep_figure`'s three axes on ``fig``."""
+    import matplotlib
+    from matplotlib.collections import PatchCollection
+    from matplotlib.patches import Circle
+
+    from tactile.scene.motion import obstacle_centres
+
+    if getattr(signals, "shapes", None) is None:
+        raise TactileInputError("signals: no whisker shapes; sweep with detail=True")
+    nw = len(scene.whiskers)
+    rows = len(signals.t)
+    if rows == 0 or rows % nw or signals.shapes.shape[0] != rows:
+        raise TactileInputError(f"signals: {rows} rows, not one per frame for each of "
+                                f"the scene's {nw} whiskers")  # fmt: skip
+    times = np.asarray(signals.t)[::nw]
+    picked = _snapshot_frames(snapshots, times)
+    cmap = matplotlib.colormaps["viridis"]
+    shade = [cmap(0.9 * i / max(len(picked) - 1, 1)) for i in range(len(picked))]
+
+    grid = fig.add_gridspec(2, 2, width_ratios=(1.2, 1.0), hspace=0.08, wspace=0.28)
+    world = fig.add_subplot(grid[:, 0], label="scene")
+    moment = fig.add_subplot(grid[0, 1], label="moment")
+    force = fig.add_subplot(grid[1, 1], label="force", sharex=moment)
+
+    # The scene, mm: whisker shapes (base to tip) coloured by time, contact points.
+    mm = 1e3
+    shapes = signals.shapes.reshape(len(times), nw, -1, 2)[picked]  # (snap, w, K, 2), m
+    points = np.stack([signals.contact_x, signals.contact_y], axis=1).reshape(len(times), nw, 2)
+    touching = signals.contact.reshape(len(times), nw) == 1
+    for i, frame in enumerate(picked):
+        for w in range(nw):
+            xy = shapes[i, w] * mm
+            world.plot(xy[:, 0], xy[:, 1], "-", color=shade[i], lw=1.6, gid="whisker")
+            world.plot(xy[0, 0], xy[0, 1], "s", color="k", ms=3, gid="base")
+        shown = points[frame][touching[frame] & np.all(np.isfinite(points[frame]), axis=1)]
+        if len(shown):
+            world.plot(shown[:, 0] * mm, shown[:, 1] * mm, "o", mfc="w", mec="k", ms=4,
+                       gid="contact")  # fmt: skip
+    # The view: every snapshot's whisker, padded; only the obstacles that reach into it.
+    finite = shapes[np.all(np.isfinite(shapes), axis=-1)]
+    if not len(finite):  # every snapshot unsolved: the bases alone
+        finite = np.stack([signals.base_x, signals.base_y], axis=1)
+    lo, hi = finite.min(axis=0), finite.max(axis=0)
+    pad = 0.15 * float(max(hi - lo)) + 1e-9
+    lo, hi = lo - pad, hi + pad
+    obstacles = list(scene.obstacles)
+    if obstacles:
+        centres = obstacle_centres(obstacles, times[picked])  # (snap, k, 2), m
+        radii = np.array([o.radius for o in obstacles])
+        moving = np.array([o.kinematic for o in obstacles])
+        near = np.all((centres + radii[:, None] >= lo) & (centres - radii[:, None] <= hi), axis=-1)
+        fixed = [Circle(tuple(centres[0, k] * mm), radii[k] * mm)
+                 for k in np.flatnonzero(~moving & near[0])]  # fmt: skip
+        if fixed:
+            world.add_collection(PatchCollection(fixed, facecolor="0.75", edgecolor="0.3",
+                                                 zorder=0, gid="obstacles"))  # fmt: skip
+        for i in range(len(picked)):
+            ring = [Circle(tuple(centres[i, k] * mm), radii[k] * mm)
+                    for k in np.flatnonzero(moving & near[i])]  # fmt: skip
+            if ring:
+                world.add_collection(PatchCollection(ring, facecolor="none", edgecolor=shade[i],
+                                                     zorder=0, gid="moving-obstacles"))  # fmt: skip
+    world.set_aspect("equal", adjustable="datalim")
+    world.set_xlabel("x (mm)")
+    world.set_ylabel("y (mm)")
+    drawn = "the whiskers" if nw > 1 else "the whisker"
+    world.set_title(f"scene {scene.name or ''!r}: {drawn} at {len(picked)} frames "
+                    f"(dark: early, light: late)", fontsize=10)  # fmt: skip
+    world.grid(True, lw=0.3, alpha=0.5)
+
+    # The base signals: moment (counter-clockwise +) and the force on the base, base frame.
+    styles = ("-", "--", ":", "-.")
+    names = [mounted.name for mounted in scene.whiskers]
+    m_scale, m_prefix = _prefixed(np.asarray(signals.m))
+    f_scale, f_prefix = _prefixed(np.concatenate([signals.fx, signals.fy]))
+    for w in range(nw):
+        suffix = f" {names[w]}" if nw > 1 else ""
+        ls = styles[w % len(styles)]
+        moment.plot(times, signals.m[w::nw] / m_scale, ls, color="k", lw=1.2,
+                    label=f"m{suffix}", gid="m")  # fmt: skip
+        force.plot(times, signals.fx[w::nw] / f_scale, ls, color="C0", lw=1.2,
+                   label=f"fx{suffix}", gid="fx")  # fmt: skip
+        force.plot(times, signals.fy[w::nw] / f_scale, ls, color="C3", lw=1.2,
+                   label=f"fy{suffix}", gid="fy")  # fmt: skip
+    for ax in (moment, force):
+        for start, end in _contact_spans(times, touching.any(axis=1)):
+            ax.axvspan(start, end, color="0.92", lw=0, zorder=0, gid="contact-span")
+        for i, frame in enumerate(picked):
+            ax.axvline(times[frame], color=shade[i], lw=0.8, ls=":", gid="snapshot")
+        ax.axhline(0.0, color="0.5", lw=0.5)
+        ax.grid(True, lw=0.3, alpha=0.5)
+        ax.legend(fontsize=7, frameon=False, loc="upper right")
+    moment.set_ylabel(f"base moment ({m_prefix}N·m)")
+    moment.set_title("base signals (grey: in contact; moment counter-clockwise +)", fontsize=10)
+    moment.tick_params(labelbottom=False)
+    force.set_ylabel(f"force on the base ({f_prefix}N)")
+    force.set_xlabel("t (s)   (forces in the base frame: x along the clamped whisker)")
+
+
+def sweep_figure(
+    scene: Any,
+    signals: Any,
+    path: str | os.PathLike[str],
+    *,
+    snapshots: int | Sequence[float] = 8,
+) -> pathlib.Path:
+    """Draw a sweep, the whisker among the posts and its base signals, as a PNG.
+
+    The left panel is the scene in the world frame (mm): each whisker's shape from base
+    (black square) to tip at the snapshot frames, coloured from dark (early) to light
+    (late), its contact points (white dots) and the obstacles that reach into the view
+    (fixed posts filled grey, moving ones as rings in the snapshot's colour). The right
+    panels are the base signals against time (s): the moment ``m`` about the base point,
+    counter-clockwise positive, and the force ``fx, fy`` the whisker exerts on its base
+    in the base frame (``x`` along the clamped direction), in N·m and N with an SI prefix
+    chosen for the largest value. Grey spans mark frames in contact, dotted lines the
+    snapshots; unsolved frames (``status`` 1, NaN loads) are gaps. With several whiskers,
+    each has its own line style.
+
+    Parameters
+    ----------
+    scene : tactile.scene.Scene
+        The scene that was swept (its whiskers' names, its obstacles).
+    signals : tactile.simulate.Signals
+        From ``tactile.simulate.sweep_scene(scene, detail=True)`` (or the same through
+        the sensor): rows frame-major, then whisker; ``shapes`` of shape (rows, K, 2), m.
+    path : str or path-like
+        Destination PNG, written atomically.
+    snapshots : int or sequence of float, optional
+        How many frames to draw the whisker at, evenly spaced over the sweep (first and
+        last included), or the times (s) to draw it at (the nearest frame of each).
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
+
+    Raises
+    ------
+    TactileInputError
+        If ``signals`` has no shapes (``detail=False``), does not match the scene's
+        whiskers, or ``snapshots`` is not a positive count or finite times.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> from tactile.scene import default_scene
+    >>> from tactile.simulate import sweep_scene
+    >>> scene = default_scene()
+    >>> out = pathlib.Path(tempfile.mkdtemp()) / "sweep.png"
+    >>> sweep_figure(scene, sweep_scene(scene, frames=60, detail=True), out).stat().st_size > 0
+    True
+    """
+    plt = _pyplot()
+    fig = plt.figure(figsize=(11.0, 4.8))
+    try:
+        _draw_sweep(fig, scene, signals, snapshots)
+        with atomic_path(path) as tmp:
+            fig.savefig(tmp, format="png", dpi=_DPI, bbox_inches="tight")
+    finally:
+        plt.close(fig)
+    return pathlib.Path(path)
