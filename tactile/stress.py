@@ -60,7 +60,8 @@ from scipy.integrate import solve_ivp
 
 from tactile.mechanics.drive import MODES
 from tactile.mechanics.quasistatic import ContactProblem, StatePoint, SweepResult, shape, sweep
-from tactile.units import SIHistory, Whisker, contact_history
+from tactile.units import SIHistory, contact_history
+from tactile.whisker import Whisker
 
 __all__ = [
     "CATEGORIES",

@@ -90,7 +90,7 @@ from numpy.typing import NDArray
 from tactile.errors import TactileInputError
 from tactile.estimate.onset import Anchor
 from tactile.estimate.signals import Frames, Noise
-from tactile.units import Whisker
+from tactile.whisker import Whisker
 
 __all__ = [
     "SUITE_VERSION",
@@ -118,7 +118,7 @@ SUITE_VERSION = "3"
 #: The suite's robot whisker: 80 mm, EI of a 0.25 mm nitinol wire (N·m²).
 BENCH_WHISKER = Whisker(0.080, 2.3e-4)
 
-#: The ``taper`` family's whisker: the rat preset (Hires et al.; :data:`tactile.units.PRESETS`).
+#: The ``taper`` family's whisker: the rat preset (Hires et al.; :data:`tactile.whisker.PRESETS`).
 TAPER_WHISKER = Whisker.preset("rat")
 
 #: The ``curve`` family's whisker: :data:`TAPER_WHISKER` with the rest curvature ``1/L_w``.

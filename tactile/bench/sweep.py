@@ -415,7 +415,7 @@ def _profile_rows(config: SweepConfig) -> list[dict[str, Any]]:
     """Frame-wise solver (tapered, curved, sampled stiffness and curvature) against the
     closed-form core (uniform)."""
     from tactile.simulate import sweep_scene
-    from tactile.units import Whisker
+    from tactile.whisker import Whisker
 
     rat = Whisker.preset("rat")
     uniform = {"length": rat.length, "EI": rat.EI}

@@ -3,7 +3,7 @@
 SI at the interface (m, N, N·m, N·m²); inside, lengths are in units of the whisker length
 ``L_w``, stiffnesses in the base stiffness ``EI_0``, forces in ``EI_0 / L_w^2`` and moments
 in ``EI_0 / L_w``. ``EI(s)`` and ``kappa0(s)`` are the whisker's
-:attr:`tactile.units.Whisker.profile`.
+:attr:`tactile.whisker.Whisker.profile`.
 
 Classic (Solomon & Hartmann, Nature 2006; small-deflection cantilever)
     A force ``F`` at distance ``d`` deflects a cantilever there by ``w = F C(d)``, with
@@ -45,7 +45,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from tactile.errors import TactileInputError
-from tactile.units import Whisker
+from tactile.whisker import Whisker
 
 __all__ = [
     "ContactPoints",
@@ -100,7 +100,7 @@ def _bending(whisker: Whisker, steps: int) -> tuple[int, Array | None]:
     Parameters
     ----------
     whisker : Whisker
-        Its :attr:`~tactile.units.Whisker.profile` is evaluated unless it is uniform.
+        Its :attr:`~tactile.whisker.Whisker.profile` is evaluated unless it is uniform.
     steps : int
         Steps of ``h = 1/steps`` (L_w) over the whisker's length.
 

@@ -25,7 +25,7 @@ from tactile.errors import TactileInputError, check_positive
 from tactile.estimate.methods import MethodConfig, make
 from tactile.estimate.protocol import WHISKER_RANGE, Setup, run
 from tactile.estimate.signals import NOISE_MIN, Frames, Noise, estimate_noise, read_signals
-from tactile.units import Whisker
+from tactile.whisker import Whisker
 
 __all__ = ["estimate_file", "setup_for"]
 

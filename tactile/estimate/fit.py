@@ -43,7 +43,7 @@ from tactile.estimate.lsq import levenberg_marquardt
 from tactile.estimate.model import LookupModel, Motion, exact_loads
 from tactile.estimate.onset import Anchor
 from tactile.estimate.signals import Noise
-from tactile.units import Whisker
+from tactile.whisker import Whisker
 
 __all__ = [
     "Observation",
@@ -94,7 +94,7 @@ class Observation:
     motion : Motion
         The episode's base motion: ``rotation`` or ``translation`` (the lookup
         applies), or ``path`` (the exact model).
-    whisker : tactile.units.Whisker
+    whisker : tactile.whisker.Whisker
         Its whisker.
     t : ndarray, shape (n,)
         Times, s.

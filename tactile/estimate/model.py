@@ -51,7 +51,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from tactile.errors import TactileInputError
 from tactile.estimate.lookup import Table, TableSpec, load_table, scaled_spec
-from tactile.units import Whisker
+from tactile.whisker import Whisker
 
 __all__ = [
     "Motion",
@@ -160,7 +160,7 @@ def onset_geometry(
         Base poses at the frames (m, m, rad).
     rest : RestArc or RestCurve, optional
         The whisker's rest shape as the obstacle's side sees it
-        (:meth:`tactile.units.Whisker.rest_shape` of ``side``, m); default straight.
+        (:meth:`tactile.whisker.Whisker.rest_shape` of ``side``, m); default straight.
 
     Returns
     -------
@@ -286,7 +286,7 @@ class LookupModel:
             Radii (m, ``> 0``) and friction coefficients.
         base : array_like, shape (k, 3) or (3,)
             Base poses of the frames (m, m, rad).
-        whisker : tactile.units.Whisker
+        whisker : tactile.whisker.Whisker
             Length (m) and ``EI`` (N·m²).
 
         Returns
@@ -432,7 +432,7 @@ def exact_loads(
         Friction coefficient.
     base : array_like, shape (n, 3)
         Base poses (m, m, rad).
-    whisker : tactile.units.Whisker
+    whisker : tactile.whisker.Whisker
         Length and ``EI``.
 
     Returns
@@ -457,18 +457,8 @@ def exact_loads(
     if first < 0:
         return np.full((n, 3), np.nan)
     rows = b[first:]
-    waypoints = [[float(k), *map(float, pose)] for k, pose in enumerate(rows)]
-    entry = {"name": "w", "length": whisker.length, "EI": whisker.EI, "mu": mu,
-             "taper": whisker.taper, "rest_curvature": _listed(whisker.rest_curvature),
-             "stiffness": list(whisker.stiffness)}  # fmt: skip
-    doc = {
-        "whiskers": [entry],
-        "obstacles": [{"centre": [float(v) for v in np.asarray(centre)], "radius": radius}],
-        "base": {"motion": [{"kind": "path", "waypoints": waypoints}]},
-        "sensor": {"rate": 1.0, "frames": len(rows)},
-    }
     try:
-        scene = Scene.from_dict(doc)
+        scene = Scene.along_poses(whisker, rows, mu=mu, obstacles=[(centre, radius)])
     except TactileInputError:
         return np.full((n, 3), np.nan)
     sig = sweep_scene(scene)
@@ -478,11 +468,6 @@ def exact_loads(
         swept[sig.t >= min(bad) - 1.0] = np.nan
     out[first:] = swept
     return out
-
-
-def _listed(value: float | tuple[float, ...]) -> float | list[float]:
-    """A scene document's value: a tuple of samples as a list (TOML's array)."""
-    return list(value) if isinstance(value, tuple) else value
 
 
 def _undeformed_gap(base: Array, centre: Array, radius: float, whisker: Whisker) -> Array:

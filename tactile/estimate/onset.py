@@ -64,7 +64,7 @@ class Anchor:
         ``l``, m (``> 0``).
     rest : RestArc or RestCurve
         The whisker's rest shape as the obstacle's side sees it
-        (:meth:`tactile.units.Whisker.rest_shape` of ``side``, m). Default: straight.
+        (:meth:`tactile.whisker.Whisker.rest_shape` of ``side``, m). Default: straight.
     """
 
     kind: str
@@ -234,7 +234,7 @@ class Anchor:
             Friction coefficients.
         base : ndarray, shape (b, 3)
             The frames' base poses.
-        whisker : tactile.units.Whisker
+        whisker : tactile.whisker.Whisker
 
         Returns
         -------

@@ -36,7 +36,7 @@ import numpy as np
 
 from tactile.errors import TactileInputError, check_nonnegative
 from tactile.estimate.signals import Frame, Frames, Noise
-from tactile.units import Whisker
+from tactile.whisker import Whisker
 
 __all__ = [
     "Setup", "ObstacleEstimate", "Estimator", "Factory", "Estimates", "WHISKER_RANGE",
@@ -58,7 +58,7 @@ class Setup:
 
     Parameters
     ----------
-    whiskers : tuple of tactile.units.Whisker
+    whiskers : tuple of tactile.whisker.Whisker
         Length (m) and ``EI`` (N·m²) of each whisker, indexed by the frames' whisker id;
         both within :data:`WHISKER_RANGE`.
     noise : tactile.estimate.signals.Noise
@@ -70,7 +70,7 @@ class Setup:
     Raises
     ------
     TypeError
-        A whisker that is not a :class:`tactile.units.Whisker`, or a noise that is not a
+        A whisker that is not a :class:`tactile.whisker.Whisker`, or a noise that is not a
         :class:`tactile.estimate.signals.Noise`.
     TactileInputError
         No whisker, a whisker out of :data:`WHISKER_RANGE`, or a negative ``mu``.
@@ -85,7 +85,7 @@ class Setup:
             raise TactileInputError("whiskers: need at least one whisker, got none")
         for i, w in enumerate(self.whiskers):
             if not isinstance(w, Whisker):
-                raise TypeError(f"whiskers[{i}]: must be a tactile.units.Whisker, got "
+                raise TypeError(f"whiskers[{i}]: must be a tactile.whisker.Whisker, got "
                                 f"{type(w).__name__}")  # fmt: skip
             for name, (lo, hi) in WHISKER_RANGE.items():
                 v = getattr(w, name)

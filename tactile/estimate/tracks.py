@@ -24,7 +24,7 @@ from numpy.typing import NDArray
 from tactile.estimate.fit import Observation
 from tactile.estimate.model import MOTION_TOL, Motion, classify_motion
 from tactile.estimate.signals import Frame, Segmenter
-from tactile.units import Whisker
+from tactile.whisker import Whisker
 
 __all__ = [
     "EpisodeFrames",

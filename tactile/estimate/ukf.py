@@ -50,7 +50,7 @@ from tactile.errors import TactileInputError, check_nonnegative, check_positive
 from tactile.estimate.model import LookupModel, Motion
 from tactile.estimate.onset import Anchor
 from tactile.estimate.signals import Noise
-from tactile.units import Whisker
+from tactile.whisker import Whisker
 
 __all__ = ["UKFConfig", "ObstacleFilter", "spd_sqrt", "STEP_STATUS"]
 

@@ -111,7 +111,7 @@ class Profile:
     @classmethod
     def of(cls, taper: float = 1.0, rest_curvature: float | tuple[float, ...] = 0.0,
            stiffness: tuple[float, ...] = ()) -> Profile:  # fmt: skip
-        """The profile of a whisker's parameters (:class:`tactile.units.Whisker`,
+        """The profile of a whisker's parameters (:class:`tactile.whisker.Whisker`,
         :class:`tactile.estimate.lookup.TableSpec`): :meth:`tabulated` when the
         stiffness is sampled (``taper`` must then be 1), else :meth:`conical`."""
         if not stiffness:

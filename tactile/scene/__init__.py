@@ -3,7 +3,8 @@
 * :mod:`tactile.scene.schema`: the frozen value types and the one place that validates
   scene input (:class:`SceneError` names the field and the value);
 * :mod:`tactile.scene.load`: TOML files and the built-in default scene;
-* :mod:`tactile.scene.motion`: kinematics as pure numpy functions of time;
+* :mod:`tactile.scene.motion`: the base's motions and the kinematics, pure numpy
+  functions of time;
 * :mod:`tactile.scene.world`: the pymunk adapter (kinematic bodies, broad phase), the
   only importer of pymunk. ``World`` is imported from it on first use, so that loading
   a scene does not import pymunk.

@@ -1,4 +1,9 @@
-"""Scene kinematics as pure functions of time: base body, whisker bases, obstacles.
+"""The base's motions, and scene kinematics as pure functions of time: base body, whisker
+bases, obstacles.
+
+The motions (:class:`BaseTranslation`, :class:`BaseRotation`, :class:`BasePath` through
+:class:`Waypoints`) are frozen value types; :mod:`tactile.scene.schema` validates them
+and builds scenes from them.
 
 Poses are ``(x, y, heading)`` rows in m, m, rad (world frame, counter-clockwise angles).
 Every function takes times of any shape ``(...)`` (a scalar, or ``(n,)`` frame times)
@@ -20,20 +25,21 @@ whisker's base pose is ``body o (offset, angle + whisking(t))``. numpy only.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from tactile.scene.schema import (
-    BasePath,
-    BaseProgram,
-    BaseRotation,
-    BaseTranslation,
-    Obstacle,
-    Scene,
-)
+if TYPE_CHECKING:  # annotations only: the schema builds scenes from these motions
+    from tactile.scene.schema import BaseProgram, Obstacle, Scene
 
 __all__ = [
+    "Waypoints",
+    "BaseTranslation",
+    "BaseRotation",
+    "BasePath",
+    "BaseMotion",
     "compose",
     "interpolate",
     "whisking_angle",
@@ -47,6 +53,73 @@ __all__ = [
 ]
 
 Array = NDArray[np.float64]
+
+
+# -- the base's motions ------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Waypoints:
+    """A piecewise-linear path through knots, held constant outside its time span.
+
+    Parameters
+    ----------
+    times : tuple of float
+        Knot times, s, strictly increasing, at least two.
+    values : tuple of tuple of float
+        The value at each knot (one row per time): ``(x, y, heading)`` in m, m, rad for a
+        base path, ``(x, y)`` in m for an obstacle path.
+    """
+
+    times: tuple[float, ...]
+    values: tuple[tuple[float, ...], ...]
+
+
+@dataclass(frozen=True)
+class BaseTranslation:
+    """The base body moves at a constant velocity.
+
+    Parameters
+    ----------
+    velocity : tuple of 2 float
+        m/s, in the frame left by the motions before it (the world frame when it comes
+        first and ``base.pose`` has heading 0).
+    """
+
+    velocity: tuple[float, float]
+
+
+@dataclass(frozen=True)
+class BaseRotation:
+    """The base body turns about its own origin at a constant rate.
+
+    Parameters
+    ----------
+    rate : float
+        rad/s, counter-clockwise positive.
+    """
+
+    rate: float
+
+
+@dataclass(frozen=True)
+class BasePath:
+    """The base body follows waypoints ``(t, x, y, heading)``, linearly interpolated.
+
+    Parameters
+    ----------
+    waypoints : Waypoints
+        Values ``(x, y, heading)`` in m, m, rad, in the frame left by the motions before it.
+    """
+
+    waypoints: Waypoints
+
+
+#: A motion of the base body, one component of :attr:`BaseProgram.motions`.
+BaseMotion = BaseTranslation | BaseRotation | BasePath
+
+
+# -- kinematics ----------------------------------------------------------------------------
 
 
 def compose(

@@ -18,7 +18,8 @@ import math
 from bisect import bisect_right
 from collections.abc import Callable
 
-from tactile.scene.schema import BasePath, BaseRotation, BaseTranslation, Obstacle, Scene, Waypoints
+from tactile.scene.motion import BasePath, BaseRotation, BaseTranslation, Waypoints
+from tactile.scene.schema import Obstacle, Scene
 
 __all__ = ["Pose", "whisker_program", "obstacle_program", "relative_program", "kinks"]
 

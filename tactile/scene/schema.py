@@ -27,8 +27,17 @@ import numpy as np
 
 from tactile import errors
 from tactile.errors import TactileInputError
+from tactile.scene.motion import (
+    BaseMotion,
+    BasePath,
+    BaseRotation,
+    BaseTranslation,
+    Waypoints,
+    obstacle_centres,
+    whisker_base_poses,
+)
 from tactile.sensing import MAX_FRAMES, Sensor, frame_count
-from tactile.units import Whisker
+from tactile.whisker import Whisker
 
 __all__ = [
     "SceneError",
@@ -191,7 +200,7 @@ def check_vector(path: str, value: Any, size: int) -> tuple[float, ...]:
 
 def _rest_curvature(path: str, value: Any) -> float | tuple[float, ...]:
     """A whisker's ``rest_curvature``: a number, or a list of at least 2 numbers (samples
-    from base to tip, :class:`tactile.units.Whisker`)."""
+    from base to tip, :class:`tactile.whisker.Whisker`)."""
     if isinstance(value, list):
         if len(value) < 2:
             raise SceneError(f"{path}: must be a number or a list of >= 2 numbers, got {value!r}")
@@ -230,67 +239,6 @@ def _check_range(path: str, value: Any) -> tuple[float, float]:
 
 
 # -- value types -----------------------------------------------------------------------
-
-
-@dataclass(frozen=True)
-class Waypoints:
-    """A piecewise-linear path through knots, held constant outside its time span.
-
-    Parameters
-    ----------
-    times : tuple of float
-        Knot times, s, strictly increasing, at least two.
-    values : tuple of tuple of float
-        The value at each knot (one row per time): ``(x, y, heading)`` in m, m, rad for a
-        base path, ``(x, y)`` in m for an obstacle path.
-    """
-
-    times: tuple[float, ...]
-    values: tuple[tuple[float, ...], ...]
-
-
-@dataclass(frozen=True)
-class BaseTranslation:
-    """The base body moves at a constant velocity.
-
-    Parameters
-    ----------
-    velocity : tuple of 2 float
-        m/s, in the frame left by the motions before it (the world frame when it comes
-        first and ``base.pose`` has heading 0).
-    """
-
-    velocity: tuple[float, float]
-
-
-@dataclass(frozen=True)
-class BaseRotation:
-    """The base body turns about its own origin at a constant rate.
-
-    Parameters
-    ----------
-    rate : float
-        rad/s, counter-clockwise positive.
-    """
-
-    rate: float
-
-
-@dataclass(frozen=True)
-class BasePath:
-    """The base body follows waypoints ``(t, x, y, heading)``, linearly interpolated.
-
-    Parameters
-    ----------
-    waypoints : Waypoints
-        Values ``(x, y, heading)`` in m, m, rad, in the frame left by the motions before it.
-    """
-
-    waypoints: Waypoints
-
-
-#: A motion of the base body, one component of :attr:`BaseProgram.motions`.
-BaseMotion = BaseTranslation | BaseRotation | BasePath
 
 
 @dataclass(frozen=True)
@@ -435,7 +383,7 @@ class MountedWhisker:
         Position of the whisker's base in the base body's frame, m.
     angle : float
         Mount angle: the clamped tangent relative to the body heading, rad.
-    whisker : tactile.units.Whisker
+    whisker : tactile.whisker.Whisker
         Length ``L_w`` (m) and bending stiffness ``EI`` (N·m²).
     mu : float
         Coulomb friction coefficient against obstacles without their own ``mu``.
@@ -463,7 +411,7 @@ class MountedWhisker:
 
         Stiffness is either ``EI`` (N·m²) or ``youngs_modulus`` (Pa) with
         ``section_radius`` (m), ``EI = E pi r^4 / 4``
-        (:meth:`tactile.units.Whisker.from_material`).
+        (:meth:`tactile.whisker.Whisker.from_material`).
         """
         table = check_table(
             path,
@@ -530,9 +478,9 @@ class MountedWhisker:
 
 
 def _preset(path: str, table: dict[str, Any]) -> dict[str, Any]:
-    """The keys a ``preset`` stands for (:data:`tactile.units.PRESETS`); the table's own
+    """The keys a ``preset`` stands for (:data:`tactile.whisker.PRESETS`); the table's own
     keys override them, so ``EI`` may not be combined with it."""
-    from tactile.units import PRESETS
+    from tactile.whisker import PRESETS
 
     name = check_string(_key(path, "preset"), table["preset"])
     if name not in PRESETS:
@@ -800,11 +748,77 @@ class Scene:
         _check_bases_clear(scene)
         return scene
 
+    @classmethod
+    def along_poses(
+        cls,
+        whisker: Whisker,
+        poses: Any,
+        *,
+        mu: float,
+        obstacles: Sequence[tuple[Any, float]] = (),
+        rate: float = 1.0,
+    ) -> Scene:
+        """One whisker whose base is driven through given poses, among fixed round
+        obstacles: a scene built from values, validated as :meth:`from_dict` validates.
+
+        The base body follows ``poses`` as the waypoints of a path at times ``k / rate``
+        (linear between them), and the sensor takes one frame per pose, so a sweep sees
+        exactly those poses. The whisker is mounted at the body's origin along its
+        heading.
+
+        Parameters
+        ----------
+        whisker : tactile.whisker.Whisker
+            The whisker (named ``"w"`` in the scene).
+        poses : array_like, shape (n, 3)
+            Base poses ``(x, y, heading)``: m, m, rad; ``n >= 2``.
+        mu : float
+            Friction coefficient of the whisker, ``>= 0``.
+        obstacles : sequence of (array_like of shape (2,), float)
+            Centre (m) and radius (m) of each obstacle, fixed.
+        rate : float
+            Sensor rate, Hz.
+
+        Returns
+        -------
+        Scene
+
+        Raises
+        ------
+        SceneError
+            On an invalid value (named by its scene-file path, e.g.
+            ``base.motion[0].waypoints[3][1]``), or when the whisker's base lies inside or
+            on an obstacle at the first pose.
+        """
+        if not isinstance(whisker, Whisker):
+            raise errors.TactileTypeError(f"whisker: must be a Whisker, got {whisker!r:.80}")
+        rate = check_positive("sensor.rate", rate)
+        rows = [[k / rate, *map(float, pose)] for k, pose in enumerate(np.asarray(poses))]
+        waypoints = check_waypoints("base.motion[0].waypoints", rows, 3)
+        frames = check_integer("sensor.frames", len(rows), minimum=1, maximum=MAX_FRAMES)
+        mounted = MountedWhisker(
+            "w", (0.0, 0.0), 0.0, whisker, check_nonnegative("whiskers[0].mu", mu)
+        )
+        posts = []
+        for i, (centre, radius) in enumerate(obstacles):
+            path = _index("obstacles", i)
+            cx, cy = check_vector(_key(path, "centre"), [float(v) for v in centre], 2)
+            posts.append(Obstacle((cx, cy), check_positive(_key(path, "radius"), radius), None,
+                                  None, None, path))  # fmt: skip
+        scene = cls(
+            name="",
+            description="",
+            whiskers=(mounted,),
+            obstacles=tuple(posts),
+            base=BaseProgram((0.0, 0.0, 0.0), (BasePath(waypoints),), ()),
+            sensor=Sensor(rate=rate, frames=frames),
+        )
+        _check_bases_clear(scene)
+        return scene
+
 
 def _check_bases_clear(scene: Scene) -> None:
     """Raise if a whisker's base lies inside or on an obstacle at ``t = 0``."""
-    from tactile.scene.motion import obstacle_centres, whisker_base_poses
-
     if not scene.obstacles:
         return
     bases = whisker_base_poses(scene, 0.0)[:, :2]

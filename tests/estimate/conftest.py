@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from tactile.bench.suite import whisked_post
-from tactile.units import Whisker
+from tactile.whisker import Whisker
 
 #: A robot whisker: 80 mm, EI of a 0.25 mm nitinol wire (N m^2).
 WHISKER = Whisker(0.080, 2.3e-4)

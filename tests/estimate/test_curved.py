@@ -33,7 +33,7 @@ from tactile.estimate.signals import Noise
 from tactile.mechanics.profile import Profile
 from tactile.scene.schema import Scene
 from tactile.simulate import sweep_scene
-from tactile.units import Whisker
+from tactile.whisker import Whisker
 
 from .conftest import noise_free_estimate
 

@@ -413,7 +413,7 @@ def test_only_classic_refuses_curved_whiskers():
     from tactile.estimate.methods import METHODS
     from tactile.estimate.protocol import Setup
     from tactile.estimate.signals import Noise
-    from tactile.units import Whisker
+    from tactile.whisker import Whisker
 
     curved = Whisker(0.08, 2.3e-4, rest_curvature=20.0)
     setup = Setup(whiskers=(curved,), noise=Noise((1e-4, 1e-4, 1e-6)))

@@ -31,7 +31,7 @@ from tactile.estimate.signals import (
     read_signals,
 )
 from tactile.fileio import write_csv
-from tactile.units import Whisker
+from tactile.whisker import Whisker
 
 from .conftest import WHISKER, whisk_frames
 
@@ -467,7 +467,7 @@ def test_a_whisker_beyond_any_whisker_is_refused_naming_it(field, value):
 
 
 def test_a_setup_of_other_things_is_a_type_error():
-    with pytest.raises(TypeError, match=r"^whiskers\[0\]: must be a tactile.units.Whisker"):
+    with pytest.raises(TypeError, match=r"^whiskers\[0\]: must be a tactile.whisker.Whisker"):
         Setup(((0.08, 2.3e-4),), Noise((1.0, 1.0, 1.0)))
     with pytest.raises(TypeError, match="^noise: must be a tactile.estimate.signals.Noise"):
         Setup((WHISKER,), (1.0, 1.0, 1.0))

@@ -5,7 +5,7 @@ import pytest
 
 from tactile.estimate.model import classify_motion, onset_geometry
 from tactile.estimate.onset import Anchor
-from tactile.units import Whisker
+from tactile.whisker import Whisker
 
 from .conftest import WHISKER, whisk_frames
 

@@ -16,7 +16,7 @@ from tactile.bench.suite import single_post
 from tactile.estimate.lookup import TableSpec, build_table
 from tactile.estimate.model import LookupModel, classify_motion
 from tactile.scene.schema import Scene, SceneError
-from tactile.units import Whisker
+from tactile.whisker import Whisker
 
 from .conftest import noise_free_estimate
 

@@ -23,7 +23,7 @@ from tactile.estimate.signals import Frames, Noise
 from tactile.estimate.ukf import UKFConfig
 from tactile.mechanics.drive import OFFSETS
 from tactile.mechanics.reference import solve_tangent_contact
-from tactile.units import Whisker
+from tactile.whisker import Whisker
 
 #: The rat-like vibrissa: 30 mm, base/tip radius 15.
 RAT = Whisker.preset("rat")

@@ -1,7 +1,7 @@
 """The public Python functions with wrong types and values: :func:`tactile.scene.load_scene`
 and :func:`~tactile.scene.loads_scene`, :func:`tactile.simulate.sweep_scene`,
 :class:`tactile.mechanics.quasistatic.ContactProblem` and
-:func:`~tactile.mechanics.quasistatic.sweep`, :class:`tactile.units.Whisker`, and
+:func:`~tactile.mechanics.quasistatic.sweep`, :class:`tactile.whisker.Whisker`, and
 :func:`tactile.estimate.signals.read_signals`.
 
 Each case holds to :mod:`tests.fuzz.contract`: it returns, or raises
@@ -25,7 +25,7 @@ from tactile.mechanics.drive import MODES
 from tactile.mechanics.quasistatic import ContactProblem, SweepResult, sweep
 from tactile.scene import Scene, load_scene, loads_scene
 from tactile.simulate import Signals, sweep_scene
-from tactile.units import Whisker
+from tactile.whisker import Whisker
 from tests.fuzz.contract import Expect, api_case, fuzz_settings
 from tests.strategies import TINY_SCENE, wrong_values
 

@@ -11,7 +11,8 @@ from hypothesis import strategies as st
 
 from tactile.mechanics.drive import MODES, PosePath
 from tactile.mechanics.quasistatic import ContactProblem, sweep
-from tactile.units import Whisker, contact_history
+from tactile.units import contact_history
+from tactile.whisker import Whisker
 from tests.strategies import (
     contact_distances,
     controls,

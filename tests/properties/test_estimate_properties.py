@@ -18,7 +18,7 @@ from tactile.estimate.lookup import TableSpec
 from tactile.estimate.model import LookupModel, classify_motion
 from tactile.estimate.signals import Noise
 from tactile.estimate.ukf import ObstacleFilter, UKFConfig
-from tactile.units import Whisker
+from tactile.whisker import Whisker
 from tests.strategies import filter_stress, lookup_obstacles
 
 PROPERTY = settings(max_examples=15, deadline=None,

@@ -8,7 +8,7 @@ import sys
 import pytest
 
 from tactile.scene import DEFAULT_SCENE_TOML, SceneError, default_scene, load_scene, loads_scene
-from tactile.scene.schema import BaseRotation, BaseTranslation
+from tactile.scene.motion import BaseRotation, BaseTranslation
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 SCENES = sorted((ROOT / "scenes").glob("*.toml"))

@@ -7,11 +7,9 @@ import numpy as np
 import pytest
 
 from tactile.errors import TactileInputError
+from tactile.scene.motion import BasePath, BaseRotation, BaseTranslation
 from tactile.scene.schema import (
     MAX_FIELD_POSTS,
-    BasePath,
-    BaseRotation,
-    BaseTranslation,
     Scene,
     SceneError,
     check_positive,
@@ -423,3 +421,26 @@ def test_field_posts_are_deterministic_and_in_range():
     assert np.all((rs >= 0.001) & (rs <= 0.002))
     other = Scene.from_dict(mutate(minimal(), ("obstacle_fields", 0, "seed"), 2)).obstacles[3:]
     assert other != a
+
+
+def test_a_scene_along_poses_is_the_scene_its_file_would_give():
+    """``Scene.along_poses`` builds from values the scene ``from_dict`` builds from the
+    equivalent document, and refuses what it refuses (here: the base inside the post)."""
+    from tactile.whisker import Whisker
+
+    whisker = Whisker(0.08, 2.3e-4, taper=3.0, rest_curvature=(5.0, 2.0))
+    poses = np.array([[0.0, 0.0, 0.1], [0.001, 0.0, 0.2], [0.002, 0.001, 0.3]])
+    scene = Scene.along_poses(whisker, poses, mu=0.2, obstacles=[((0.05, 0.01), 0.002)])
+    doc = {
+        "whiskers": [{"name": "w", "length": 0.08, "EI": 2.3e-4, "mu": 0.2, "taper": 3.0,
+                      "rest_curvature": [5.0, 2.0]}],
+        "obstacles": [{"centre": [0.05, 0.01], "radius": 0.002}],
+        "base": {"motion": [{"kind": "path",
+                             "waypoints": [[float(k), *p] for k, p in enumerate(poses.tolist())]}]},
+        "sensor": {"rate": 1.0, "frames": 3},
+    }  # fmt: skip
+    assert scene == Scene.from_dict(doc)
+    with pytest.raises(SceneError, match=r"^obstacles\[0\]: overlapping base and obstacle"):
+        Scene.along_poses(whisker, poses, mu=0.2, obstacles=[((0.0, 0.0), 0.002)])
+    with pytest.raises(SceneError, match=r"^whiskers\[0\]\.mu: "):
+        Scene.along_poses(whisker, poses, mu=-1.0)

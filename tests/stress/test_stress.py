@@ -40,7 +40,7 @@ from tactile.stress import (
     run_case,
     summarise,
 )
-from tactile.units import Whisker
+from tactile.whisker import Whisker
 from tests import strategies
 
 from . import tables

@@ -18,7 +18,8 @@ from tactile.mechanics.drive import Rotation, Translation
 from tactile.mechanics.quasistatic import ContactProblem, check_controls, sweep
 from tactile.scene import default_scene, load_scene, loads_scene, schema
 from tactile.scene.load import DEFAULT_SCENE_TOML
-from tactile.units import Whisker, contact_history
+from tactile.units import contact_history
+from tactile.whisker import Whisker
 
 NAN = math.nan
 PROBLEM = ContactProblem(Rotation(0.1), 3.0, 0.2)

@@ -18,7 +18,7 @@ from tactile.estimate.baselines import (
 )
 from tactile.mechanics import multicontact as mc
 from tactile.mechanics.reference import solve_tangent_contact
-from tactile.units import Whisker
+from tactile.whisker import Whisker
 
 LENGTH, EI = 0.030, 2.6e-7  # m, N·m² (a rat-like vibrissa)
 TAPERS = [1.0, 5.0, 15.0, math.inf]

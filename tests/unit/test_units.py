@@ -8,7 +8,8 @@ import pytest
 from tactile.errors import TactileInputError
 from tactile.mechanics.drive import Rotation, Translation
 from tactile.mechanics.quasistatic import ContactProblem, sweep
-from tactile.units import Scale, Whisker, contact_history
+from tactile.units import Scale, contact_history
+from tactile.whisker import Whisker
 
 
 @pytest.mark.parametrize(("EI", "L"), [(1e-12, 1e-4), (2.5e-3, 0.05), (1e3, 10.0)])
