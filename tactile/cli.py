@@ -156,7 +156,7 @@ def _parser() -> _Parser:
         description="Benchmarks. 'bench estimator' runs the built-in estimators and any "
         "given with --estimator on the standard suite (docs/estimators.md).",
     )
-    b.add_argument("target", choices=["contact", "sweep", "estimator", "all"])
+    b.add_argument("target", choices=["contact", "sweep", "estimator", "stress", "all"])
     b.add_argument(
         "--json", nargs="?", const="-", metavar="OUT",
         help="print JSON instead of a table; estimator: or write it to OUT (the table on stdout)",

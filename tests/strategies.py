@@ -1,6 +1,6 @@
 """Hypothesis strategies over the contact parameter box, for property tests.
 
-The box is the stress suite's (:mod:`tactile.stress`): ``m = R/L`` in ``[0, 5]``, ``mu`` in
+The box is the stress suite's (:mod:`tactile.bench.stress`): ``m = R/L`` in ``[0, 5]``, ``mu`` in
 ``[0, 2]``, ``L_w/L`` log-uniform on ``(1, 1e4]``, controls log-uniform from ``1e-10``,
 and for SI runs ``EI`` in ``[1e-12, 1e3]`` N m^2 and ``L`` in ``[1e-4, 10]`` m, both
 log-uniform. Everything else is nondimensional (``EI = 1``, ``L = 1``).
@@ -25,9 +25,7 @@ from collections import Counter
 import numpy as np
 from hypothesis import strategies as st
 
-from tactile.mechanics.drive import MODES
-from tactile.mechanics.quasistatic import ContactProblem
-from tactile.stress import (
+from tactile.bench.stress import (
     CONTROL_MIN,
     EI_RANGE,
     L_SI_RANGE,
@@ -36,6 +34,8 @@ from tactile.stress import (
     MU_RANGE,
     Case,
 )
+from tactile.mechanics.drive import MODES
+from tactile.mechanics.quasistatic import ContactProblem
 
 __all__ = [
     "log_uniform",
@@ -121,7 +121,7 @@ def problems(draw: st.DrawFn) -> ContactProblem:
 
 @st.composite
 def cases(draw: st.DrawFn, si: bool | None = None) -> Case:
-    """A :class:`tactile.stress.Case` anywhere in the box.
+    """A :class:`tactile.bench.stress.Case` anywhere in the box.
 
     Parameters
     ----------

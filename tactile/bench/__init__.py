@@ -4,6 +4,7 @@
 * :mod:`tactile.bench.sweep`: the costs of scene sweeps (``sweep``);
 * :mod:`tactile.bench.estimator`: estimators on the standard suite (``estimator``),
   whose sweeps are :mod:`tactile.bench.suite`;
+* :mod:`tactile.bench.stress`: the numerical-stability stress harness (``stress``);
 * :mod:`tactile.bench.textbook_solvers`: hand-written solvers the contact benchmark
   compares the library's with;
 * :mod:`tactile.bench.report` and :mod:`tactile.bench.timing`: what every benchmark
@@ -20,10 +21,13 @@ import sys
 from collections.abc import Callable
 from typing import Any
 
-__all__ = ["TARGETS", "run_bench"]
+__all__ = ["ALL_TARGETS", "TARGETS", "run_bench"]
 
 #: The targets of ``tactile bench`` that ``all`` runs, in its order.
 TARGETS = ("contact", "sweep", "estimator")
+
+#: Every target of ``tactile bench`` besides ``all``.
+ALL_TARGETS = (*TARGETS, "stress")
 
 
 def _target(target: str, quick: bool) -> tuple[dict[str, Any], Callable[[dict[str, Any]], str]]:
@@ -39,6 +43,10 @@ def _target(target: str, quick: bool) -> tuple[dict[str, Any], Callable[[dict[st
 
         doc = estimator_benchmark({}, suite="quick" if quick else "standard")
         return clean(doc), format_estimator_report
+    if target == "stress":
+        from tactile.bench import stress
+
+        return clean(stress.stress_benchmark(quick=quick)), stress.format_report
     from tactile.bench import contact
 
     config = contact.QUICK if quick else contact.FULL
@@ -50,10 +58,11 @@ def run_bench(target: str, *, as_json: bool = False, quick: bool = False) -> int
 
     Parameters
     ----------
-    target : {"contact", "sweep", "estimator", "all"}
+    target : {"contact", "sweep", "estimator", "stress", "all"}
         What to benchmark (``contact``: :mod:`tactile.bench.contact`; ``sweep``:
         :mod:`tactile.bench.sweep`; ``estimator``: the built-ins on the standard suite,
-        :mod:`tactile.bench.estimator`; ``all``: the three in turn, one JSON document
+        :mod:`tactile.bench.estimator`; ``stress``: the stress harness,
+        :mod:`tactile.bench.stress`; ``all``: the first three in turn, one JSON document
         with a key each).
     as_json : bool
         Print one JSON document (keys in each benchmark's module docstring) instead of
@@ -64,7 +73,8 @@ def run_bench(target: str, *, as_json: bool = False, quick: bool = False) -> int
     Returns
     -------
     int
-        0 on success, 2 for an unknown target.
+        0 on success, 1 when the stress run has an outcome that is not converged,
+        blocked or a reported failure, 2 for an unknown target.
     """
     if target == "all":
         docs = {name: _target(name, quick) for name in TARGETS}
@@ -72,10 +82,10 @@ def run_bench(target: str, *, as_json: bool = False, quick: bool = False) -> int
         text = "\n".join(report(d) for d, report in docs.values())
         sys.stdout.write(json.dumps(doc, allow_nan=False) + "\n" if as_json else text)
         return 0
-    if target in TARGETS:
+    if target in ALL_TARGETS:
         doc, report = _target(target, quick)
     else:
         print(f"tactile: error: bench: unknown target {target!r}", file=sys.stderr)
         return 2
     sys.stdout.write(json.dumps(doc, allow_nan=False) + "\n" if as_json else report(doc))
-    return 0
+    return 0 if doc.get("ok", True) else 1

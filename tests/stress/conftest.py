@@ -8,7 +8,7 @@ conftest files it loads first, so give the option with this folder,
 variable.
 
 Every outcome a test records through the ``stress_report`` fixture is counted, and the
-counts table of each run (:func:`tactile.stress.summarise`) is printed at the end
+counts table of each run (:func:`tactile.bench.stress.summarise`) is printed at the end
 (:mod:`tests.stress.tables`).
 """
 
@@ -19,7 +19,7 @@ from collections.abc import Callable
 
 import pytest
 
-from tactile.stress import Outcome
+from tactile.bench.stress import Outcome
 
 from . import tables
 

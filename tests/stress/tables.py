@@ -10,7 +10,7 @@ import json
 
 import pytest
 
-from tactile.stress import Case, Outcome, summarise
+from tactile.bench.stress import Case, Outcome, summarise
 
 _PROPERTY = "stress-outcome"
 

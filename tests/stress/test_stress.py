@@ -1,11 +1,11 @@
 """Numerical-stability stress suite: seeded configurations over the whole parameter box.
 
-Every configuration (:class:`tactile.stress.Case`) is solved by a full sweep to
+Every configuration (:class:`tactile.bench.stress.Case`) is solved by a full sweep to
 detachment, a sweep at requested controls (log-spaced from ``1e-10``, fractions of the
 end control, through a reversal), and the SI front end, each under a wall-clock guard.
 It passes when it converges with every state passing independent checks, or ends in a
 typed failure (``success=False`` or blocked, with a message); it fails on an exception,
-a NaN, a hang, or a claimed success with a bad state (see :mod:`tactile.stress`).
+a NaN, a hang, or a claimed success with a bad state (see :mod:`tactile.bench.stress`).
 
 Nondimensional: ``EI = 1``, ``L = 1``; disk centre ``(1, m)``, radius ``m``, on the
 whisker's left; controls are ``d`` (translation, ``L``) or ``theta0`` (rotation, rad).
@@ -26,11 +26,8 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 
-from tactile import stress
-from tactile.mechanics.continuation import solve_small
-from tactile.mechanics.drive import Rotation, Translation
-from tactile.mechanics.quasistatic import ContactProblem, sweep
-from tactile.stress import (
+from tactile.bench import stress
+from tactile.bench.stress import (
     CATEGORIES,
     HARD_CASES,
     Case,
@@ -40,6 +37,9 @@ from tactile.stress import (
     run_case,
     summarise,
 )
+from tactile.mechanics.continuation import solve_small
+from tactile.mechanics.drive import Rotation, Translation
+from tactile.mechanics.quasistatic import ContactProblem, sweep
 from tactile.whisker import Whisker
 from tests import strategies
 

@@ -134,3 +134,23 @@ def test_bench_all_runs_the_three_benchmarks_into_one_document(monkeypatch):
     with contextlib.redirect_stdout(out):
         assert main(["bench", "all"]) == 0
     assert out.getvalue() == "report contact\n\nreport sweep\n\nreport estimator\n"
+
+
+def test_bench_stress_runs_the_harness_and_prints_its_counts(monkeypatch):
+    """``tactile bench stress --quick``: the stress harness through the command (a few
+    configurations), its JSON document and its exit status."""
+    from tactile.bench import stress
+
+    monkeypatch.setattr(stress, "QUICK", stress.StressConfig(2))
+    out = io.StringIO()
+    with contextlib.redirect_stdout(out):
+        status = main(["bench", "stress", "--quick", "--json"])
+    doc = json.loads(out.getvalue())
+    assert status == (0 if doc["ok"] else 1)
+    assert doc["benchmark"] == "stress" and doc["summary"]["total"] == 2
+    assert sum(doc["summary"]["counts"].values()) == 2
+    assert (
+        stress.format_report(doc)
+        .rstrip()
+        .endswith(f"configurations in {doc['summary']['elapsed']:.1f} s")
+    )

@@ -37,12 +37,13 @@ passes through the obstacle elsewhere is a bad state (the solver has to end such
 with a typed status, a second contact not being modelled). Point obstacles (``m = 0``)
 are not checked for this.
 
-Run ``python -m tactile.stress --n 500 --seed 0`` for the counts table.
+``tactile bench stress`` runs :data:`FULL` (``--quick``: :data:`QUICK`) and prints each
+outcome that is not converged and the counts table; :func:`stress_benchmark` runs any
+:class:`StressConfig` (``StressConfig(500, hard=True)`` for a long run).
 """
 
 from __future__ import annotations
 
-import argparse
 import math
 import re
 import signal
@@ -74,7 +75,11 @@ __all__ = [
     "run_cases",
     "summarise",
     "check_states",
-    "main",
+    "StressConfig",
+    "FULL",
+    "QUICK",
+    "stress_benchmark",
+    "format_report",
 ]
 
 #: Outcome categories, from best to worst (a case takes the worst of its solves).
@@ -1012,36 +1017,105 @@ def summarise(outcomes: Sequence[Outcome], elapsed: float | None = None) -> Summ
     )
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    """``python -m tactile.stress``: run seeded random cases (and the named hard cases),
-    print each non-converged outcome and the counts table.
+# -- the benchmark target ------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class StressConfig:
+    """What ``tactile bench stress`` runs.
+
+    Parameters
+    ----------
+    n : int
+        Seeded random configurations (:func:`random_cases`).
+    seed : int
+        Their seed.
+    timeout : float
+        Wall-clock guard of one solve, s.
+    hard : bool
+        Also run the named hard cases (:data:`HARD_CASES`).
+    """
+
+    n: int
+    seed: int = 0
+    timeout: float = TIMEOUT
+    hard: bool = False
+
+
+#: The run of ``tactile bench stress``: 60 random configurations.
+FULL = StressConfig(60)
+
+#: ``tactile bench stress --quick``: a few configurations (a smoke test).
+QUICK = StressConfig(6)
+
+
+def stress_benchmark(config: StressConfig | None = None, *, quick: bool = False) -> dict[str, Any]:
+    """Run seeded random configurations (and, if asked, the named hard cases) and return
+    the results document.
+
+    Parameters
+    ----------
+    config : StressConfig, optional
+        What to run; default :data:`QUICK` if ``quick`` else :data:`FULL`.
+    quick : bool
+        Recorded in the document (``"quick"``), and picks the default configuration.
 
     Returns
     -------
-    int
-        0 when every outcome is converged, blocked or a reported failure, else 1.
+    dict
+        The keys every benchmark document starts with (:func:`tactile.bench.report.
+        document`), then ``"ok"`` (every outcome converged, blocked or a reported
+        failure), ``"summary"`` (:class:`Summary`'s fields: ``total``, ``counts`` by
+        category, ``reasons`` as ``[category, reason, count]``, ``elapsed`` in s,
+        ``crossing``) and ``"failures"``: ``{"category", "case", "elapsed", "message"}``
+        of each outcome that is not ``converged``, in run order.
     """
-    parser = argparse.ArgumentParser(prog="python -m tactile.stress", description=__doc__)
-    parser.add_argument("--n", type=int, default=60, help="random configurations")
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--timeout", type=float, default=TIMEOUT, help="seconds per solve")
-    parser.add_argument("--hard", action="store_true", help="also run the named hard cases")
-    args = parser.parse_args(argv)
-    cases = random_cases(args.n, args.seed)
-    if args.hard:
+    from tactile.bench.report import document, finished
+    from tactile.bench.timing import progress_note
+
+    config = config or (QUICK if quick else FULL)
+    doc = document("stress", config, quick)
+    cases = random_cases(config.n, config.seed)
+    if config.hard:
         cases += list(HARD_CASES.values())
 
-    def show(o: Outcome) -> None:
-        if o.category != "converged":
-            print(f"{o.category:16s} {o.case.label():45s} {o.elapsed:6.2f}s  {o.message}")
+    def note(o: Outcome) -> None:
+        progress_note(f"stress: {o.case.label()}: {o.category}")
 
     t0 = time.perf_counter()
-    outcomes = run_cases(cases, args.timeout, show)
+    outcomes = run_cases(cases, config.timeout, note)
     summary = summarise(outcomes, time.perf_counter() - t0)
-    print()
-    print(summary.table())
-    return 0 if all(o.ok for o in outcomes) else 1
+    doc["ok"] = all(o.ok for o in outcomes)
+    doc["summary"] = {
+        "total": summary.total,
+        "counts": dict(summary.counts),
+        "reasons": [list(r) for r in summary.reasons],
+        "elapsed": summary.elapsed,
+        "crossing": summary.crossing,
+    }
+    doc["failures"] = [
+        {"category": o.category, "case": o.case.label(), "elapsed": o.elapsed, "message": o.message}
+        for o in outcomes
+        if o.category != "converged"
+    ]
+    return finished(doc)
 
 
-if __name__ == "__main__":  # pragma: no cover
-    raise SystemExit(main())
+def format_report(doc: dict[str, Any]) -> str:
+    """The document as text: each outcome that is not ``converged``, then the counts
+    table (:meth:`Summary.table`)."""
+    from tactile.bench.report import heading
+
+    s = doc["summary"]
+    summary = Summary(
+        s["total"],
+        tuple((c, s["counts"].get(c, 0)) for c in CATEGORIES),
+        tuple((c, why, k) for c, why, k in s["reasons"]),
+        s["elapsed"],
+        s["crossing"],
+    )
+    lines = [
+        f"{f['category']:16s} {f['case']:45s} {f['elapsed']:6.2f}s  {f['message']}"
+        for f in doc["failures"]
+    ]
+    return "\n".join([*heading(doc), *lines, "", summary.table(), ""])
