@@ -72,8 +72,10 @@ STATUS = {
 #: Continuation settings used when none are given.
 DEFAULT_OPTIONS = Options()
 
-#: Load magnitude (``EI/L^2``) at or below which a slip that comes to rest is a release.
-_UNLOADED = 1e-12
+#: Load magnitude (``EI/L^2``) at or below which a slip that comes to rest is a release:
+#: ten times the residual tolerance, so a load that is zero to the solver's accuracy (a
+#: stick from it would have no friction cone to stay in) releases.
+_UNLOADED = 10 * DEFAULT_OPTIONS.tol
 
 #: Loaded length (units of ``L``) beyond which continuation steps grow with it.
 LONG_SCALE = 10.0
@@ -310,7 +312,7 @@ def sweep(
         )
         nfev += res.nfev
         segments.append(_Segment(phase, res.points))
-        left = _left_branch(problem, phase, res.points)
+        left = _left_branch(problem, phase, res.points, stop)
         if left is not None:
             status = 2
             message = (
@@ -672,19 +674,22 @@ def _step_scale(problem: ContactProblem, phase: object):  # type: ignore[no-unty
     return scale
 
 
-def _left_branch(problem: ContactProblem, phase: object, points: list[Any]) -> int | None:
+def _left_branch(
+    problem: ContactProblem, phase: object, points: list[Any], stop: tuple[str, float] | None
+) -> int | None:
     """Index of the first traced point outside the physical domain, or None.
 
     A corrector that converges far from its predictor can land on a solution of the
     residual that is no contact state (a contact point beyond the tip or behind the base,
-    a load past the lock limit). Such a point ends the sweep as a failure, never as a
-    state or an event.
+    a load past the lock limit, a path parameter past the trace's ``stop``). Such a point
+    ends the sweep as a failure, never as a state or an event.
     """
     z_limit = math.asinh(problem.force_limit) + 1.0
     tol = 1e-9 * problem.length
+    beyond = math.inf if stop is None else stop[1] + 1e-9 * (1.0 + abs(stop[1]))
     for k, p in enumerate(points):
         x = p.x
-        if not np.all(np.isfinite(x)) or abs(float(x[0])) > z_limit:
+        if not np.all(np.isfinite(x)) or abs(float(x[0])) > z_limit or float(x[-1]) > beyond:
             return k
         if not isinstance(phase, Tip) and not -tol <= float(x[1]) <= problem.length + tol:
             return k
@@ -902,7 +907,9 @@ def _assemble(  # type: ignore[no-untyped-def]
     if targets is not None:
         rows, runs, keep, missed = _insert_targets(problem, rows, runs, targets)
         if missed and status == 0:
-            status, message = 2, f"could not solve the requested control(s) {missed}"
+            status, message = 2, (f"could not solve the requested control {missed[0]:.10g}: the "
+                                  f"history stops before it ({len(missed)} requested control(s) "
+                                  "left out)")  # fmt: skip
     else:
         keep = list(range(len(rows)))
     out = [_mirror(rows[i][0]) if drive.mirrored else rows[i][0] for i in keep]
@@ -1272,15 +1279,20 @@ def _insert_targets(problem, rows, runs, targets):  # type: ignore[no-untyped-de
     missed: list[float] = []
     solved: list[NDArray[np.float64]] = []  # the last targets solved in phase ``current``
     current = None
-    for j, tau in keep_old:
+    for n_done, (j, tau) in enumerate(keep_old):
         if tau is not None:
             _, x_right, phase = rows[j]
             if phase is not current:
                 solved, current = [], phase
             x, ok = _between(phase, left[j], x_right, tau, drive, _extrapolate(solved, tau))
             if not ok:
-                missed.append(drive.control(tau)[0])
-            solved = [*solved[-2:], x] if ok else []
+                # No state at this control: the history stops before it (a point that
+                # missed its tolerance is no state, and may be far off the branch).
+                missed = [drive.control(rows[k][0].path if t is None else t)[0]
+                          for k, t in keep_old[n_done:]]  # fmt: skip
+                keep_old = keep_old[:n_done]
+                break
+            solved = [*solved[-2:], x]
             extra.setdefault(j, []).append((_row(phase, x, drive, None), x, phase))
     new_rows, old_to_new = [], {}
     inserted: dict[int, list[int]] = {}

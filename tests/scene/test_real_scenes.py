@@ -416,3 +416,64 @@ radius = 0.003353140854612315
 rate = 12.0
 frames = 5
 """
+
+
+def test_a_reversed_slip_that_comes_to_rest_unloaded_releases_every_cycle():
+    """The opt-in property run's crash: the reversed slip of a whisk's retraction came to
+    rest at a load of 4e-11 EI/L^2, below the solver's accuracy; a stick started there
+    jumped off the branch (an ``OverflowError`` at one frame count, an unbalanced state
+    and a release 20 s past the program's end at another). It is a release, and each
+    whisk cycle releases one period after the last."""
+    for frames in (26, 27):
+        scene = loads_scene(UNLOADED_AT_REST.format(frames=frames))
+        s = sweep_scene(scene, detail=True)
+        check_sweep(scene, s)
+        assert not (s.status != 0).any()
+        releases = [e.t for e in s.events if e.kind == "release" and e.t > 0.1]
+        assert np.diff(releases) == pytest.approx([1.0], abs=1e-9)
+        assert not [e for e in s.events if e.kind == "handover"]
+
+
+UNLOADED_AT_REST = """
+[[base.motion]]
+kind = "whisk"
+frequency = 1.0
+amplitude = 0.5686793348972032
+phase = 1e-05
+[[whiskers]]
+name = "w0"
+length = 0.08514392899497088
+EI = 0.00015703681590202386
+mu = 0.4375
+[[obstacles]]
+centre = [0.03651384961840717, -0.002285091756168176]
+radius = 0.00472530908258305
+[sensor]
+rate = 12.0
+frames = {frames}
+"""
+
+
+def test_a_requested_control_the_core_cannot_solve_ends_its_history(monkeypatch):
+    """A state that misses its tolerance is no state: the history stops before the first
+    requested control that could not be solved (status 2, the control named), and no
+    loads are computed from the unconverged point."""
+    from tactile.mechanics import quasistatic
+
+    problem = ContactProblem(Rotation(0.2), 3.0, 0.2)
+    at = np.linspace(0.05, 0.5, 10)
+    whole = sweep(problem, at=at)
+    real = quasistatic._between
+    calls = []
+
+    def fails_the_fourth(phase, xa, xb, tau, drive, guess=None):  # type: ignore[no-untyped-def]
+        calls.append(tau)
+        x, ok = real(phase, xa, xb, tau, drive, guess)
+        return (x * 1e6, False) if len(calls) == 4 else (x, ok)
+
+    monkeypatch.setattr(quasistatic, "_between", fails_the_fourth)
+    cut = sweep(problem, at=at)
+    assert cut.status == 2 and not cut.success
+    assert f"{at[3]:.10g}" in cut.message and "7 requested control(s) left out" in cut.message
+    assert [p.control for p in cut.points] == pytest.approx(at[:3])
+    assert [p.loads.M for p in cut.points] == [p.loads.M for p in whole.points[:3]]
