@@ -699,9 +699,9 @@ def _command(argv: Sequence[str] | None) -> int:
                          else format_table(result) + "\n")  # fmt: skip
         return 0
     if args.command == "reproduce":
-        from tactile.reproduce.runner import format_summary, run
+        from tactile.reproduce.runner import format_summary, run_reproduction
 
-        report = run(args.out, jobs=args.jobs)
+        report = run_reproduction(args.out, jobs=args.jobs)
         print(format_summary(report))
         if not report.success:
             print(f"tactile: reproduce: {report.message}", file=sys.stderr)

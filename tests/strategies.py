@@ -32,7 +32,7 @@ from tactile.bench.stress import (
     LENGTH_RANGE,
     M_RANGE,
     MU_RANGE,
-    Case,
+    StressCase,
 )
 from tactile.mechanics.drive import MODES
 from tactile.mechanics.quasistatic import ContactProblem
@@ -120,8 +120,8 @@ def problems(draw: st.DrawFn) -> ContactProblem:
 
 
 @st.composite
-def cases(draw: st.DrawFn, si: bool | None = None) -> Case:
-    """A :class:`tactile.bench.stress.Case` anywhere in the box.
+def cases(draw: st.DrawFn, si: bool | None = None) -> StressCase:
+    """A :class:`tactile.bench.stress.StressCase` anywhere in the box.
 
     Parameters
     ----------
@@ -130,7 +130,7 @@ def cases(draw: st.DrawFn, si: bool | None = None) -> Case:
     """
     with_si = draw(st.booleans()) if si is None else si
     scale = (draw(stiffnesses()), draw(contact_distances())) if with_si else None
-    return Case(
+    return StressCase(
         draw(modes()),
         draw(radii()),
         draw(frictions()),
@@ -487,8 +487,9 @@ RUN = os.environ.get("PYTEST_XDIST_TESTRUNUID") or uuid.uuid4().hex
 
 
 def add_to_report(path: str, module: str, counts: dict[str, int]) -> None:
-    """Add a test module's ``counts`` to the JSON report at ``path``: ``{"run", "modules":
-    {module: counts}, "total"}``. The modules of one run (under xdist, in several
+    """Add a test module's ``counts`` to the JSON report at ``path``: ``{"run", "settings",
+    "modules": {module: counts}, "total"}`` (``settings``: the run's ``TACTILE_*``
+    environment variables). The modules of one run (under xdist, in several
     processes) add to one document; a document left by an earlier run is replaced."""
     with open(path, "a+", encoding="utf-8") as f:
         fcntl.flock(f, fcntl.LOCK_EX)
@@ -499,6 +500,8 @@ def add_to_report(path: str, module: str, counts: dict[str, int]) -> None:
             doc = {}
         if not isinstance(doc, dict) or doc.get("run") != RUN:
             doc = {"run": RUN, "modules": {}}
+        doc["settings"] = {k: v for k, v in sorted(os.environ.items())
+                           if k.startswith("TACTILE_") and not k.endswith("_REPORT")}  # fmt: skip
         doc["modules"][module] = counts
         total: Counter[str] = Counter()
         for each in doc["modules"].values():

@@ -88,11 +88,19 @@ import numpy as np
 from tactile.bench.report import cell, column, document, finished, heading, table
 from tactile.bench.timing import clear_caches, progress_note, timed
 
-__all__ = ["Case", "Config", "FULL", "QUICK", "GOALS", "contact_benchmark", "format_report"]
+__all__ = [
+    "ContactCase",
+    "ContactConfig",
+    "FULL",
+    "QUICK",
+    "GOALS",
+    "contact_benchmark",
+    "format_report",
+]
 
 
 @dataclass(frozen=True)
-class Case:
+class ContactCase:
     """One paper setup: driving mode, ``m = R/L``, ``mu`` and ``L_w/L``."""
 
     mode: str
@@ -108,12 +116,12 @@ class Case:
 
 
 @dataclass(frozen=True)
-class Config:
+class ContactConfig:
     """What to measure.
 
     Parameters
     ----------
-    cases : tuple of Case
+    cases : tuple of ContactCase
         Cases of the fast-step and Pareto tables.
     controls : int
         Controls per case in the Pareto table, evenly spaced from 0.02 to 0.9 of the
@@ -127,13 +135,13 @@ class Config:
     batch_n, batch_k, batch_sample, batch_repeats : int
         Batch size, controls, configurations compared with the sweep (the first ones,
         plus up to as many of those with flagged states), timing repeats.
-    fold_cases : tuple of Case
+    fold_cases : tuple of ContactCase
         Cases of the fold table.
     seed : int
         Seed of the random batch configurations.
     """
 
-    cases: tuple[Case, ...]
+    cases: tuple[ContactCase, ...]
     controls: int
     repeats: int
     step_max: tuple[float, ...]
@@ -144,16 +152,19 @@ class Config:
     batch_k: int
     batch_sample: int
     batch_repeats: int
-    fold_cases: tuple[Case, ...]
+    fold_cases: tuple[ContactCase, ...]
     seed: int = 2020
 
 
 _PAPER = tuple(
-    Case(mode, m, mu) for mode in ("rotation", "translation") for m in (0.1, 0.5) for mu in (0, 0.2)
+    ContactCase(mode, m, mu)
+    for mode in ("rotation", "translation")
+    for m in (0.1, 0.5)
+    for mu in (0, 0.2)
 )
 
 #: The full benchmark (about a minute or two).
-FULL = Config(
+FULL = ContactConfig(
     cases=_PAPER,
     controls=24,
     repeats=7,
@@ -165,12 +176,12 @@ FULL = Config(
     batch_k=50,
     batch_sample=20,
     batch_repeats=5,
-    fold_cases=tuple(Case("rotation", m, mu) for m in (0.0, 0.1, 0.5) for mu in (0.0, 0.2)),
+    fold_cases=tuple(ContactCase("rotation", m, mu) for m in (0.0, 0.1, 0.5) for mu in (0.0, 0.2)),
 )
 
 #: A tiny configuration for smoke tests (a few seconds).
-QUICK = Config(
-    cases=(Case("rotation", 0.1, 0.2),),
+QUICK = ContactConfig(
+    cases=(ContactCase("rotation", 0.1, 0.2),),
     controls=4,
     repeats=2,
     step_max=(0.03,),
@@ -181,7 +192,7 @@ QUICK = Config(
     batch_k=5,
     batch_sample=2,
     batch_repeats=1,
-    fold_cases=(Case("rotation", 0.5, 0.0),),
+    fold_cases=(ContactCase("rotation", 0.5, 0.0),),
 )
 
 TRUTH_RTOL = 1e-12
@@ -211,7 +222,7 @@ Solver = Callable[[float, Any], tuple[bool, Loads3, Any]]
 # ----------------------------------------------------------------------------------------
 
 
-def _problem(case: Case):  # type: ignore[no-untyped-def]
+def _problem(case: ContactCase):  # type: ignore[no-untyped-def]
     from tactile.mechanics.drive import MODES
     from tactile.mechanics.quasistatic import ContactProblem
 
@@ -256,7 +267,9 @@ def _median(values: Sequence[float]) -> float:
 # ----------------------------------------------------------------------------------------
 
 
-def _replay_steps(case: Case, problem: Any, res: Any) -> tuple[Callable[..., Any], list[Any]]:
+def _replay_steps(
+    case: ContactCase, problem: Any, res: Any
+) -> tuple[Callable[..., Any], list[Any]]:
     """The slide residual and the accepted corrector calls of a real trace, to replay.
 
     The slide branch is traced without events up to 0.95 of the detachment control by
@@ -296,7 +309,7 @@ def _replay_steps(case: Case, problem: Any, res: Any) -> tuple[Callable[..., Any
     return fun, calls
 
 
-def _fast_steps(config: Config) -> dict[str, Any]:
+def _fast_steps(config: ContactConfig) -> dict[str, Any]:
     """Whole-sweep time per state and replayed step times, repeats interleaved over cases.
 
     Each pass times every case once (and every step once), so a burst of load from other
@@ -374,7 +387,7 @@ def _chain(solve: Solver, controls: np.ndarray) -> tuple[list[float], np.ndarray
     return times, loads, ok
 
 
-def _reference_solver(case: Case, rtol: float) -> Solver:
+def _reference_solver(case: ContactCase, rtol: float) -> Solver:
     from tactile.mechanics.reference import mode_base_pose, reference_state, solve_tangent_contact
 
     def solve(c: float, warm: Any) -> tuple[bool, Loads3, Any]:
@@ -395,7 +408,7 @@ def _reference_solver(case: Case, rtol: float) -> Solver:
     return solve
 
 
-def _baseline_solver(fn: Callable[..., Any], case: Case, **knob: Any) -> Solver:
+def _textbook_solver(fn: Callable[..., Any], case: ContactCase, **knob: Any) -> Solver:
     def solve(c: float, warm: Any) -> tuple[bool, Loads3, Any]:
         s = fn(case, c, guess=warm, **knob)
         return s.success, (s.Fx, s.Fy, s.M), s.warm
@@ -435,7 +448,9 @@ class _Row:
         }
 
 
-def _pareto_case(case: Case, config: Config, rows: dict[tuple[str, str], _Row]) -> None:
+def _pareto_case(
+    case: ContactCase, config: ContactConfig, rows: dict[tuple[str, str], _Row]
+) -> None:
     """Measure every method and knob on one case, accumulating into ``rows``."""
     from tactile.bench.textbook_solvers import bvp_slide_state, shooting_slide_state
     from tactile.mechanics.continuation import Options
@@ -472,10 +487,10 @@ def _pareto_case(case: Case, config: Config, rows: dict[tuple[str, str], _Row]) 
     for rtol in rtols:
         record(row("reference", rtol=rtol), *chains[rtol])
     for tol, nodes in config.bvp:
-        chain = _chain(_baseline_solver(bvp_slide_state, case, tol=tol, nodes=nodes), controls)
+        chain = _chain(_textbook_solver(bvp_slide_state, case, tol=tol, nodes=nodes), controls)
         record(row("solve_bvp", tol=tol, nodes=nodes), *chain)
     for tol in config.shooting:
-        chain = _chain(_baseline_solver(shooting_slide_state, case, tol=tol), controls)
+        chain = _chain(_textbook_solver(shooting_slide_state, case, tol=tol), controls)
         record(row("fsolve+quad", tol=tol), *chain)
 
 
@@ -493,7 +508,7 @@ def _anchors(rows: list[dict[str, Any]]) -> tuple[dict[str, Any], dict[str, Any]
     return base, ref
 
 
-def _pareto(config: Config) -> dict[str, Any]:
+def _pareto(config: ContactConfig) -> dict[str, Any]:
     rows: dict[tuple[str, str], _Row] = {}
     for case in config.cases:
         progress_note(f"run time vs error: {case.label}")
@@ -511,7 +526,7 @@ def _pareto(config: Config) -> dict[str, Any]:
 # ----------------------------------------------------------------------------------------
 
 
-def _batch_check(res: Any, i: int, case: Case, controls: np.ndarray) -> list[float]:
+def _batch_check(res: Any, i: int, case: ContactCase, controls: np.ndarray) -> list[float]:
     """Compare configuration ``i`` of a batch with its sequential sweep.
 
     Returns ``[max error, compared, missed, extra]``: the scaled error over states both
@@ -533,7 +548,7 @@ def _batch_check(res: Any, i: int, case: Case, controls: np.ndarray) -> list[flo
     return [err, both, int(np.sum(have & ~got)), int(np.sum(got & ~have))]
 
 
-def _batch(config: Config) -> dict[str, Any]:
+def _batch(config: ContactConfig) -> dict[str, Any]:
     """Batched throughput, and agreement with the sweep on a sample of configurations.
 
     The sample is the first ``batch_sample`` configurations plus up to ``batch_sample``
@@ -559,7 +574,7 @@ def _batch(config: Config) -> dict[str, Any]:
         checks = np.array(
             [
                 _batch_check(
-                    res, i, Case(mode, *map(float, (radius[i], mu[i], length[i]))), controls
+                    res, i, ContactCase(mode, *map(float, (radius[i], mu[i], length[i]))), controls
                 )
                 for i in sample
             ]
@@ -589,7 +604,7 @@ def _batch(config: Config) -> dict[str, Any]:
 # ----------------------------------------------------------------------------------------
 
 
-def _fold(config: Config) -> dict[str, Any]:
+def _fold(config: ContactConfig) -> dict[str, Any]:
     from tactile.mechanics.quasistatic import sweep
     from tactile.mechanics.reference import reference_fold
 
@@ -630,7 +645,7 @@ _SKIPS = (
 )
 
 
-def _skips(config: Config) -> dict[str, Any]:
+def _skips(config: ContactConfig) -> dict[str, Any]:
     """Sweep cost with each skip (parameter exactly 0) against without (a tiny value).
 
     The physics is the same to ~1e-9 either way, so the ratio is what the skip saves.
@@ -639,7 +654,7 @@ def _skips(config: Config) -> dict[str, Any]:
 
     rows = []
     for key, what, field, tiny in _SKIPS:
-        base = Case("rotation", 0.1, 0.2)
+        base = ContactCase("rotation", 0.1, 0.2)
         skipped, forced = replace(base, **{field: 0.0}), replace(base, **{field: tiny})
         t_skip, r_skip = timed(lambda c=skipped: sweep(_problem(c)), config.repeats)
         t_full, r_full = timed(lambda c=forced: sweep(_problem(c)), config.repeats)
@@ -674,12 +689,12 @@ def _goals(doc: dict[str, Any]) -> list[dict[str, Any]]:
     return out
 
 
-def contact_benchmark(config: Config = FULL, *, quick: bool = False) -> dict[str, Any]:
+def contact_benchmark(config: ContactConfig = FULL, *, quick: bool = False) -> dict[str, Any]:
     """Run every section of the contact benchmark and return the JSON document.
 
     Parameters
     ----------
-    config : Config
+    config : ContactConfig
         What to measure (:data:`FULL` or :data:`QUICK`, or your own).
     quick : bool
         Recorded in the document (``"quick"``).

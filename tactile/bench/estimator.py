@@ -147,7 +147,7 @@ __all__ = [
     "MATCH_GATE",
     "BELIEF_SAMPLES",
     "KNOBS",
-    "Config",
+    "EstimatorConfig",
     "Variant",
     "RunOutcome",
     "builtin_estimators",
@@ -199,7 +199,7 @@ Array = NDArray[np.float64]
 
 
 @dataclass(frozen=True)
-class Config:
+class EstimatorConfig:
     """What a benchmark run was asked to do (recorded in the JSON document).
 
     Parameters
@@ -697,7 +697,9 @@ def estimator_benchmark(
     knobs = KNOBS if knobs is None else knobs
     rows_of = variants(entries, knobs)
     swept = {n: (k, tuple(v)) for n, (k, v) in knobs.items() if n in entries}
-    config = Config(spec, timeout, tuple((n, _source(f)) for n, f in entries.items()), swept)
+    config = EstimatorConfig(
+        spec, timeout, tuple((n, _source(f)) for n, f in entries.items()), swept
+    )
     doc = document("estimator", config, spec.name == "quick")
     t0 = time.perf_counter()
     loaded = load_suite(spec, directory=directory, progress=Progress("bench estimator: suite", 0))

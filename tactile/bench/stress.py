@@ -1,6 +1,6 @@
 """Numerical-stability stress runs: one configuration solved, checked and classified.
 
-A :class:`Case` is one configuration of the parameter box (mode, ``m = R/L``, ``mu``,
+A :class:`StressCase` is one configuration of the parameter box (mode, ``m = R/L``, ``mu``,
 ``L_w/L``, controls, an optional reversal and an optional SI scale). :func:`run_case`
 solves it every way the library offers (a full sweep to detachment, a sweep reporting
 requested controls, the same through the SI front end) under a wall-clock guard, checks
@@ -66,7 +66,7 @@ from tactile.whisker import Whisker
 
 __all__ = [
     "CATEGORIES",
-    "Case",
+    "StressCase",
     "Outcome",
     "Summary",
     "HARD_CASES",
@@ -152,7 +152,7 @@ TIMEOUT = 20.0
 
 
 @dataclass(frozen=True)
-class Case:
+class StressCase:
     """One configuration of the stress run (nondimensional unless stated).
 
     Parameters
@@ -209,11 +209,11 @@ class Case:
 
 @dataclass(frozen=True)
 class Outcome:
-    """How one :class:`Case` went.
+    """How one :class:`StressCase` went.
 
     Attributes
     ----------
-    case : Case
+    case : StressCase
         The configuration.
     category : str
         One of :data:`CATEGORIES`.
@@ -241,7 +241,7 @@ class Outcome:
         Distinct warnings raised while solving.
     """
 
-    case: Case
+    case: StressCase
     category: str
     message: str
     solves: int = 0
@@ -317,7 +317,7 @@ def _log_uniform(rng: np.random.Generator, lo: float, hi: float) -> float:
     return float(10.0 ** rng.uniform(math.log10(lo), math.log10(hi)))
 
 
-def random_cases(n: int, seed: int) -> list[Case]:
+def random_cases(n: int, seed: int) -> list[StressCase]:
     """``n`` seeded configurations spread over the whole parameter box.
 
     ``m`` and ``mu`` are uniform (each exactly 0 one time in ten), ``L_w/L``
@@ -335,7 +335,7 @@ def random_cases(n: int, seed: int) -> list[Case]:
 
     Returns
     -------
-    list of Case
+    list of StressCase
     """
     rng = np.random.default_rng(seed)
     out = []
@@ -351,16 +351,16 @@ def random_cases(n: int, seed: int) -> list[Case]:
         si = None
         if rng.random() < 0.3:
             si = (_log_uniform(rng, *EI_RANGE), _log_uniform(rng, *L_SI_RANGE))
-        out.append(Case(mode, m, mu, length, (), fractions, 6, reverse, si))
+        out.append(StressCase(mode, m, mu, length, (), fractions, 6, reverse, si))
     return out
 
 
-def _named(name: str, mode: str, m: float, mu: float, length: float, **kw: Any) -> Case:
-    return Case(mode, m, mu, length, name=name, **kw)
+def _named(name: str, mode: str, m: float, mu: float, length: float, **kw: Any) -> StressCase:
+    return StressCase(mode, m, mu, length, name=name, **kw)
 
 
 #: Hard cases by name: each names the difficulty it exercises.
-HARD_CASES: dict[str, Case] = {
+HARD_CASES: dict[str, StressCase] = {
     c.name: c
     for c in (
         # near-fold states: just before the slip-off fold, and just past it (dropped)
@@ -618,7 +618,7 @@ def _shoot_check(
 class _Run:
     """Mutable record of a case while it runs."""
 
-    case: Case
+    case: StressCase
     timeout: float
     category: str = "converged"
     messages: list[str] = field(default_factory=list)
@@ -729,7 +729,7 @@ def _end_control(res: SweepResult) -> float | None:
     return top if top > 0 else None
 
 
-def _targets(case: Case, end: float) -> list[float]:
+def _targets(case: StressCase, end: float) -> list[float]:
     """The monotonic requested controls of a case, ascending, without repeats."""
     values = list(case.controls) + [f * end for f in case.fractions]
     if case.n_log > 0 and end * (1 - 1e-4) > CONTROL_MIN:
@@ -737,7 +737,7 @@ def _targets(case: Case, end: float) -> list[float]:
     return sorted({float(v) for v in values if v > 0})
 
 
-def run_case(case: Case, timeout: float = TIMEOUT) -> Outcome:
+def run_case(case: StressCase, timeout: float = TIMEOUT) -> Outcome:
     """Solve one configuration every way, check every state, classify the outcome.
 
     Solves, each under a wall-clock guard of ``timeout`` seconds: the full sweep to
@@ -750,7 +750,7 @@ def run_case(case: Case, timeout: float = TIMEOUT) -> Outcome:
 
     Parameters
     ----------
-    case : Case
+    case : StressCase
         The configuration.
     timeout : float
         Seconds allowed per solve before it counts as a hang.
@@ -966,7 +966,7 @@ def _check_si(
 
 
 def run_cases(
-    cases: Sequence[Case],
+    cases: Sequence[StressCase],
     timeout: float = TIMEOUT,
     progress: Callable[[Outcome], None] | None = None,
 ) -> list[Outcome]:

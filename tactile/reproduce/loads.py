@@ -26,7 +26,7 @@ import numpy as np
 
 from tactile.reproduce import Claim, Figure
 
-__all__ = ["Case", "FIGURES", "compute_history", "compute_reference", "compute_shapes"]
+__all__ = ["HistoryCase", "FIGURES", "compute_history", "compute_reference", "compute_shapes"]
 
 #: Whisker length of the paper's Secs. 2-3.2, ``L_w / L``.
 LENGTH = 3.0
@@ -50,7 +50,7 @@ _LABEL = {
 }
 
 
-class Case(NamedTuple):
+class HistoryCase(NamedTuple):
     """One quasi-static history.
 
     Attributes
@@ -80,14 +80,14 @@ class Case(NamedTuple):
 # -- computing (top-level functions: they run in worker processes) -----------------------
 
 
-def _problem(case: Case) -> Any:
+def _problem(case: HistoryCase) -> Any:
     from tactile.mechanics.drive import MODES as DRIVES
     from tactile.mechanics.quasistatic import ContactProblem
 
     return ContactProblem(DRIVES[case.mode](case.radius), case.length, case.mu)
 
 
-def _history(case: Case, res: Any) -> dict[str, Any]:
+def _history(case: HistoryCase, res: Any) -> dict[str, Any]:
     """The per-state arrays and the outcome of a sweep, as plain picklable values."""
     pts = res.points
     out: dict[str, Any] = {
@@ -116,12 +116,12 @@ def _float(x: float | None) -> float:
     return math.nan if x is None else float(x)
 
 
-def compute_history(case: Case) -> dict[str, Any]:
+def compute_history(case: HistoryCase) -> dict[str, Any]:
     """Full quasi-static history of one case (no shapes).
 
     Parameters
     ----------
-    case : Case
+    case : HistoryCase
         Mode, obstacle size, friction and length.
 
     Returns
@@ -137,7 +137,7 @@ def compute_history(case: Case) -> dict[str, Any]:
     return _history(case, sweep(_problem(case)))
 
 
-def compute_reference(case: Case) -> dict[str, Any]:
+def compute_reference(case: HistoryCase) -> dict[str, Any]:
     """A history plus fast and reference states at controls evenly spaced before detachment.
 
     The reference controls are ``k / (n + 1)`` of the detachment control, ``k = 1..n``
@@ -146,7 +146,7 @@ def compute_reference(case: Case) -> dict[str, Any]:
 
     Parameters
     ----------
-    case : Case
+    case : HistoryCase
         The case and its number of reference states.
 
     Returns
@@ -175,7 +175,7 @@ def compute_reference(case: Case) -> dict[str, Any]:
     return out
 
 
-def compute_shapes(case: Case) -> dict[str, Any]:
+def compute_shapes(case: HistoryCase) -> dict[str, Any]:
     """A history and whisker shapes at fractions of the detachment control (Fig. 5).
 
     A snapshot is the traced state nearest to ``fraction * detachment control`` before the
@@ -183,7 +183,7 @@ def compute_shapes(case: Case) -> dict[str, Any]:
 
     Parameters
     ----------
-    case : Case
+    case : HistoryCase
         The case and its snapshot fractions.
 
     Returns
@@ -777,14 +777,14 @@ def _energy_figure(
 
 
 _ENERGY_CASES = tuple(
-    Case(mode, m, mu) for mode in MODES for m in (0.0, *RADII) for mu in FRICTIONS
+    HistoryCase(mode, m, mu) for mode in MODES for m in (0.0, *RADII) for mu in FRICTIONS
 )
 
 FIGURES = [
     Figure(
         "fig04",
         "Base loads vs control, fast path against the reference path",
-        tuple(Case(mode, m, mu) for mode in MODES for m in RADII for mu in FRICTIONS),
+        tuple(HistoryCase(mode, m, mu) for mode in MODES for m in RADII for mu in FRICTIONS),
         compute_reference,
         _fig04_tables,
         _fig04_plot,
@@ -793,7 +793,7 @@ FIGURES = [
     Figure(
         "fig05",
         "Whisker shapes during contact, m = 0.1",
-        tuple(Case(mode, 0.1, mu) for mu in FRICTIONS for mode in MODES),
+        tuple(HistoryCase(mode, 0.1, mu) for mu in FRICTIONS for mode in MODES),
         compute_shapes,
         _fig05_tables,
         _fig05_plot,
@@ -811,7 +811,7 @@ FIGURES = [
     Figure(
         "fig09",
         "Macro-scale friction coefficient vs obstacle size (translation)",
-        tuple(Case("translation", m, mu) for mu in FRICTIONS for m in MACRO_RADII),
+        tuple(HistoryCase("translation", m, mu) for mu in FRICTIONS for m in MACRO_RADII),
         compute_history,
         _fig09_tables,
         _fig09_plot,

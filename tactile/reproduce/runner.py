@@ -1,8 +1,9 @@
 """Run the reproduction: every case of every figure in one process pool, then the files.
 
-:func:`run` computes all cases of all registered figures (:data:`tactile.reproduce.FIGURES`)
-in one :class:`concurrent.futures.ProcessPoolExecutor`; a case shared by several figures
-(same compute function, equal case) is computed once. It then writes, per figure, the CSV
+:func:`run_reproduction` computes all cases of all registered figures
+(:data:`tactile.reproduce.FIGURES`) in one
+:class:`concurrent.futures.ProcessPoolExecutor`; a case shared by several figures (same
+compute function, equal case) is computed once. It then writes, per figure, the CSV
 tables and the PNG, and finally ``REPRODUCTION.md`` (the claims table and the corrections
 to the paper's equations, :func:`render_markdown`). Every file is written atomically (a
 temporary file in the same directory, then :func:`os.replace`), so a crash never leaves a
@@ -34,7 +35,14 @@ from tactile.fileio import write_csv, write_text
 from tactile.progress import Progress
 from tactile.reproduce import Claim, Figure
 
-__all__ = ["RunReport", "run", "render_markdown", "write_csv", "write_text", "check_jobs"]
+__all__ = [
+    "RunReport",
+    "run_reproduction",
+    "render_markdown",
+    "write_csv",
+    "write_text",
+    "check_jobs",
+]
 
 MARKDOWN = "REPRODUCTION.md"
 
@@ -199,7 +207,7 @@ def _stop_workers(pool: ProcessPoolExecutor) -> None:
 # -- the run -------------------------------------------------------------------------------
 
 
-def run(
+def run_reproduction(
     out: str | os.PathLike[str],
     *,
     jobs: int | None = None,

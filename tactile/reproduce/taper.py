@@ -11,7 +11,7 @@ within one rotation step ``step`` (rad).
 
 For the uniform whisker the same question has an exact answer from the closed-form core
 (:func:`tactile.mechanics.quasistatic.sweep` with ``L_w/L = 1/(d/L_w)``), which
-:func:`run` reports beside it as a check of the frame-wise detection.
+:func:`run_taper_study` reports beside it as a check of the frame-wise detection.
 
 ``python -m tactile.reproduce.taper [--out DIR]`` writes ``taper.csv``, ``taper.png`` and
 ``taper.md`` (the table) into ``DIR`` (default ``docs/figures``).
@@ -29,7 +29,7 @@ import numpy as np
 from tactile.mechanics import multicontact as mc
 from tactile.mechanics.profile import Profile
 
-__all__ = ["Detachment", "detach", "run", "FRACTIONS", "WHISKERS"]
+__all__ = ["Detachment", "detach", "run_taper_study", "FRACTIONS", "WHISKERS"]
 
 #: Contact distances ``d / L_w`` of the study.
 FRACTIONS = (0.3, 0.4, 0.5, 0.55, 0.6, 0.65, 0.75, 0.85, 0.95)
@@ -102,7 +102,7 @@ def _transition(rows: list[dict]) -> str:
     return f"d/L_w in ({max(below, default=0.0):g}, {min(pulls):g}]"
 
 
-def run(out: str | pathlib.Path = "docs/figures", *, step: float = 0.02) -> list[dict]:
+def run_taper_study(out: str | pathlib.Path = "docs/figures", *, step: float = 0.02) -> list[dict]:
     """Run the study and write its CSV, figure and markdown table into ``out``."""
     from tactile.figures import line_plot
     from tactile.fileio import write_csv, write_text
@@ -144,7 +144,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--out", default="docs/figures")
     parser.add_argument("--step", type=float, default=0.02)
     args = parser.parse_args(argv)
-    for r in run(args.out, step=args.step):
+    for r in run_taper_study(args.out, step=args.step):
         print(r)
     return 0
 

@@ -10,7 +10,7 @@ import json
 
 import pytest
 
-from tactile.bench.stress import Case, Outcome, summarise
+from tactile.bench.stress import Outcome, StressCase, summarise
 
 _PROPERTY = "stress-outcome"
 
@@ -40,7 +40,7 @@ class Tables:
         for name, fields in report.user_properties:
             if name == _PROPERTY:
                 run, d = json.loads(fields)
-                case = Case(**_tuples(d.pop("case")))
+                case = StressCase(**_tuples(d.pop("case")))
                 self.runs.setdefault(run, []).append(Outcome(case=case, **_tuples(d)))
 
     def pytest_terminal_summary(self, terminalreporter):  # type: ignore[no-untyped-def]

@@ -1,6 +1,6 @@
 """Numerical-stability stress suite: seeded configurations over the whole parameter box.
 
-Every configuration (:class:`tactile.bench.stress.Case`) is solved by a full sweep to
+Every configuration (:class:`tactile.bench.stress.StressCase`) is solved by a full sweep to
 detachment, a sweep at requested controls (log-spaced from ``1e-10``, fractions of the
 end control, through a reversal), and the SI front end, each under a wall-clock guard.
 It passes when it converges with every state passing independent checks, or ends in a
@@ -30,8 +30,8 @@ from tactile.bench import stress
 from tactile.bench.stress import (
     CATEGORIES,
     HARD_CASES,
-    Case,
     Outcome,
+    StressCase,
     check_states,
     random_cases,
     run_case,
@@ -173,7 +173,7 @@ def test_run_case_classifies_an_exception(monkeypatch):
         raise ZeroDivisionError("boom")
 
     _fake(monkeypatch, boom)
-    o = run_case(Case("rotation", 0.1, 0.2, 3.0))
+    o = run_case(StressCase("rotation", 0.1, 0.2, 3.0))
     assert o.category == "exception" and "ZeroDivisionError: boom" in o.message
 
 
@@ -184,7 +184,7 @@ def test_run_case_classifies_a_hang(monkeypatch):
 
     _fake(monkeypatch, slow)
     t0 = time.perf_counter()
-    o = run_case(Case("rotation", 0.1, 0.2, 3.0), timeout=0.2)
+    o = run_case(StressCase("rotation", 0.1, 0.2, 3.0), timeout=0.2)
     assert o.category == "hang" and time.perf_counter() - t0 < 5.0
 
 
@@ -203,7 +203,7 @@ def test_run_case_classifies_nan_and_typed_failures(monkeypatch):
         (silent, "bad-state"),
     ):
         _fake(monkeypatch, lambda problem, r=result, **kw: r)
-        assert run_case(Case("rotation", 0.1, 0.2, 3.0)).category == category
+        assert run_case(StressCase("rotation", 0.1, 0.2, 3.0)).category == category
 
 
 def test_run_case_compares_si_with_nondimensional(monkeypatch):
@@ -232,7 +232,7 @@ def test_run_case_flags_a_detachment_before_the_reversal(monkeypatch):
         return type(res)(**{**res.__dict__, "points": tuple(points)})
 
     monkeypatch.setattr(stress, "sweep", early_fold)
-    o = run_case(Case("rotation", 0.1, 0.0, 3.0, reverse_fraction=0.5))
+    o = run_case(StressCase("rotation", 0.1, 0.0, 3.0, reverse_fraction=0.5))
     assert o.category == "bad-state" and "before the reversal" in o.message
 
 
