@@ -332,7 +332,7 @@ def text_edits(text: str) -> st.SearchStrategy[str]:
     return edit()
 
 
-# -- the fuzz harness (tests/fuzz, tests/unit/test_fuzz_inputs.py) -----------------------
+# -- the fuzz harness (tests/fuzz, tests/cli/test_fuzz_inputs.py) -----------------------
 
 __all__ += [
     "TINY_SCENE", "NUMBER_WORDS", "EDGE_FLOATS", "signals_csv", "run_cli", "toml_text",

@@ -30,7 +30,7 @@ confirm it); ``xtol`` on the step relative to the point, in units of ``scale``.
 
 The result says whether it converged and why (:class:`LsqResult`); residuals that are
 not finite at the start are a failure with its own status, never an exception. The
-tests (``tests/unit/test_lsq.py``) compare its minima with ``trf``'s.
+tests (``tests/estimate/test_lsq.py``) compare its minima with ``trf``'s.
 """
 
 from __future__ import annotations

@@ -555,7 +555,7 @@ def test_beliefs_are_recorded_beside_the_truth(tmp_path):
     """Read back: the truth, each method's centres per sampled time (none when it believes
     nothing), circles only for estimates with a radius, and the 3-sigma ellipse."""
     from tactile.recording import write_beliefs
-    from tests.unit.test_recording import _points, _read
+    from tests.io.test_recording import _points, _read
 
     cov = np.diag([1e-6, 4e-6, 1e-8])  # sd 1 mm in x, 2 mm in y
     with_radius = dataclasses.replace(_est(0.05, 0.011, 0.003), covariance=cov)

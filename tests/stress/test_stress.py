@@ -13,7 +13,7 @@ whisker's left; controls are ``d`` (translation, ``L``) or ``theta0`` (rotation,
 The large run (2000 configurations) is opt-in: ``pytest tests/stress --stress-full``.
 Named regression tests at the end reproduce, in their smallest form, library failures
 the suite found; all are fixed, and they guard against their return (the n = 500 run's
-own regressions are in tests/unit/test_regressions.py, in the default run).
+own regressions are in tests/mechanics/test_regressions.py, in the default run).
 """
 
 from __future__ import annotations
@@ -355,7 +355,7 @@ def test_two_events_located_at_the_same_point():
 def test_tip_phase_starts_on_a_long_whisker():
     """Translation of a long whisker with friction: pull-off is found at d = 97.18, then
     the tip phase could not take its first step ("continuation step fell below 1e-11"; a
-    forward-difference Jacobian, see tests/unit/test_regressions.py)."""
+    forward-difference Jacobian, see tests/mechanics/test_regressions.py)."""
     res = sweep(ContactProblem(Translation(0.3), 120.0, 1.6))
     assert res.success, res.message
 
