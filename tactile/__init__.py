@@ -21,7 +21,7 @@ Whisker, Scene, load_scene, default_scene
 sweep, Signals
     The sensor's signals per frame and whisker (:mod:`tactile.simulate`).
 estimate, Estimates
-    Obstacles from the signals (:mod:`tactile.estimate`, docs/estimators.md).
+    Obstacles from the signals (:mod:`tactile.estimation`, docs/estimators.md).
 record
     A rerun recording of a sweep (:mod:`tactile.recording`).
 contact
@@ -43,14 +43,14 @@ __version__ = "0.1.0"
 
 #: Public name -> the module that defines it.
 _HOMES = {
-    "Whisker": "tactile.units",
+    "Whisker": "tactile.whisker",
     "Scene": "tactile.scene.schema",
     "load_scene": "tactile.scene.load",
     "default_scene": "tactile.scene.load",
     "sweep": "tactile.api",
     "Signals": "tactile.simulate",
     "estimate": "tactile.api",
-    "Estimates": "tactile.estimate.protocol",
+    "Estimates": "tactile.estimation.protocol",
     "record": "tactile.api",
     "contact": "tactile.api",
     "TactileInputError": "tactile.errors",
@@ -67,11 +67,11 @@ __all__ = [
 if TYPE_CHECKING:
     from tactile.api import contact, estimate, record, sweep
     from tactile.errors import SolverStalled, TactileInputError, TactileTypeError
-    from tactile.estimate.protocol import Estimates
+    from tactile.estimation.protocol import Estimates
     from tactile.scene.load import default_scene, load_scene
     from tactile.scene.schema import Scene
     from tactile.simulate import Signals
-    from tactile.units import Whisker
+    from tactile.whisker import Whisker
 
 
 def __getattr__(name: str) -> Any:

@@ -1,7 +1,7 @@
 """The front door: scene → sweep → estimate → recording, and the canonical contact.
 
 Each function here is a thin, validated entry to one stage of the pipeline; the stages
-themselves live in :mod:`tactile.simulate`, :mod:`tactile.estimate`,
+themselves live in :mod:`tactile.simulate`, :mod:`tactile.estimation`,
 :mod:`tactile.recording` and :mod:`tactile.mechanics.quasistatic`. Every function is
 re-exported at ``import tactile``.
 """
@@ -15,8 +15,8 @@ from typing import TYPE_CHECKING, Any
 from tactile.errors import TactileInputError, TactileTypeError
 
 if TYPE_CHECKING:
-    from tactile.estimate.methods import MethodConfig
-    from tactile.estimate.protocol import Estimates
+    from tactile.estimation.methods import MethodConfig
+    from tactile.estimation.protocol import Estimates
     from tactile.mechanics.quasistatic import SweepResult
     from tactile.scene.schema import Scene
     from tactile.simulate import Signals
@@ -112,10 +112,10 @@ def estimate(
         ``obstacles`` (each valid, or a track with the reason it has no estimate),
         the frames fed and the wall time.
     """
-    from tactile.estimate.command import setup_for
-    from tactile.estimate.methods import make
-    from tactile.estimate.protocol import run
-    from tactile.estimate.signals import INPUTS, Frames, read_signals
+    from tactile.estimation.command import setup_for
+    from tactile.estimation.methods import make
+    from tactile.estimation.protocol import run
+    from tactile.estimation.signals import INPUTS, Frames, read_signals
     from tactile.simulate import Signals
 
     if isinstance(signals, Signals):

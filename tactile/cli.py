@@ -682,7 +682,7 @@ def _command(argv: Sequence[str] | None) -> int:
         except ViewerError as exc:  # not bad input: the file is fine, this machine is not
             return _fail(f"view: {exc}", 1)
     if args.command == "estimate":
-        from tactile.estimate.command import estimate_file
+        from tactile.estimation.command import estimate_file
 
         doc = estimate_file(
             args.signals, method=args.method, scene_path=args.scene, length=args.length,

@@ -8,7 +8,7 @@ quantisation) it
 2. runs every built-in estimator on the measured signals only (base pose and loads; no
    ground-truth column is read);
 3. matches each method's obstacles to the true posts (minimum total centre distance,
-   :func:`tactile.estimate.scoring.match` without a gate) and tabulates the errors;
+   :func:`tactile.estimation.scoring.match` without a gate) and tabulates the errors;
 4. writes a rerun recording of the sweep (``demo.rrd``; :mod:`tactile.recording`).
 
 Errors are reported in mm and as a percentage of the whisker length ``L_w`` (centre) or of
@@ -93,7 +93,7 @@ class DemoResult:
 
 
 def _rows(method: str, truth, estimates) -> list[DemoRow]:  # type: ignore[no-untyped-def]
-    from tactile.estimate.scoring import match
+    from tactile.estimation.scoring import match
 
     # No gate: every estimate may take any post.
     matched = match(np.array(truth, dtype=float).reshape(-1, 3), estimates, math.inf)
@@ -136,10 +136,10 @@ def run_demo(
     -------
     DemoResult
     """
-    from tactile.estimate.command import setup_for
-    from tactile.estimate.methods import make
-    from tactile.estimate.protocol import run
-    from tactile.estimate.signals import INPUTS, Frames
+    from tactile.estimation.command import setup_for
+    from tactile.estimation.methods import make
+    from tactile.estimation.protocol import run
+    from tactile.estimation.signals import INPUTS, Frames
     from tactile.scene import default_scene
     from tactile.simulate import measured, sweep_scene
 

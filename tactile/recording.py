@@ -592,7 +592,7 @@ def write_beliefs(
         ``(t, method, estimates)``: time (s), the estimator's name, and its estimates then,
         each with ``x``, ``y`` (m), ``radius`` (m, or ``None``) and ``covariance`` (of
         ``(x, y, ...)``, m², or ``None``), e.g.
-        :class:`tactile.estimate.protocol.ObstacleEstimate`.
+        :class:`tactile.estimation.protocol.ObstacleEstimate`.
     sigmas : float
         Size of the drawn covariance ellipses, standard deviations.
     title : str

@@ -11,7 +11,7 @@ or, from this folder, the same through the command line (docs/estimators.md):
 import math
 
 from tactile.bench.estimator import estimator_benchmark, format_estimator_report
-from tactile.estimate.protocol import ObstacleEstimate
+from tactile.estimation.protocol import ObstacleEstimate
 
 
 class LeverArm:

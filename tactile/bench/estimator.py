@@ -1,8 +1,8 @@
 """``tactile bench estimator``: any estimators side by side on the standard suite.
 
-Every estimator, built-in or the user's, is a :data:`tactile.estimate.protocol.Factory`
+Every estimator, built-in or the user's, is a :data:`tactile.estimation.protocol.Factory`
 and is run the same way (:func:`run_estimator`): made from the sweep's
-:class:`~tactile.estimate.protocol.Setup` (the whisker, the noise of the draw, the
+:class:`~tactile.estimation.protocol.Setup` (the whisker, the noise of the draw, the
 known ``mu``), fed every frame in time order (by time, then whisker id), then asked
 for its estimates. The suite is
 :mod:`tactile.bench.suite` (generated once, then read from its cache).
@@ -42,7 +42,7 @@ A run **fails**, and is reported so while the benchmark carries on, when the est
   at frame *k* of *n*, or in the final ``estimates()``);
 * returns an estimate whose ``x``, ``y`` or ``radius`` is NaN or infinite (``nan``), or
   something without them (``invalid``); a track the estimator itself reports as having
-  no valid estimate (:attr:`tactile.estimate.protocol.ObstacleEstimate.valid` false) is
+  no valid estimate (:attr:`tactile.estimation.protocol.ObstacleEstimate.valid` false) is
   no failure: it is counted in the run's ``withheld``, and neither matched nor spurious;
 * overruns its budget, :data:`DEFAULT_TIMEOUT` seconds per run unless told otherwise
   (``timeout``): checked between frames against a deadline and, on Unix in the main
@@ -59,7 +59,7 @@ Scores
 The estimates of a run are matched to the true obstacles by the Hungarian method
 (:func:`scipy.optimize.linear_sum_assignment`) on centre distance, an estimate being
 allowed for an obstacle when its centre lies within :data:`MATCH_GATE` whisker lengths
-of the obstacle's boundary (:func:`tactile.estimate.scoring.match`). A true obstacle with
+of the obstacle's boundary (:func:`tactile.estimation.scoring.match`). A true obstacle with
 no match is *missed*, an estimate with none *spurious* (tracks without a valid estimate
 are neither). Over the matched pairs of the runs of a family, noise level and variant:
 
@@ -69,7 +69,7 @@ are neither). Over the matched pairs of the runs of a family, noise level and va
   ``R >= 0.05 L`` (below that the loads hardly depend on ``R``) and estimates that give
   a radius;
 * RMS / CRLB: per single-post sweep the RMS centre error over its draws divided by the
-  Cramér-Rao bound's least RMS (:func:`tactile.estimate.crlb.centre_rms_bound`), median
+  Cramér-Rao bound's least RMS (:func:`tactile.estimation.crlb.centre_rms_bound`), median
   over sweeps;
 * time per frame: median over runs, µs.
 
@@ -103,7 +103,7 @@ Recording (``--rrd``)
 ---------------------
 For each sweep, at the suite's middle noise level and its first draw, every estimator is
 run once more (neither timed nor scored, so the table does not depend on ``--rrd``) and
-its :meth:`~tactile.estimate.protocol.Estimator.estimates` sampled about
+its :meth:`~tactile.estimation.protocol.Estimator.estimates` sampled about
 :data:`BELIEF_SAMPLES` times over the frames and after the last; the samples go to
 :func:`tactile.recording.write_beliefs` beside the truth.
 """
@@ -136,9 +136,9 @@ from tactile.bench.suite import (
     load_suite,
 )
 from tactile.errors import TactileInputError, check_positive
-from tactile.estimate.protocol import Factory, ObstacleEstimate, Setup
-from tactile.estimate.scoring import match
-from tactile.estimate.signals import Frames
+from tactile.estimation.protocol import Factory, ObstacleEstimate, Setup
+from tactile.estimation.scoring import match
+from tactile.estimation.signals import Frames
 
 __all__ = [
     "METHOD_ORDER",
@@ -183,10 +183,10 @@ RADIUS_SCORED = 0.05
 
 #: The accuracy knob of each built-in method that the benchmark sweeps: ``method:
 #: (MethodConfig field, values)``; the default value is always run too. The lookup
-#: tables' resolution (:attr:`~tactile.estimate.methods.MethodConfig.table_resolution`:
+#: tables' resolution (:attr:`~tactile.estimation.methods.MethodConfig.table_resolution`:
 #: a quarter of the standard grid's intervals per axis, the standard grid, twice them)
 #: and the inversion's Runge-Kutta steps
-#: (:attr:`~tactile.estimate.methods.MethodConfig.inverse_steps`). ``lookup`` polishes
+#: (:attr:`~tactile.estimation.methods.MethodConfig.inverse_steps`). ``lookup`` polishes
 #: the table's values to the solver's (the table is only its Newton start), so a finer
 #: grid cannot make it more accurate: it is run coarser only.
 KNOBS: dict[str, tuple[str, tuple[float, ...]]] = {
@@ -294,7 +294,7 @@ class RunOutcome:
 
 def builtin_estimators(names: Sequence[str] = METHOD_ORDER) -> dict[str, Factory]:
     """The built-in methods by name: their classes are their factories."""
-    from tactile.estimate.methods import METHODS
+    from tactile.estimation.methods import METHODS
 
     unknown = [n for n in names if n not in METHODS]
     if unknown:
@@ -354,10 +354,10 @@ def variants(entries: Mapping[str, Factory],
     Raises
     ------
     TactileInputError
-        A knob that is not a :class:`~tactile.estimate.methods.MethodConfig` field, or a
+        A knob that is not a :class:`~tactile.estimation.methods.MethodConfig` field, or a
         value it rejects.
     """
-    from tactile.estimate.methods import METHODS, MethodConfig, factory
+    from tactile.estimation.methods import METHODS, MethodConfig, factory
 
     defaults = MethodConfig()
     out = []
@@ -740,7 +740,7 @@ def estimator_benchmark(
                     })  # fmt: skip
                 progress.advance(1, f"{sweep.name} noise {level:g} draw {draw}")
     progress.close()
-    from tactile.estimate.crlb import centre_rms_bound
+    from tactile.estimation.crlb import centre_rms_bound
 
     bounds = {s.name: centre_rms_bound(s.bound) for s in sweeps if np.all(np.isfinite(s.bound))}
     grouped: dict[tuple[str, float, str, str], list[dict[str, Any]]] = {}

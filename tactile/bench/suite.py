@@ -36,14 +36,14 @@ releases). Its families:
     the side, angle and base point as in ``whisk``; up to 0.35 rad past first touch or
     0.9 of the slip-off control (from :func:`tactile.mechanics.sliding.solve_sliding`),
     whichever is less. The loads come from the scene simulator (frame-wise shooting,
-    :func:`tactile.estimate.model.exact_loads`), independent of the tapered lookup
+    :func:`tactile.estimation.model.exact_loads`), independent of the tapered lookup
     tables the estimators use.
 
 ``curve``
     As ``taper``, on :data:`CURVE_WHISKER`, the rat-like whisker curled to a rest
     curvature ``kappa0 = 1/L_w`` (its rest arc turns through 1 rad). The side is drawn,
     so posts meet the concave and the convex side; a post is placed on the rest arc
-    (:class:`tactile.estimate.onset.Anchor`), and a sweep ends at 0.9 of the first
+    (:class:`tactile.estimation.onset.Anchor`), and a sweep ends at 0.9 of the first
     control where its branch ends: slip-off, pull-off, or on the concave side the snap
     where its slip turns (docs/mechanics.md). The frame-wise simulator has no friction
     history on the first frame of a new contact (after a short step it takes that frame
@@ -57,16 +57,16 @@ Gaussian noise of ``level`` times each channel's full scale over the sweep (its 
 ``|load|``), seeded by the sweep, the level and the draw, so any subset of the suite gets
 the same draws.
 
-The Cramér-Rao bound of ``(x, y, R)`` (:func:`tactile.estimate.crlb.crlb`) of the
+The Cramér-Rao bound of ``(x, y, R)`` (:func:`tactile.estimation.crlb.crlb`) of the
 single-post sweeps' contact frames is part of the suite, computed for noise at the full
 scale (``level = 1``): the bound scales as ``level^2``. Post fields have none (NaN).
 
 Cache
 -----
 Suites are cached as one ``.npz`` file in the tables' cache directory
-(:func:`tactile.estimate.lookup.cache_dir`; ``$TACTILE_CACHE_DIR`` moves both), named
+(:func:`tactile.estimation.lookup.cache_dir`; ``$TACTILE_CACHE_DIR`` moves both), named
 ``suite-<name>-<key>.npz``. The key hashes :data:`SUITE_VERSION`, the tactile version,
-the solver's source hash of the lookup tables (:func:`tactile.estimate.lookup.
+the solver's source hash of the lookup tables (:func:`tactile.estimation.lookup.
 solver_hash`) and that of the other modules the suite is computed with, and the spec; a
 file that does not load, or whose recorded key differs, is generated again. SI units
 throughout: s, m, rad, N, N·m.
@@ -88,8 +88,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from tactile.errors import TactileInputError
-from tactile.estimate.onset import Anchor
-from tactile.estimate.signals import Frames, Noise
+from tactile.estimation.onset import Anchor
+from tactile.estimation.signals import Frames, Noise
 from tactile.whisker import Whisker
 
 __all__ = [
@@ -362,12 +362,12 @@ def single_post(
     rate: float = 1000.0,
 ) -> tuple[Array, Array, Array, Array, float]:
     """Frames of a base driven into a post, from the contact core (uniform whisker) or
-    the scene simulator (:func:`tactile.estimate.model.exact_loads`; tapered or curved).
+    the scene simulator (:func:`tactile.estimation.model.exact_loads`; tapered or curved).
 
     The post touches the undeformed whisker at arc length ``L`` (m) when the base, at
     ``base`` (m), has the angle ``onset`` (rad); ``side = +1`` puts it on the whisker's
     left, ``-1`` on its right (on a curved whisker, the touch is on its rest arc:
-    :class:`tactile.estimate.onset.Anchor`). ``controls`` (increasing) are past first touch:
+    :class:`tactile.estimation.onset.Anchor`). ``controls`` (increasing) are past first touch:
 
     * ``mode = "rotation"`` (whisking): the base turns about its point toward the post
       (counter-clockwise for ``side = +1``), ``controls`` in rad;
@@ -411,7 +411,7 @@ def single_post(
         loads = _core_loads(mode, L, m, mu, controls, side, whisker)
         y = np.vstack([np.zeros((free, 3)), loads])
     else:
-        from tactile.estimate.model import exact_loads
+        from tactile.estimation.model import exact_loads
 
         fine, keep = _substeps(path, free - 1, 2, _ONSET_SUBSTEPS)
         y = exact_loads(centre, R, mu, poses_at(fine), whisker)[keep]
@@ -457,7 +457,7 @@ def _control_end(mode: str, distance: float, m: float, mu: float, whisker: Whisk
                  side: int) -> float:  # fmt: skip
     """Last control of a single-post sweep: the cap, or 0.9 of the detachment control
     (from the contact core, or for a tapered or curved whisker the last sliding state of
-    :func:`tactile.estimate.lookup.trace_from_rest` on a grid of 1/40 of the cap / 0.9;
+    :func:`tactile.estimation.lookup.trace_from_rest` on a grid of 1/40 of the cap / 0.9;
     ``side`` says which side of a curved whisker the post touches)."""
     cap = _CONTROL_CAP[mode]
     if whisker.uniform:
@@ -467,7 +467,7 @@ def _control_end(mode: str, distance: float, m: float, mu: float, whisker: Whisk
         res = sweep(ContactProblem(MODES[mode](m), 1.0 / distance, mu), until=cap / 0.9)
         end = res.detachment.control
     else:
-        from tactile.estimate.lookup import trace_from_rest
+        from tactile.estimation.lookup import trace_from_rest
 
         grid = np.linspace(0.0, cap / 0.9, 41)
         res = trace_from_rest(mode, whisker.side_profile(side), np.array([distance]), np.array([m]),
@@ -483,9 +483,9 @@ def _single(
 ) -> Sweep:  # fmt: skip
     """A whisked (``family = "whisk"``, ``"taper"`` or ``"curve"``) or translated
     single-post sweep."""
-    from tactile.estimate.crlb import crlb
-    from tactile.estimate.fit import Observation
-    from tactile.estimate.model import classify_motion
+    from tactile.estimation.crlb import crlb
+    from tactile.estimation.fit import Observation
+    from tactile.estimation.model import classify_motion
 
     w = {"taper": TAPER_WHISKER, "curve": CURVE_WHISKER}.get(family, BENCH_WHISKER)
     L = distance * w.length
@@ -646,7 +646,7 @@ def _source_hash() -> str:
 def suite_key(spec: SuiteSpec) -> str:
     """The cache key of ``spec`` (module docstring; hex, 20 characters)."""
     from tactile import __version__
-    from tactile.estimate.lookup import solver_hash
+    from tactile.estimation.lookup import solver_hash
 
     text = repr((SUITE_VERSION, __version__, solver_hash(), _source_hash(),
                  sorted(asdict(spec).items())))  # fmt: skip
@@ -715,7 +715,7 @@ def load_suite(
     spec : SuiteSpec or str
         A spec, or the name of a built-in one (:data:`SUITES`).
     directory : path-like, optional
-        Cache directory; default :func:`tactile.estimate.lookup.cache_dir`.
+        Cache directory; default :func:`tactile.estimation.lookup.cache_dir`.
     progress : tactile.progress.Progress, optional
         Passed to :func:`generate_sweeps` when the suite is generated.
 
@@ -728,7 +728,7 @@ def load_suite(
     TactileInputError
         For an unknown suite name.
     """
-    from tactile.estimate.lookup import cache_dir
+    from tactile.estimation.lookup import cache_dir
 
     if isinstance(spec, str):
         if spec not in SUITES:

@@ -451,7 +451,7 @@ def _table_rows(config: SweepConfig) -> list[dict[str, Any]]:
     curved table's: a sampled curvature against the constant one."""
     from dataclasses import replace
 
-    from tactile.estimate.lookup import trace_from_rest
+    from tactile.estimation.lookup import trace_from_rest
     from tactile.mechanics.profile import Profile
 
     rng = np.random.default_rng(config.seed)

@@ -112,7 +112,7 @@ class Profile:
     def of(cls, taper: float = 1.0, rest_curvature: float | tuple[float, ...] = 0.0,
            stiffness: tuple[float, ...] = ()) -> Profile:  # fmt: skip
         """The profile of a whisker's parameters (:class:`tactile.whisker.Whisker`,
-        :class:`tactile.estimate.lookup.TableSpec`): :meth:`tabulated` when the
+        :class:`tactile.estimation.lookup.TableSpec`): :meth:`tabulated` when the
         stiffness is sampled (``taper`` must then be 1), else :meth:`conical`."""
         if not stiffness:
             return cls.conical(taper, rest_curvature)

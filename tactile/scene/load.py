@@ -94,6 +94,11 @@ def load_scene(path: str | os.PathLike[str]) -> Scene:
     path : str or path-like
         A ``.toml`` scene file: UTF-8 TOML as docs/scenes.md describes.
 
+    Returns
+    -------
+    Scene
+        The validated scene.
+
     Raises
     ------
     TypeError
@@ -120,5 +125,12 @@ def load_scene(path: str | os.PathLike[str]) -> Scene:
 
 
 def default_scene() -> Scene:
-    """The built-in demo scene, :data:`DEFAULT_SCENE_TOML`."""
+    """The built-in demo scene, :data:`DEFAULT_SCENE_TOML`.
+
+    Returns
+    -------
+    Scene
+        A nitinol whisker (80 mm, ``EI = 2.3e-4 N m^2``) whisked at 2 Hz between two
+        posts, one on each side, sampled at 500 Hz with sensor noise and quantisation.
+    """
     return loads_scene(DEFAULT_SCENE_TOML, source="<default scene>")

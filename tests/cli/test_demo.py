@@ -48,8 +48,8 @@ def test_match_pairs_by_least_total_distance():
     """The demo's assignment: the benchmark's matcher with no gate."""
     import numpy as np
 
-    from tactile.estimate.protocol import ObstacleEstimate
-    from tactile.estimate.scoring import match
+    from tactile.estimation.protocol import ObstacleEstimate
+    from tactile.estimation.scoring import match
 
     truth = np.array([[0.0, 0.0, 0.1], [1.0, 0.0, 0.1]])
     est = [ObstacleEstimate(x, y, None, None, None, 1, 0.0, 0.0, "test")

@@ -10,7 +10,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 
 from tactile.errors import TactileInputError
-from tactile.estimate.signals import read_signals
+from tactile.estimation.signals import read_signals
 from tests.strategies import cli_arguments, csv_mutations, run_cli, signals_csv
 
 SETTINGS = settings(max_examples=150, deadline=None, derandomize=True,

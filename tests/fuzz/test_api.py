@@ -2,7 +2,7 @@
 and :func:`~tactile.scene.loads_scene`, :func:`tactile.simulate.sweep_scene`,
 :class:`tactile.mechanics.quasistatic.ContactProblem` and
 :func:`~tactile.mechanics.quasistatic.sweep`, :class:`tactile.whisker.Whisker`, and
-:func:`tactile.estimate.signals.read_signals`.
+:func:`tactile.estimation.signals.read_signals`.
 
 Each case holds to :mod:`tests.fuzz.contract`: it returns, or raises
 :class:`~tactile.errors.TactileInputError` or :class:`TypeError` naming the argument.
@@ -20,7 +20,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from tactile.estimate.signals import Frames, read_signals
+from tactile.estimation.signals import Frames, read_signals
 from tactile.mechanics.drive import MODES
 from tactile.mechanics.quasistatic import ContactProblem, SweepResult, sweep
 from tactile.scene import Scene, load_scene, loads_scene

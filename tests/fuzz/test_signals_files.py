@@ -1,6 +1,6 @@
 """Signals CSVs: the tiny scene's sweep with its header, cells, rows, bytes and file type
 mutated, through ``tactile estimate`` (every method) and through
-:func:`tactile.estimate.signals.read_signals`.
+:func:`tactile.estimation.signals.read_signals`.
 
 Each case holds to :mod:`tests.fuzz.contract`: an estimate, or one line naming the
 column and the row.
@@ -16,7 +16,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from tactile.estimate.signals import INPUTS, Frames, read_signals
+from tactile.estimation.signals import INPUTS, Frames, read_signals
 from tests.fuzz.contract import Expect, api_case, cli_case, fresh_directory, fuzz_settings
 from tests.strategies import csv_mutations
 

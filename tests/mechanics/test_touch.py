@@ -10,7 +10,7 @@ import math
 import numpy as np
 import pytest
 
-from tactile.estimate.onset import Anchor
+from tactile.estimation.onset import Anchor
 from tactile.mechanics.profile import Profile
 from tactile.mechanics.touch import (
     RestArc,

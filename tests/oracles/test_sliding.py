@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from tactile.estimate.lookup import trace_from_rest
+from tactile.estimation.lookup import trace_from_rest
 from tactile.mechanics import collocation, conical
 from tactile.mechanics.batch import solve_batch
 from tactile.mechanics.drive import OFFSETS

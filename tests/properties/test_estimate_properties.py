@@ -13,11 +13,11 @@ import pytest
 from hypothesis import HealthCheck, assume, given, settings
 
 from tactile.bench.suite import whisked_post
-from tactile.estimate.fit import Observation, fit_episode
-from tactile.estimate.lookup import TableSpec
-from tactile.estimate.model import LookupModel, classify_motion
-from tactile.estimate.signals import Noise
-from tactile.estimate.ukf import ObstacleFilter, UKFConfig
+from tactile.estimation.fit import Observation, fit_episode
+from tactile.estimation.lookup import TableSpec
+from tactile.estimation.model import LookupModel, classify_motion
+from tactile.estimation.signals import Noise
+from tactile.estimation.ukf import ObstacleFilter, UKFConfig
 from tactile.whisker import Whisker
 from tests.strategies import filter_stress, lookup_obstacles
 

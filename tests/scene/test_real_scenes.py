@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from tactile.cli import main
-from tactile.estimate.signals import read_signals
+from tactile.estimation.signals import read_signals
 from tactile.mechanics import multicontact as mc
 from tactile.mechanics.drive import Rotation, TimedPath
 from tactile.mechanics.quasistatic import ContactProblem, sweep

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from tactile.estimate.model import classify_motion, onset_geometry
-from tactile.estimate.onset import Anchor
+from tactile.estimation.model import classify_motion, onset_geometry
+from tactile.estimation.onset import Anchor
 from tactile.whisker import Whisker
 
 from .conftest import WHISKER, whisk_frames
@@ -94,9 +94,9 @@ def test_analytic_jacobian_is_the_central_difference_one(kind, side, mu):
     """The chain rule through the table's own derivatives gives the fits' Jacobian (to
     the interpolant's slope jumps between its cells, about 1e-6)."""
     from tactile.bench.suite import single_post
-    from tactile.estimate.fit import Observation, Residuals, anchor_for
-    from tactile.estimate.model import LookupModel
-    from tactile.estimate.signals import Noise
+    from tactile.estimation.fit import Observation, Residuals, anchor_for
+    from tactile.estimation.model import LookupModel
+    from tactile.estimation.signals import Noise
 
     controls = np.linspace(0.004, 0.25, 40)
     t, base, y, centre, R = single_post(kind, L=0.05, m=0.1, mu=0.25, controls=controls,

@@ -1,7 +1,7 @@
 """The unscented Kalman filter of one obstacle: the only module that imports filterpy.
 
 State: the obstacle's onset coordinates ``u = (log(L / l), onset, log m[, mu])``
-relative to the track's anchor (:class:`tactile.estimate.onset.Anchor`), static: the
+relative to the track's anchor (:class:`tactile.estimation.onset.Anchor`), static: the
 process model is the identity plus the process noise ``Q`` per frame
 (:class:`UKFConfig`), which keeps the filter from freezing on model error. In these
 coordinates the first frames' long valley in ``(x, y, R)`` is straight (its direction
@@ -12,7 +12,7 @@ keeps ``L`` and ``R = m L`` positive.
 
 Measurements are the loads whitened by the sensor noise, ``z = (fx, fy, m) / sigma``,
 so ``R = I``; the prediction ``h(u)`` is the lookup measurement model
-(:class:`tactile.estimate.model.LookupModel`) of the frame. The filter takes contact
+(:class:`tactile.estimation.model.LookupModel`) of the frame. The filter takes contact
 frames in batches (:meth:`ObstacleFilter.update`): one predict (``Q`` times the frames)
 and one update with the batch's stacked measurements, every sigma point of every frame
 predicted in one call of the lookup. For a static state this is the sequential filter
@@ -47,9 +47,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from tactile.errors import TactileInputError, check_nonnegative, check_positive
-from tactile.estimate.model import LookupModel, Motion
-from tactile.estimate.onset import Anchor
-from tactile.estimate.signals import Noise
+from tactile.estimation.model import LookupModel, Motion
+from tactile.estimation.onset import Anchor
+from tactile.estimation.signals import Noise
 from tactile.whisker import Whisker
 
 __all__ = ["UKFConfig", "ObstacleFilter", "spd_sqrt", "STEP_STATUS"]
@@ -91,10 +91,10 @@ class UKFConfig:
         16, against 8.
     init_frames : int
         Contact frames of an episode first inverted by least squares to start a track
-        (with a weak prior on ``m = R/L``, :func:`tactile.estimate.fit.fit_episode`);
+        (with a weak prior on ``m = R/L``, :func:`tactile.estimation.fit.fit_episode`);
         the inversion is repeated on twice as many frames until ``log m`` is known
         within ``init_log_m_sd`` and the residuals look like noise. Until then the
-        belief (:meth:`tactile.estimate.methods.UKFEstimator.estimates`) is that
+        belief (:meth:`tactile.estimation.methods.UKFEstimator.estimates`) is that
         inversion of the frames so far, made when asked. The default is 40: an
         evaluation of the model costs about as much on 40 frames as on 20, so the
         inversion costs the same, and the 20 frames between cost no filter update and
@@ -114,7 +114,7 @@ class UKFConfig:
         Most iterations of that inversion.
     init_tol : float
         The relative tolerance of that inversion and of the relinearisation at an
-        episode's end (:func:`tactile.estimate.fit.refine`): the filter refines the
+        episode's end (:func:`tactile.estimation.fit.refine`): the filter refines the
         start, and an episode that ends before its track starts keeps it as its
         estimate. At the default, 1e-6, the relinearisation stops when its Gauss-Newton
         step promises less than 1e-6 of the cost, a step of a few hundredths of the
@@ -133,7 +133,7 @@ class UKFConfig:
     max_steps : int
         Most steps of one measurement update.
     polish : bool
-        Newton-polish the lookup (:class:`tactile.estimate.model.LookupModel`).
+        Newton-polish the lookup (:class:`tactile.estimation.model.LookupModel`).
     """
 
     process_noise: tuple[float, float, float, float] = (1e-6, 1e-6, 1e-5, 1e-5)

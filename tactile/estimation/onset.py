@@ -27,7 +27,7 @@ nu`` above becomes the rest shape's touching centre ``Q``, in the anchor's clamp
 (:meth:`tactile.mechanics.touch.RestArc.centre`, the curvature ``sigma kappa0``),
 turned by the angle (``onset``, or ``a0``). For a motion of the anchor's kind from the
 anchor's base these are
-exactly the lookup's onset quantities (:func:`tactile.estimate.model.onset_geometry`);
+exactly the lookup's onset quantities (:func:`tactile.estimation.model.onset_geometry`);
 for any other frames they are a smooth reparametrisation of ``(x, y, R)``, valid
 while ``L > 0``.
 """
@@ -162,7 +162,7 @@ class Anchor:
     def coordinates(self, base: Array) -> Array | None:
         """The frames' positions along the anchor's motion, when they move as it does (the
         same base point turning, or the same line crossed at the same angle;
-        :data:`tactile.estimate.model.MOTION_TOL`), else ``None``.
+        :data:`tactile.estimation.model.MOTION_TOL`), else ``None``.
 
         Parameters
         ----------
@@ -175,7 +175,7 @@ class Anchor:
             The base angle (rad) for rotation; for translation the displacement ``d``
             along the anchor's normal ``nu(a0)`` (m).
         """
-        from tactile.estimate.model import MOTION_TOL
+        from tactile.estimation.model import MOTION_TOL
 
         bx, by, a0 = self.base
         tol = MOTION_TOL * self.scale
@@ -203,7 +203,7 @@ class Anchor:
         Returns
         -------
         (L, m, control) : ndarrays, shapes (s,), (s,), (s, b)
-            As :func:`tactile.estimate.model.onset_geometry` of :meth:`to_world`, with no
+            As :func:`tactile.estimation.model.onset_geometry` of :meth:`to_world`, with no
             detour through the world frame: ``control = side (angle - onset)`` for
             rotation, ``side (d - onset l) / L`` for translation.
         """
@@ -225,8 +225,8 @@ class Anchor:
 
         Parameters
         ----------
-        model : tactile.estimate.model.LookupModel
-        motion : tactile.estimate.model.Motion
+        model : tactile.estimation.model.LookupModel
+        motion : tactile.estimation.model.Motion
             The frames' motion (it must be the anchor's kind and side).
         u : ndarray, shape (s, n)
             Onset coordinates.
@@ -239,7 +239,7 @@ class Anchor:
         Returns
         -------
         ndarray, shape (s, b, 3) or None
-            As :meth:`~tactile.estimate.model.LookupModel.loads` of :meth:`to_world`
+            As :meth:`~tactile.estimation.model.LookupModel.loads` of :meth:`to_world`
             (N, N, N·m); ``None`` when the frames do not move as the anchor does
             (:meth:`coordinates`).
         """

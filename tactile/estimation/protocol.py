@@ -18,7 +18,7 @@ per obstacle it tracks, with a covariance where it has one. Nothing else is requ
         def estimates(self):
             return [ObstacleEstimate(x=..., y=..., radius=None, ...)]
 
-The built-in methods (:data:`tactile.estimate.methods.METHODS`) implement exactly this,
+The built-in methods (:data:`tactile.estimation.methods.METHODS`) implement exactly this,
 and :func:`run` drives any of them over a recording.
 
 Units are SI in the world frame: m, rad, N, N·m.
@@ -35,7 +35,7 @@ from typing import Any, Protocol, runtime_checkable
 import numpy as np
 
 from tactile.errors import TactileInputError, check_nonnegative
-from tactile.estimate.signals import Frame, Frames, Noise
+from tactile.estimation.signals import Frame, Frames, Noise
 from tactile.whisker import Whisker
 
 __all__ = [
@@ -47,7 +47,7 @@ __all__ = [
 #: The whisker lengths (m) and base bending stiffnesses (N·m²) an estimator accepts:
 #: every whisker and whisker-like probe lies well inside, and within them the loads'
 #: scales ``EI / L^2`` and ``EI / L`` of the nondimensional models, and loads within
-#: :data:`tactile.estimate.signals.LIMITS` divided by them, are normal floating-point
+#: :data:`tactile.estimation.signals.LIMITS` divided by them, are normal floating-point
 #: numbers.
 WHISKER_RANGE = {"length": (1e-4, 1e2), "EI": (1e-20, 1e6)}
 
@@ -61,7 +61,7 @@ class Setup:
     whiskers : tuple of tactile.whisker.Whisker
         Length (m) and ``EI`` (N·m²) of each whisker, indexed by the frames' whisker id;
         both within :data:`WHISKER_RANGE`.
-    noise : tactile.estimate.signals.Noise
+    noise : tactile.estimation.signals.Noise
         Standard deviation of each load channel (N, N, N·m).
     mu : float or None
         Friction coefficient of whisker against obstacle when known; ``None`` asks the
@@ -71,7 +71,7 @@ class Setup:
     ------
     TypeError
         A whisker that is not a :class:`tactile.whisker.Whisker`, or a noise that is not a
-        :class:`tactile.estimate.signals.Noise`.
+        :class:`tactile.estimation.signals.Noise`.
     TactileInputError
         No whisker, a whisker out of :data:`WHISKER_RANGE`, or a negative ``mu``.
     """
@@ -95,7 +95,7 @@ class Setup:
                         f"{'m' if name == 'length' else 'N·m²'}, got {v!r}"
                     )
         if not isinstance(self.noise, Noise):
-            raise TypeError(f"noise: must be a tactile.estimate.signals.Noise, got "
+            raise TypeError(f"noise: must be a tactile.estimation.signals.Noise, got "
                             f"{type(self.noise).__name__}")  # fmt: skip
         if self.mu is not None:
             check_nonnegative("mu", self.mu)
@@ -303,7 +303,7 @@ class Estimates:
 def run(estimator: Estimator, frames: Frames) -> Estimates:
     """Feed every frame to ``estimator`` in time order, then ask for its estimates.
 
-    The frames go in their canonical order (:meth:`tactile.estimate.signals.Frames.
+    The frames go in their canonical order (:meth:`tactile.estimation.signals.Frames.
     in_time_order`: by time, then whisker id), so the result does not depend on how the
     rows of different whiskers are interleaved. Each :class:`ObstacleEstimate` is
     :meth:`~ObstacleEstimate.checked`: one whose numbers are no valid estimate (a

@@ -31,10 +31,10 @@ def noise_free_estimate(method, whisker, frames, mu, *, resolution, directory):
     """The one obstacle ``method`` finds in ``frames`` ``(t, poses, loads)`` of one
     whisker, with noise 1e-9 of each channel's full scale, the UKF polished and without
     process noise, its tables at ``resolution`` cached in ``directory``."""
-    from tactile.estimate.methods import MethodConfig, make
-    from tactile.estimate.protocol import Setup, run
-    from tactile.estimate.signals import Frames, Noise
-    from tactile.estimate.ukf import UKFConfig
+    from tactile.estimation.methods import MethodConfig, make
+    from tactile.estimation.protocol import Setup, run
+    from tactile.estimation.signals import Frames, Noise
+    from tactile.estimation.ukf import UKFConfig
 
     t, poses, loads = frames
     noise = Noise(tuple(float(v) for v in 1e-9 * np.abs(loads).max(axis=0)))

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from tactile.estimate import lookup
-from tactile.estimate.lookup import TableSpec, build_table, cache_dir, cache_key, load_table
+from tactile.estimation import lookup
+from tactile.estimation.lookup import TableSpec, build_table, cache_dir, cache_key, load_table
 from tactile.mechanics.batch import solve_batch
 
 SMALL = TableSpec("rotation", radius_max=0.4, radius_nodes=9, mu_max=0.5, mu_nodes=6,
@@ -112,7 +112,7 @@ def test_a_known_friction_reads_a_slice_and_the_derivatives_are_the_interpolants
 
 
 def test_a_scaled_grid_has_that_many_times_the_intervals_and_1_is_the_standard():
-    from tactile.estimate.lookup import scaled_spec
+    from tactile.estimation.lookup import scaled_spec
 
     for mode in ("rotation", "translation"):
         assert scaled_spec(mode, 1.0) == TableSpec(mode)  # the same cache key
@@ -134,7 +134,7 @@ def test_a_query_next_to_a_nan_node_takes_its_first_move_that_holds(gradient):
     ``_SHIFTS`` in order for each query alone: the first whose value is not NaN (none:
     its own stencil's). A synthetic four-dimensional table, smooth, NaN past a fold
     that comes sooner at larger ``m`` and ``L/L_w``."""
-    from tactile.estimate.lookup import _SHIFTS, Table
+    from tactile.estimation.lookup import _SHIFTS, Table
 
     spec = TableSpec("rotation", radius_nodes=9, mu_nodes=5, control_nodes=21,
                      distance_nodes=8, taper=3.0)  # fmt: skip

@@ -5,7 +5,7 @@ import pathlib
 import numpy as np
 import pytest
 
-from tactile.estimate.model import LookupModel, classify_motion, exact_loads
+from tactile.estimation.model import LookupModel, classify_motion, exact_loads
 from tactile.scene import load_scene
 from tactile.simulate import sweep_scene
 

@@ -1,42 +1,42 @@
-"""The built-in estimators, each behind the protocol of :mod:`tactile.estimate.protocol`.
+"""The built-in estimators, each behind the protocol of :mod:`tactile.estimation.protocol`.
 
 ``ukf`` (:class:`UKFEstimator`)
     Lookup + unscented Kalman filter, online. The first ``init_frames`` contact frames of
     an episode are inverted by least squares on the lookup with a weak prior on
-    ``m = R/L`` (:func:`tactile.estimate.fit.fit_episode`, repeated on twice as many
+    ``m = R/L`` (:func:`tactile.estimation.fit.fit_episode`, repeated on twice as many
     frames until the fit is good); the result either joins an existing track
-    (Mahalanobis gate on the centre, :func:`tactile.estimate.tracks.associate`), whose
+    (Mahalanobis gate on the centre, :func:`tactile.estimation.tracks.associate`), whose
     filter then takes the episode's frames, or starts a new track whose filter it
     initialises. Every further contact frame the lookup admits updates the track's
-    filter (:class:`tactile.estimate.ukf.ObstacleFilter`, in onset coordinates, in
+    filter (:class:`tactile.estimation.ukf.ObstacleFilter`, in onset coordinates, in
     batches of ``batch`` frames). When an episode ends its frames are relinearised: the
     track's state before it (or, when the episode before it was the last to feed the
     track, before that one) and all their frames give the posterior by Gauss-Newton
-    (:func:`tactile.estimate.fit.refine`), which a single pass cannot reach where the
+    (:func:`tactile.estimation.fit.refine`), which a single pass cannot reach where the
     model bends over the prior's spread; the filter restarts from it. An episode whose
     base follows a general path (driving while whisking) is fitted at its end with the
     exact model (the simulator) and fused into its track as one measurement of the
-    state (:meth:`tactile.estimate.ukf.ObstacleFilter.fuse`), or starts one.
+    state (:meth:`tactile.estimation.ukf.ObstacleFilter.fuse`), or starts one.
 ``lookup`` (:class:`LookupEstimator`)
     Lookup only, no filtering: per episode a least-squares fit of its frames (the exact
     model for a general path); episodes grouped into tracks by the same gate; per track
     one joint fit of all its frames.
 ``inverse`` (:class:`InverseEstimator`)
-    Per-frame exact inversion (:func:`tactile.estimate.baselines.contact_points`) and a
+    Per-frame exact inversion (:func:`tactile.estimation.baselines.contact_points`) and a
     circle fitted to the contact normals, per track.
 ``classic`` (:class:`ClassicEstimator`)
-    Solomon & Hartmann's radial distance at onset (:func:`tactile.estimate.baselines.
+    Solomon & Hartmann's radial distance at onset (:func:`tactile.estimation.baselines.
     classic_point`); position only, fused per track by inverse-covariance weighting.
 
 The lookup applies while an episode's base motion is a monotonic rotation about the base
-point or translation across the whisker (:func:`tactile.estimate.model.classify_motion`):
+point or translation across the whisker (:func:`tactile.estimation.model.classify_motion`):
 for whisking, the protraction into the post (the retraction that follows is not used).
 Any other motion from its first frame on is a general path. The two baselines need no
 model of the motion. Each estimate's ``model`` names what informed it:
 ``lookup-rotation``, ``lookup-translation``, ``exact``, ``+``-joined when several did.
 
 Nothing is dropped silently and nothing raw is reported: every estimate is checked
-(:meth:`tactile.estimate.protocol.ObstacleEstimate.checked`: a finite centre, a radius
+(:meth:`tactile.estimation.protocol.ObstacleEstimate.checked`: a finite centre, a radius
 ``> 0``, ``mu >= 0``, a finite symmetric positive semi-definite covariance), and a track
 that fails, or an episode of at least ``min_frames`` contact frames that gives no
 estimate (too few usable frames, a failed fit), is reported as a track without a valid
@@ -53,13 +53,13 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from tactile.errors import TactileInputError, check_positive
-from tactile.estimate.baselines import circle_from_normals, classic_point, world_normals
-from tactile.estimate.fit import MU_MAX, PRIOR_M, FitResult, Observation, fit, fit_episode, refine
-from tactile.estimate.lookup import RESOLUTIONS, scaled_spec
-from tactile.estimate.model import LookupModel, Motion
-from tactile.estimate.protocol import Factory, ObstacleEstimate, Setup
-from tactile.estimate.signals import CONTACT_THRESHOLD, Frame, Segmenter
-from tactile.estimate.tracks import (
+from tactile.estimation.baselines import circle_from_normals, classic_point, world_normals
+from tactile.estimation.fit import MU_MAX, PRIOR_M, FitResult, Observation, fit, fit_episode, refine
+from tactile.estimation.lookup import RESOLUTIONS, scaled_spec
+from tactile.estimation.model import LookupModel, Motion
+from tactile.estimation.protocol import Factory, ObstacleEstimate, Setup
+from tactile.estimation.signals import CONTACT_THRESHOLD, Frame, Segmenter
+from tactile.estimation.tracks import (
     TRACK_GATE,
     EpisodeFeed,
     EpisodeFrames,
@@ -69,7 +69,7 @@ from tactile.estimate.tracks import (
     lookup_observation,
     observation,
 )
-from tactile.estimate.ukf import ObstacleFilter, UKFConfig
+from tactile.estimation.ukf import ObstacleFilter, UKFConfig
 
 __all__ = [
     "MethodConfig",
@@ -98,7 +98,7 @@ class MethodConfig:
         initialisation): exact to rounding.
     threshold : float
         Contact detection threshold, noise standard deviations
-        (:class:`tactile.estimate.signals.Segmenter`).
+        (:class:`tactile.estimation.signals.Segmenter`).
     max_gap : int
         Frames below the threshold tolerated inside an episode.
     min_frames : int
@@ -114,18 +114,18 @@ class MethodConfig:
     table_resolution : float
         The lookup tables' resolution (``lookup`` and ``ukf``): every axis of each
         mode's grid has this many times the standard grid's intervals
-        (:func:`tactile.estimate.lookup.scaled_spec`), within
-        :data:`tactile.estimate.lookup.RESOLUTIONS`. The interpolation error falls as
+        (:func:`tactile.estimation.lookup.scaled_spec`), within
+        :data:`tactile.estimation.lookup.RESOLUTIONS`. The interpolation error falls as
         the fourth power of the spacing; a table not yet cached is built on first use
         (BENCHMARKS.md, "Estimator", has the build times), a tapered whisker's too (one
-        per mode and taper, :meth:`tactile.estimate.lookup.TableSpec.tapered`).
+        per mode and taper, :meth:`tactile.estimation.lookup.TableSpec.tapered`).
     inverse_steps : int
         Runge-Kutta steps over the whisker's length of the ``inverse`` method's
-        integration (:func:`tactile.estimate.baselines.contact_points`; ``>= 1``): its
+        integration (:func:`tactile.estimation.baselines.contact_points`; ``>= 1``): its
         time per frame grows with them, its error as their fourth power falls.
     cache_dir : str or None
         Lookup table cache directory (default: the user cache, see
-        :func:`tactile.estimate.lookup.cache_dir`).
+        :func:`tactile.estimation.lookup.cache_dir`).
     """
 
     ukf: UKFConfig = field(default_factory=UKFConfig)
@@ -489,7 +489,7 @@ class UKFEstimator(_EpisodeMethod):
 
         The filter used each batch of the group linearised about its belief then; once
         the group is over its frames are one measurement, and the iterated update
-        (Gauss-Newton from the filter's state: :func:`tactile.estimate.fit.refine`) of
+        (Gauss-Newton from the filter's state: :func:`tactile.estimation.fit.refine`) of
         the track's state before the group with all of them is the posterior a single
         pass cannot reach where the model bends over the prior's spread (the radius of a
         first whisk, poorly known, seen again). Only when no episode outside the group fed
@@ -829,7 +829,7 @@ METHODS: dict[str, type[_EpisodeMethod]] = {
 
 
 def make(method: str, setup: Setup, config: MethodConfig | None = None) -> Any:
-    """A fresh built-in estimator by name (a :data:`tactile.estimate.protocol.Factory`)."""
+    """A fresh built-in estimator by name (a :data:`tactile.estimation.protocol.Factory`)."""
     if method not in METHODS:
         raise TactileInputError(f"method: must be one of {', '.join(METHODS)}, got {method!r}")
     return METHODS[method](setup, config)

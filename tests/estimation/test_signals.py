@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from tactile.estimate.signals import (
+from tactile.estimation.signals import (
     INPUTS,
     Frames,
     Noise,

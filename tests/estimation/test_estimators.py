@@ -7,14 +7,14 @@ import numpy as np
 import pytest
 
 from tactile.errors import TactileInputError
-from tactile.estimate.crlb import crlb
-from tactile.estimate.fit import Observation, fit_episode
-from tactile.estimate.lookup import TableSpec
-from tactile.estimate.methods import MethodConfig, make
-from tactile.estimate.model import LookupModel, classify_motion
-from tactile.estimate.protocol import Estimator, Setup, run
-from tactile.estimate.signals import Frames, Noise
-from tactile.estimate.ukf import ObstacleFilter, UKFConfig
+from tactile.estimation.crlb import crlb
+from tactile.estimation.fit import Observation, fit_episode
+from tactile.estimation.lookup import TableSpec
+from tactile.estimation.methods import MethodConfig, make
+from tactile.estimation.model import LookupModel, classify_motion
+from tactile.estimation.protocol import Estimator, Setup, run
+from tactile.estimation.signals import Frames, Noise
+from tactile.estimation.ukf import ObstacleFilter, UKFConfig
 
 from .conftest import WHISKER, whisk_frames
 
@@ -123,7 +123,7 @@ def test_the_frames_waiting_at_an_episodes_end_go_into_its_relinearisation(monke
     """At an episode's end the frames still waiting for a batch enter the
     relinearisation only (its result replaces the filter's state) and count as the
     track's; when it fails, they update the filter instead."""
-    from tactile.estimate import methods
+    from tactile.estimation import methods
 
     t, base, y, centre, R = whisk_frames(m=0.1, controls=np.linspace(0.004, 0.3, 95))
     noise = _noise(y, 0.01)
@@ -203,7 +203,7 @@ def test_the_accuracy_knobs_are_validated_naming_field_and_value(field, value, t
 def test_the_accuracy_knobs_reach_the_tables_and_the_integration(tmp_path):
     """``table_resolution`` picks both lookup methods' grids (a coarse one builds in a
     second); the inversion at 50 Runge-Kutta steps recovers a clean post as at 1000."""
-    from tactile.estimate.lookup import scaled_spec
+    from tactile.estimation.lookup import scaled_spec
 
     t, base, y, centre, R = whisk_frames(m=0.1)
     setup = Setup((WHISKER,), _noise(y, 1e-9), mu=0.3)
@@ -232,9 +232,9 @@ def test_crlb_equals_the_gauss_newton_covariance_at_the_optimum():
 @pytest.mark.parametrize("mu", [0.3, None])
 def test_the_relinearisations_damped_steps_reach_the_trust_regions_minimum(mu):
     """A fit from a start near its minimum (the relinearisation's, ``near``) takes damped
-    Gauss-Newton steps (tactile.estimate.lsq); from the same start scipy's trust region
+    Gauss-Newton steps (tactile.estimation.lsq); from the same start scipy's trust region
     finds the same minimum, to a thousandth of its standard deviations."""
-    from tactile.estimate.fit import Residuals, anchor_for
+    from tactile.estimation.fit import Residuals, anchor_for
 
     t, base, y, centre, R = whisk_frames(m=0.1, controls=np.linspace(0.004, 0.3, 150))
     noise = _noise(y, 0.01)
@@ -258,8 +258,8 @@ def test_damped_steps_that_end_where_the_model_holds_fewer_frames_are_redone(mon
     defect of a rough start: a point past the tip, whose frames the model does not
     hold) is redone by the trust region from the same start, whose minimum is the
     result; the count of frames held is the model's own."""
-    from tactile.estimate import fit as fit_module
-    from tactile.estimate.fit import Residuals, anchor_for
+    from tactile.estimation import fit as fit_module
+    from tactile.estimation.fit import Residuals, anchor_for
 
     t, base, y, centre, R = whisk_frames(m=0.1, controls=np.linspace(0.004, 0.3, 60))
     noise = _noise(y, 0.01)
@@ -347,7 +347,7 @@ def test_a_robot_driving_while_whisking_uses_the_exact_model():
     methods fit the episode with the exact model (the simulator on the path through the
     frames' poses), and recover the post from the simulator's clean signals of that path.
     (The truth of the smooth program differs from the frames' path by its sampling.)"""
-    from tactile.estimate.signals import INPUTS
+    from tactile.estimation.signals import INPUTS
     from tactile.scene import motion
     from tactile.scene.schema import Scene
     from tactile.simulate import sweep_scene
@@ -383,7 +383,7 @@ def test_a_progressive_update_adds_up_to_the_kalman_update_of_a_linear_measureme
     """A measurement far more precise than the prior is taken in several steps
     (relinearised in between); for a linear one, here the state itself, they add up to
     the one Kalman update."""
-    from tactile.estimate.onset import Anchor
+    from tactile.estimation.onset import Anchor
 
     anchor = Anchor("rotation", 1, (0.0, 0.0, 0.1), WHISKER.length)
     x0 = np.array([np.log(0.5), 0.2, np.log(0.1)])
@@ -410,9 +410,9 @@ def test_a_progressive_update_adds_up_to_the_kalman_update_of_a_linear_measureme
 def test_only_classic_refuses_curved_whiskers():
     """Classic inverts a straight cantilever's stiffness: from a curved whisker it would
     be silently wrong, so it says so when made. The others model the rest curvature."""
-    from tactile.estimate.methods import METHODS
-    from tactile.estimate.protocol import Setup
-    from tactile.estimate.signals import Noise
+    from tactile.estimation.methods import METHODS
+    from tactile.estimation.protocol import Setup
+    from tactile.estimation.signals import Noise
     from tactile.whisker import Whisker
 
     curved = Whisker(0.08, 2.3e-4, rest_curvature=20.0)

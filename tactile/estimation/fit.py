@@ -7,20 +7,20 @@ minimising the whitened residual
     sum_k sum_c ((h_c(u; frame_k) - y_kc) / sigma_c)^2
 
 with :func:`scipy.optimize.least_squares` (trust-region reflective) from rough starts,
-and with the damped Gauss-Newton steps of :mod:`tactile.estimate.lsq` from a start
+and with the damped Gauss-Newton steps of :mod:`tactile.estimation.lsq` from a start
 already at the minimum to within its spread (:func:`refine`). The parameters
 are onset coordinates ``u = (log(L / l), onset, log m[, mu])`` relative to an anchor
-(:class:`tactile.estimate.onset.Anchor`: the first episode's base pose and motion),
+(:class:`tactile.estimation.onset.Anchor`: the first episode's base pose and motion),
 which straighten the long valley that the first frames leave in ``(x, y, R)``; ``log``
 keeps ``L`` and ``m`` positive. The Jacobian is analytic (the table's derivatives and
 the chain rule) where it can be, else a forward difference taken for all parameters in
 one batched call of the model. The covariance is the Gauss-Newton one,
 ``(J^T J)^{-1}`` at the solution (the Cramér-Rao bound evaluated there,
-:mod:`tactile.estimate.crlb`), mapped to SI through the anchor's Jacobian.
+:mod:`tactile.estimation.crlb`), mapped to SI through the anchor's Jacobian.
 
 The model of an observation follows its motion: the lookup table
-(:class:`tactile.estimate.model.LookupModel`) for rotation and translation, the exact
-model (:func:`tactile.estimate.model.exact_loads`, the simulator) for any other base
+(:class:`tactile.estimation.model.LookupModel`) for rotation and translation, the exact
+model (:func:`tactile.estimation.model.exact_loads`, the simulator) for any other base
 path. :func:`fit_episode` inverts one episode from starts it finds itself (the
 small-deflection line through the first frames for the lookup, the circle through the
 per-frame contact normals for a path); :func:`fit` fits several episodes jointly from
@@ -39,10 +39,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from tactile.errors import TactileInputError
-from tactile.estimate.lsq import levenberg_marquardt
-from tactile.estimate.model import LookupModel, Motion, exact_loads
-from tactile.estimate.onset import Anchor
-from tactile.estimate.signals import Noise
+from tactile.estimation.lsq import levenberg_marquardt
+from tactile.estimation.model import LookupModel, Motion, exact_loads
+from tactile.estimation.onset import Anchor
+from tactile.estimation.signals import Noise
 from tactile.whisker import Whisker
 
 __all__ = [
@@ -345,11 +345,11 @@ class Residuals:
     def _analytic(self, u: Array) -> tuple[Array, Array] | None:
         """The residuals at ``u`` (n,) and their Jacobian from the table's derivatives,
         read together, when every observation moves as the anchor does
-        (:meth:`tactile.estimate.onset.Anchor.coordinates`); else ``None``.
+        (:meth:`tactile.estimation.onset.Anchor.coordinates`); else ``None``.
 
         With ``L = l e^u0``, ``m = e^u2`` and the control ``side (angle - u1)`` (rotation)
         or ``side (d - u1 l) / L`` (translation), the chain rule through
-        :meth:`tactile.estimate.model.LookupModel.gradient_onset`.
+        :meth:`tactile.estimation.model.LookupModel.gradient_onset`.
         """
         a = self.anchor
         if any(c is None for c in self._along):
@@ -389,7 +389,7 @@ class Residuals:
 
         By default each run is scipy's trust-region reflective solver. With ``damped``
         each run first takes the damped Gauss-Newton steps of
-        :func:`tactile.estimate.lsq.levenberg_marquardt`, which reach the trust region's
+        :func:`tactile.estimation.lsq.levenberg_marquardt`, which reach the trust region's
         minimum for a fraction of its bookkeeping, and is redone by the trust region from
         the same start when they fail or end where the model holds fewer frames than at
         the start: from a rough start the damped steps can leave the minimum's basin for
@@ -398,7 +398,7 @@ class Residuals:
         inversion by damped steps").
 
         With a polishing model the runs first use the model's interpolation alone
-        (:meth:`tactile.estimate.model.LookupModel.unpolished`), and one polished run
+        (:meth:`tactile.estimation.model.LookupModel.unpolished`), and one polished run
         then starts from the best of them: the polish (a Newton solve per frame, by
         shooting for a tapered whisker) is paid for only near the optimum.
         """
@@ -582,10 +582,10 @@ def fit_episode(
 
     The first frames of an episode fix ``L`` and the onset well and ``m`` barely. A
     lookup episode starts from the small-deflection line of
-    :func:`tactile.estimate.baselines.onset_line` (``L = 3 EI / |dM/dtheta|`` or
+    :func:`tactile.estimation.baselines.onset_line` (``L = 3 EI / |dM/dtheta|`` or
     ``sqrt(3 EI / |dM/dd|)``, the onset where the line's moment vanishes) and each ``m``
     of ``guesses_m``; a path episode from the circle through its per-frame contact
-    normals (:func:`tactile.estimate.baselines.circle_from_normals`), or else from its
+    normals (:func:`tactile.estimation.baselines.circle_from_normals`), or else from its
     largest-moment frame's lever arm with ``m = PRIOR_M``.
 
     Parameters
@@ -633,7 +633,7 @@ def _onset_start(obs: Observation, anchor: Anchor) -> tuple[float, float]:
     """``L`` (m) and the onset coordinate of a lookup episode's small-deflection line
     (a start only: a curved whisker's ``L`` is taken from its straight twin's stiffness,
     an approximation that worsens as ``kappa0 L`` grows)."""
-    from tactile.estimate.baselines import onset_distance, onset_line
+    from tactile.estimation.baselines import onset_distance, onset_line
 
     scale = obs.whisker.length
     kind = obs.motion.kind
@@ -661,7 +661,7 @@ def _path_start(obs: Observation, noise: Noise, problem: Residuals) -> Array:
     for each radius ``m L`` of :data:`GUESS_M` (``L`` that point's distance from the
     base); the one of least cost wins (one evaluation of the model each).
     """
-    from tactile.estimate.baselines import circle_from_normals, world_normals
+    from tactile.estimation.baselines import circle_from_normals, world_normals
 
     anchor = problem.anchor
     base, loads = obs.base[obs.lead :], obs.loads[obs.lead :]

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from scipy.optimize import least_squares
 
-from tactile.estimate.lsq import SNAP, STATUS, STEP_BACK, levenberg_marquardt
+from tactile.estimation.lsq import SNAP, STATUS, STEP_BACK, levenberg_marquardt
 
 _T = np.linspace(0.0, 1.0, 60)
 _Y = 2.0 * np.exp(-1.3 * _T) + 0.5 + 0.01 * np.random.default_rng(3).standard_normal(60)

@@ -10,7 +10,7 @@ import pytest
 from scipy.integrate import quad
 
 from tactile.errors import TactileInputError
-from tactile.estimate.baselines import (
+from tactile.estimation.baselines import (
     classic_point,
     contact_points,
     onset_distance,

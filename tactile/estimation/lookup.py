@@ -204,7 +204,7 @@ class TableSpec:
 
 
 #: Least and largest resolution of :func:`scaled_spec` the estimators accept
-#: (:class:`tactile.estimate.methods.MethodConfig`): at 1/8 the ``mu`` axis keeps 4
+#: (:class:`tactile.estimation.methods.MethodConfig`): at 1/8 the ``mu`` axis keeps 4
 #: nodes; a table at 4 has 64 times the standard one's nodes (about 0.5 GB).
 RESOLUTIONS = (0.125, 4.0)
 

@@ -15,12 +15,12 @@ import numpy as np
 import pytest
 
 from tactile.errors import TactileInputError
-from tactile.estimate.lookup import TableSpec, build_table, load_table, scaled_spec
-from tactile.estimate.methods import MethodConfig, make
-from tactile.estimate.model import LookupModel, Motion, exact_loads
-from tactile.estimate.protocol import Setup, run
-from tactile.estimate.signals import Frames, Noise
-from tactile.estimate.ukf import UKFConfig
+from tactile.estimation.lookup import TableSpec, build_table, load_table, scaled_spec
+from tactile.estimation.methods import MethodConfig, make
+from tactile.estimation.model import LookupModel, Motion, exact_loads
+from tactile.estimation.protocol import Setup, run
+from tactile.estimation.signals import Frames, Noise
+from tactile.estimation.ukf import UKFConfig
 from tactile.mechanics.drive import OFFSETS
 from tactile.mechanics.reference import solve_tangent_contact
 from tactile.whisker import Whisker

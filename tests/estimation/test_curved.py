@@ -8,7 +8,7 @@ The whisker is uniform in section and curled to ``kappa0 L_w = 1`` (:data:`CURVE
 the convex and concave tables of each motion (resolution 0.5, 3-20 s each here) are built
 once per module into a temporary directory and shared (:func:`model`). Posts are first
 touched at ``0.6 L_w`` with ``m = 0.1`` (:data:`DISTANCE`, :data:`M`); their loads come from
-the scene simulator (:func:`tactile.estimate.model.exact_loads` through
+the scene simulator (:func:`tactile.estimation.model.exact_loads` through
 :func:`tactile.bench.suite.single_post`), independent of the tables."""
 
 import math
@@ -18,18 +18,18 @@ import pytest
 
 from tactile.bench.suite import single_post
 from tactile.errors import TactileInputError
-from tactile.estimate.lookup import TableSpec, build_table, trace_from_rest
-from tactile.estimate.methods import MethodConfig, make
-from tactile.estimate.model import (
+from tactile.estimation.lookup import TableSpec, build_table, trace_from_rest
+from tactile.estimation.methods import MethodConfig, make
+from tactile.estimation.model import (
     LookupModel,
     _undeformed_gap,
     classify_motion,
     exact_loads,
     onset_geometry,
 )
-from tactile.estimate.onset import Anchor
-from tactile.estimate.protocol import Setup
-from tactile.estimate.signals import Noise
+from tactile.estimation.onset import Anchor
+from tactile.estimation.protocol import Setup
+from tactile.estimation.signals import Noise
 from tactile.mechanics.profile import Profile
 from tactile.scene.schema import Scene
 from tactile.simulate import sweep_scene
@@ -47,11 +47,11 @@ END = {"rotation": 0.45, "translation": 0.35}
 FRAMES = 45
 #: The estimators' sweeps: to 0.82 and 0.88 of the snap.
 BEFORE_SNAP = {"rotation": 0.3, "translation": 0.25}
-#: The spin of the slip coordinate (:func:`tactile.estimate.lookup.trace_from_rest`): the
+#: The spin of the slip coordinate (:func:`tactile.estimation.lookup.trace_from_rest`): the
 #: disk turns by minus the control in the base frame of a turning base.
 SPIN = {"rotation": -1.0, "translation": 0.0}
 
-#: A small grid over the gentle part of the contact family (as tests/estimate/
+#: A small grid over the gentle part of the contact family (as tests/estimation/
 #: test_taper.py's): none of its nodes is past slip-off; under a second per table.
 SMALL = dict(radius_max=0.3, radius_nodes=4, mu_max=0.45, mu_nodes=4, control_max=0.3,
              control_nodes=7)  # fmt: skip

@@ -5,8 +5,8 @@ model ``h(theta)``, the Fisher information of the frames is ``J^T Sigma^{-1} J``
 ``J = dh/dtheta`` stacked over the frames; any unbiased estimator's covariance is at
 least its inverse (Kay, *Fundamentals of Statistical Signal Processing I*, ch. 3). ``J``
 is taken by central differences of the lookup model, polished to the solver's
-tolerance (:class:`tactile.estimate.model.LookupModel`; the exact model for path
-episodes), in the onset coordinates of :mod:`tactile.estimate.fit`, and the bound is
+tolerance (:class:`tactile.estimation.model.LookupModel`; the exact model for path
+episodes), in the onset coordinates of :mod:`tactile.estimation.fit`, and the bound is
 mapped to SI through their Jacobian (the bound transforms exactly so under a
 reparametrisation).
 """
@@ -16,9 +16,9 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from tactile.estimate.fit import Observation, Residuals, anchor_for
-from tactile.estimate.model import LookupModel
-from tactile.estimate.signals import Noise
+from tactile.estimation.fit import Observation, Residuals, anchor_for
+from tactile.estimation.model import LookupModel
+from tactile.estimation.signals import Noise
 
 __all__ = ["crlb", "centre_rms_bound"]
 

@@ -13,8 +13,8 @@ import numpy as np
 import pytest
 
 from tactile.bench.suite import single_post
-from tactile.estimate.lookup import TableSpec, build_table
-from tactile.estimate.model import LookupModel, classify_motion
+from tactile.estimation.lookup import TableSpec, build_table
+from tactile.estimation.model import LookupModel, classify_motion
 from tactile.scene.schema import Scene, SceneError
 from tactile.whisker import Whisker
 
@@ -166,7 +166,7 @@ def test_the_onset_distance_of_a_sampled_taper_is_the_tapers(kind):
     """The classic inversion of the onset stiffness: numerically for the samples (Brent's
     method on quadratures), in closed form for the taper. Distances and variances agree
     to 1e-8 relative (measured 3e-10 and 6e-10: the spline's error)."""
-    from tactile.estimate.baselines import onset_distance
+    from tactile.estimation.baselines import onset_distance
 
     scale = 1e-6 / 0.03 ** (1 if kind == "rotation" else 2)
     for k in (3.5, 20.0, 100.0, 300.0):

@@ -12,15 +12,15 @@ import pytest
 
 from tactile.cli import main
 from tactile.errors import TactileInputError
-from tactile.estimate.methods import METHODS, make
-from tactile.estimate.protocol import (
+from tactile.estimation.methods import METHODS, make
+from tactile.estimation.protocol import (
     WHISKER_RANGE,
     ObstacleEstimate,
     Setup,
     estimate_problem,
     run,
 )
-from tactile.estimate.signals import (
+from tactile.estimation.signals import (
     INPUTS,
     LIMITS,
     NOISE_MIN,
@@ -148,7 +148,7 @@ def test_the_inverse_method_reports_a_negative_circle_radius_per_track(monkeypat
     """The circle through the contact normals can come out with a negative radius (the
     noisy single-post whisk did: -2.1 mm); the track then says so, with the radius and
     its standard deviation, and carries no numbers."""
-    from tactile.estimate import methods
+    from tactile.estimation import methods
 
     t, base, y, centre, R = whisk_frames(m=0.1, controls=np.linspace(0.004, 0.3, 30))
     real = methods.circle_from_normals
@@ -173,7 +173,7 @@ def test_an_episode_whose_fit_fails_is_a_track_that_says_so(monkeypatch):
     """lookup and ukf report an episode they could not fit instead of dropping it."""
     import dataclasses
 
-    from tactile.estimate import methods
+    from tactile.estimation import methods
 
     t, base, y, centre, R = whisk_frames(m=0.1, controls=np.linspace(0.004, 0.3, 60))
     real = methods.fit_episode
@@ -210,9 +210,9 @@ def test_an_episode_too_weak_to_invert_is_a_track_that_says_so():
 def test_the_filters_friction_below_zero_is_reported_as_the_models_zero():
     """The state's mu may stray below 0, which the model reads as 0: that is the estimate
     (a negative friction coefficient would be no valid estimate)."""
-    from tactile.estimate.model import LookupModel
-    from tactile.estimate.onset import Anchor
-    from tactile.estimate.ukf import ObstacleFilter, UKFConfig
+    from tactile.estimation.model import LookupModel
+    from tactile.estimation.onset import Anchor
+    from tactile.estimation.ukf import ObstacleFilter, UKFConfig
 
     anchor = Anchor("rotation", 1, (0.0, 0.0, 0.1), WHISKER.length)
     u = np.array([np.log(0.5), 0.2, np.log(0.1), -0.01])
@@ -232,9 +232,9 @@ def test_a_fit_fuses_into_the_filter_with_friction_fitted_or_given(mu):
     Kalman update, with ``mu`` in the state (4 coordinates) or known (3). With ``mu``
     fitted the prediction lacked its ``mu`` column: shapes (3, 3) and (4, 4) did not
     broadcast."""
-    from tactile.estimate.model import LookupModel
-    from tactile.estimate.onset import Anchor
-    from tactile.estimate.ukf import ObstacleFilter, UKFConfig
+    from tactile.estimation.model import LookupModel
+    from tactile.estimation.onset import Anchor
+    from tactile.estimation.ukf import ObstacleFilter, UKFConfig
 
     n = 4 if mu is None else 3
     anchor = Anchor("rotation", 1, (0.0, 0.0, 0.1), WHISKER.length)
@@ -469,7 +469,7 @@ def test_a_whisker_beyond_any_whisker_is_refused_naming_it(field, value):
 def test_a_setup_of_other_things_is_a_type_error():
     with pytest.raises(TypeError, match=r"^whiskers\[0\]: must be a tactile.whisker.Whisker"):
         Setup(((0.08, 2.3e-4),), Noise((1.0, 1.0, 1.0)))
-    with pytest.raises(TypeError, match="^noise: must be a tactile.estimate.signals.Noise"):
+    with pytest.raises(TypeError, match="^noise: must be a tactile.estimation.signals.Noise"):
         Setup((WHISKER,), (1.0, 1.0, 1.0))
 
 

@@ -35,10 +35,10 @@ from tactile.bench.suite import (
 )
 from tactile.cli import main
 from tactile.errors import TactileInputError
-from tactile.estimate.methods import UKFEstimator
-from tactile.estimate.model import LookupModel, classify_motion
-from tactile.estimate.protocol import ObstacleEstimate, Setup
-from tactile.estimate.scoring import match
+from tactile.estimation.methods import UKFEstimator
+from tactile.estimation.model import LookupModel, classify_motion
+from tactile.estimation.protocol import ObstacleEstimate, Setup
+from tactile.estimation.scoring import match
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 EXAMPLE = ROOT / "docs" / "examples" / "toy_estimator.py"
@@ -235,8 +235,8 @@ def test_matching_minimises_the_total_distance_within_the_gate():
 
 
 def test_factories_load_from_a_spec():
-    assert load_factory("tactile.estimate.methods:UKFEstimator") == ("ukf", UKFEstimator)
-    name, factory = load_factory("tests.estimate.test_bench:Raises")
+    assert load_factory("tactile.estimation.methods:UKFEstimator") == ("ukf", UKFEstimator)
+    name, factory = load_factory("tests.estimation.test_bench:Raises")
     assert name == "raises" and factory is Raises
 
 
@@ -489,7 +489,7 @@ def _cli(capsys, *args):
     ("estimator", "--estimator", "tactile.no_such_module:X"),
     ("estimator", "--suite", "quick", "--quick", "--suite", "standard"),
     ("estimator", "--timeout", "0"),
-    ("contact", "--estimator", "tactile.estimate.methods:UKFEstimator"),
+    ("contact", "--estimator", "tactile.estimation.methods:UKFEstimator"),
     ("contact", "--suite", "quick"),
 ])  # fmt: skip
 def test_the_command_rejects_bad_input_in_one_line_and_writes_nothing(args, tmp_path, capsys):
@@ -514,7 +514,7 @@ def test_the_command_runs_user_estimators_and_writes_json(tmp_path, monkeypatch,
     monkeypatch.setattr(bench_module, "KNOBS", CHEAP_KNOBS)
     out = tmp_path / "bench.json"
     status, err = _cli(capsys, "estimator", "--quick", "--estimator",
-                       "tests.estimate.test_bench:Raises", "--json", out)  # fmt: skip
+                       "tests.estimation.test_bench:Raises", "--json", out)  # fmt: skip
     assert status == 0, err.err
     doc = json.loads(out.read_text())
     assert doc["suite"] == {**doc["suite"], "name": single.name, "cached": True, "sweeps": 2,

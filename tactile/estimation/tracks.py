@@ -1,7 +1,7 @@
 """Multi-obstacle bookkeeping: contact episodes as they arrive, and tracks by gating.
 
 Every built-in estimator sees the recording the same way. Frames are segmented into
-contact episodes per whisker from the loads alone (:class:`tactile.estimate.signals.
+contact episodes per whisker from the loads alone (:class:`tactile.estimation.signals.
 Segmenter`); an episode is one whisker touching one obstacle. Each obstacle is a
 *track*, and an episode joins the track whose centre it is compatible with, by the
 Mahalanobis distance of the two centre estimates,
@@ -21,9 +21,9 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
-from tactile.estimate.fit import Observation
-from tactile.estimate.model import MOTION_TOL, Motion, classify_motion
-from tactile.estimate.signals import Frame, Segmenter
+from tactile.estimation.fit import Observation
+from tactile.estimation.model import MOTION_TOL, Motion, classify_motion
+from tactile.estimation.signals import Frame, Segmenter
 from tactile.whisker import Whisker
 
 __all__ = [

@@ -10,7 +10,7 @@ What the command decides where the user leaves it open:
   know, and the whisker's is only the default for obstacles without one.
 * **Noise**: ``--noise-force``/``--noise-moment`` (N, N·m); else the larger of the
   scene's sensor (noise and quantisation) and the noise estimated from the frames where
-  nothing is touched (:func:`tactile.estimate.signals.estimate_noise`); else that
+  nothing is touched (:func:`tactile.estimation.signals.estimate_noise`); else that
   estimate. A scene's known sensor bias is subtracted from the loads.
 """
 
@@ -22,9 +22,9 @@ from typing import Any
 import numpy as np
 
 from tactile.errors import TactileInputError, check_positive
-from tactile.estimate.methods import MethodConfig, make
-from tactile.estimate.protocol import WHISKER_RANGE, Setup, run
-from tactile.estimate.signals import NOISE_MIN, Frames, Noise, estimate_noise, read_signals
+from tactile.estimation.methods import MethodConfig, make
+from tactile.estimation.protocol import WHISKER_RANGE, Setup, run
+from tactile.estimation.signals import NOISE_MIN, Frames, Noise, estimate_noise, read_signals
 from tactile.whisker import Whisker
 
 __all__ = ["estimate_file", "setup_for"]

@@ -4,7 +4,7 @@ Two paths compute the loads ``(fx, fy, m)`` (SI, base frame) a whisker's base me
 for an obstacle ``(centre, R, mu)``:
 
 * **lookup** (:class:`LookupModel`), for the motions the scaling laws admit
-  (:mod:`tactile.estimate.lookup`): the base turning about its own point (whisking) or
+  (:mod:`tactile.estimation.lookup`): the base turning about its own point (whisking) or
   translating across the whisker at a fixed angle, monotonically since first contact.
   Then every frame is independent of the others: from the frame's base pose and the
   obstacle alone follow the contact distance at first touch ``L``, ``m = R/L`` and the
@@ -50,7 +50,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from tactile.errors import TactileInputError
-from tactile.estimate.lookup import Table, TableSpec, load_table, scaled_spec
+from tactile.estimation.lookup import Table, TableSpec, load_table, scaled_spec
 from tactile.whisker import Whisker
 
 __all__ = [
@@ -206,26 +206,26 @@ class LookupModel:
     A tapered or curved whisker (``Whisker.taper > 1``, ``Whisker.rest_curvature != 0``,
     constant or sampled, or a sampled ``Whisker.stiffness``) has its own table, built
     for its profile and cached
-    (:meth:`tactile.estimate.lookup.TableSpec.shaped`): its state depends on the
+    (:meth:`tactile.estimation.lookup.TableSpec.shaped`): its state depends on the
     first-touch arc length ``L/L_w`` too, which the model passes as the table's fourth
     coordinate. A curved whisker has a table per side, the concave and the convex
-    (:attr:`tactile.estimate.lookup.TableSpec.curvature`).
+    (:attr:`tactile.estimation.lookup.TableSpec.curvature`).
 
     Parameters
     ----------
     polish : bool
         Newton-polish the table's interpolation on the exact residual
-        (:meth:`tactile.estimate.lookup.Table.evaluate`): exact to the solver's
+        (:meth:`tactile.estimation.lookup.Table.evaluate`): exact to the solver's
         tolerance, about 4x slower (uniform whisker).
     directory : path-like, optional
-        Table cache directory (default :func:`tactile.estimate.lookup.cache_dir`).
+        Table cache directory (default :func:`tactile.estimation.lookup.cache_dir`).
     specs : dict of str to TableSpec, optional
         The uniform whisker's table of each mode (default ``TableSpec(mode)``, the
         standard grids); a coarser grid builds faster (tests) and interpolates less
         accurately.
     resolution : float
         The tapered tables' resolution relative to their standard grid
-        (:func:`tactile.estimate.lookup.scaled_spec`).
+        (:func:`tactile.estimation.lookup.scaled_spec`).
 
     Notes
     -----

@@ -1,6 +1,6 @@
 """Levenberg-Marquardt for the fits' small bound-constrained problems.
 
-The relinearisation of an episode (:func:`tactile.estimate.fit.refine`) minimises
+The relinearisation of an episode (:func:`tactile.estimation.fit.refine`) minimises
 ``F(x) = |r(x)|^2 / 2`` over three or four box-bounded coordinates from a filter's
 state, with the Jacobian read from the lookup table together with the residuals.
 The bookkeeping of :func:`scipy.optimize.least_squares` (``trf``) per iteration on such
@@ -9,7 +9,7 @@ these are the same damped Gauss-Newton steps at a fraction of that cost (BENCHMA
 "damped Gauss-Newton from near starts", has the times). The UKF's first inversion of a
 track uses them too, from a rough start, where they may leave the minimum's basin for a
 point at which the model holds no frame: a run that ends holding fewer frames than its
-start did is redone by ``trf`` (:meth:`tactile.estimate.fit.Residuals.solve`); the
+start did is redone by ``trf`` (:meth:`tactile.estimation.fit.Residuals.solve`); the
 ``lookup`` method's searches keep ``trf``.
 
 Each iteration solves ``(J^T J + lam D) dx = -J^T r`` over the free coordinates, those
@@ -30,7 +30,7 @@ confirm it); ``xtol`` on the step relative to the point, in units of ``scale``.
 
 The result says whether it converged and why (:class:`LsqResult`); residuals that are
 not finite at the start are a failure with its own status, never an exception. The
-tests (``tests/estimate/test_lsq.py``) compare its minima with ``trf``'s.
+tests (``tests/estimation/test_lsq.py``) compare its minima with ``trf``'s.
 """
 
 from __future__ import annotations

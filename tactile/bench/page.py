@@ -1,0 +1,143 @@
+"""BENCHMARKS.md: the current figures as one Markdown page (``tactile bench all --markdown``).
+
+The page states the command, the date, the machine and the run's wall time, and then
+each benchmark's report (its plain-text tables, as printed by ``tactile bench TARGET``)
+under a short explanation of what it measures and how to read it. Counts that the test
+suite writes as JSON (the scene property test's ``TACTILE_SCENE_REPORT``, the fuzz
+harness's ``TACTILE_FUZZ_REPORT``) are given with ``--counts FILE`` and appear as tables
+of their totals, with the settings of the run that wrote them.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+from tactile.errors import TactileInputError
+
+__all__ = ["markdown_page", "read_counts"]
+
+#: What each benchmark measures and how to read its tables, by target.
+EXPLAINED = {
+    "contact": (
+        "Contact solvers (`tactile bench contact`)",
+        "The canonical single contact (the paper's rotation and translation cases, "
+        "`L_w = 3`, `m` in {0.1, 0.5}, `mu` in {0, 0.2}) solved by the fast path, the "
+        "reference shooting path at several tolerances and two textbook solvers "
+        "(`solve_bvp` collocation and the paper's integral form by `fsolve` and `quad`). "
+        "Error is the largest load error against the reference at `rtol = 1e-12`, scaled "
+        "by each load's largest value; time per state is the median warm-started solve. "
+        "Batch throughput, the fold's location and the goals follow.",
+    ),
+    "sweep": (
+        "Scene sweeps (`tactile bench sweep`)",
+        "Costs of sweeping scenes: a frame with nothing in reach, a long whisking sweep, "
+        "10 000 obstacles against 10, recordings, the multi-contact solver, every example "
+        "scene at its full length (with its unsolved rows) and the built-in scene at two "
+        "frame rates (the loads at common times must not depend on the rate). Pairs that "
+        "are compared are interleaved pass by pass; times are medians.",
+    ),
+    "estimator": (
+        "Estimators (`tactile bench estimator`)",
+        "Every built-in estimator on the seeded, versioned standard suite (whisked posts, "
+        "post fields, moving robots; docs/estimators.md), at each value of its accuracy "
+        "knob: centre and radius errors against the truth, detection, and time per frame. "
+        "Each family's rows read as a run-time-versus-error front; `*` marks the defaults.",
+    ),
+    "stress": (
+        "Stress suite (`tactile bench stress`)",
+        "Seeded random contact configurations and named hard cases through the contact "
+        "core: every outcome must be a converged history, a located blocking or a "
+        "reported failure, never a silent one.",
+    ),
+}
+
+_PREAMBLE = (
+    "Speed is measured here, never asserted in the tests. Absolute times on this shared "
+    "machine vary by up to 2x between runs; ratios and medians within one run are the "
+    "figures to compare."
+)
+
+
+def read_counts(path: str | os.PathLike[str]) -> dict[str, Any]:
+    """A JSON report of test counts (:func:`tests.strategies.add_to_report`'s layout:
+    ``{"run", "settings", "modules", "total"}``).
+
+    Raises
+    ------
+    TactileInputError
+        If the file cannot be read or is not such a report (one line naming it).
+    """
+    try:
+        with open(path, encoding="utf-8") as f:
+            doc = json.load(f)
+    except OSError as exc:
+        raise TactileInputError(f"--counts: cannot read {os.fspath(path)!r}: "
+                                f"{exc.strerror or exc}") from None  # fmt: skip
+    except ValueError as exc:
+        raise TactileInputError(f"--counts: not JSON: {os.fspath(path)!r}: {exc}") from None
+    if not isinstance(doc, dict) or not isinstance(doc.get("total"), dict):
+        raise TactileInputError(f"--counts: not a test-count report: {os.fspath(path)!r}")
+    return doc
+
+
+def _counts_section(name: str, doc: Mapping[str, Any]) -> list[str]:
+    settings = doc.get("settings") or {}
+    modules = ", ".join(f"`{m}`" for m in doc.get("modules", {}))
+    lines = [f"### {name}", ""]
+    lines.append(f"Modules: {modules or '-'}. Settings: "
+                 + (", ".join(f"`{k}={v}`" for k, v in sorted(settings.items())) or "defaults")
+                 + ".")  # fmt: skip
+    lines += ["", "| count | value |", "|---|---:|"]
+    lines += [f"| {key} | {value} |" for key, value in doc["total"].items()]
+    return [*lines, ""]
+
+
+def markdown_page(
+    reports: Sequence[tuple[str, dict[str, Any], str]],
+    counts: Sequence[tuple[str, dict[str, Any]]],
+    *,
+    command: str,
+    seconds: float,
+) -> str:
+    """The page.
+
+    Parameters
+    ----------
+    reports : sequence of (target, document, report)
+        Each benchmark's target name, JSON document (for the machine and the date) and
+        plain-text report.
+    counts : sequence of (name, report)
+        Test-count reports (:func:`read_counts`) and the names they go under.
+    command : str
+        The command line that made the page.
+    seconds : float
+        Its wall time, s.
+
+    Returns
+    -------
+    str
+        Markdown.
+    """
+    first = reports[0][1]
+    m = first["machine"]
+    lines = [
+        "# Benchmarks",
+        "",
+        f"Made by `{command}` on {first['date']} (tactile {first['version']}) in "
+        f"{seconds / 60:.1f} minutes, on {m['platform']} with {m['cpu_count']} cores, Python "
+        f"{m['python']}, numpy {m['numpy']}, scipy {m['scipy']}. {_PREAMBLE}",
+        "",
+    ]
+    for target, _, report in reports:
+        title, text = EXPLAINED[target]
+        lines += [f"## {title}", "", text, "", "```text", report.rstrip(), "```", ""]
+    if counts:
+        lines += ["## Test counts", "", "Written by the test suite's runs "
+                  "(`TACTILE_SCENE_REPORT=FILE`, `TACTILE_FUZZ_REPORT=FILE`) and given here "
+                  "with `--counts FILE`.", ""]  # fmt: skip
+        for name, doc in counts:
+            lines += _counts_section(name, doc)
+    return "\n".join(lines).rstrip() + "\n"
