@@ -24,7 +24,7 @@ from numpy.typing import NDArray
 from scipy.optimize import brentq
 
 __all__ = [
-    "Options", "Event", "Point", "TraceResult", "correct", "extrapolate", "solve_small",
+    "Options", "EventFunction", "Point", "TraceResult", "correct", "extrapolate", "solve_small",
     "tangent", "trace",
 ]  # fmt: skip
 
@@ -66,7 +66,7 @@ class Options:
     turn: float = 0.03
 
 
-class Event(NamedTuple):
+class EventFunction(NamedTuple):
     """A scalar event function along the branch.
 
     Attributes
@@ -223,7 +223,7 @@ def trace(
     fun: Residual,
     x0: NDArray[np.float64],
     orient: NDArray[np.float64],
-    events: Sequence[Event],
+    events: Sequence[EventFunction],
     options: Options | None = None,
     *,
     stop: tuple[str, float] | None = None,
@@ -239,7 +239,7 @@ def trace(
         A point on the branch (``|r(x0)| <= tol``).
     orient : ndarray, shape (n+1,)
         Direction to start in; the first tangent has ``t . orient > 0``.
-    events : sequence of Event
+    events : sequence of EventFunction
         Event functions; at least one should be terminal (or the trace runs to
         ``max_steps``).
     options : Options
@@ -380,7 +380,7 @@ def on_chord(
 
 def _locate(
     fun: Residual,
-    event: Event,
+    event: EventFunction,
     x: NDArray[np.float64],
     x_new: NDArray[np.float64],
     options: Options,

@@ -47,7 +47,7 @@ from tactile.mechanics.contact import (
     whisker_shape,
 )
 from tactile.mechanics.continuation import (
-    Event,
+    EventFunction,
     Options,
     Point,
     correct,
@@ -696,20 +696,20 @@ def _left_branch(
     return None
 
 
-def _events(problem: ContactProblem, phase: object) -> list[Event]:
+def _events(problem: ContactProblem, phase: object) -> list[EventFunction]:
     """The event functions that apply in ``phase``."""
     drive = problem.drive
-    evs: list[Event] = []
-    evs.append(Event("fold", lambda x, t: t[-1]))
-    evs.append(Event("release", lambda x, t: x[0]))
+    evs: list[EventFunction] = []
+    evs.append(EventFunction("fold", lambda x, t: t[-1]))
+    evs.append(EventFunction("release", lambda x, t: x[0]))
     z_limit = math.asinh(problem.force_limit)
-    evs.append(Event("lock", lambda x, t: z_limit - abs(x[0])))
-    evs.append(Event("wrap", lambda x, t: _wrap_margin(phase.clearance(x, drive))))
+    evs.append(EventFunction("lock", lambda x, t: z_limit - abs(x[0])))
+    evs.append(EventFunction("wrap", lambda x, t: _wrap_margin(phase.clearance(x, drive))))
     if isinstance(phase, Tip):
-        evs.append(Event("tip-wrap", lambda x, t: -phase.penetration(x, drive)))
-        evs.append(Event("tip-pull", lambda x, t: phase.push(x, drive)))
+        evs.append(EventFunction("tip-wrap", lambda x, t: -phase.penetration(x, drive)))
+        evs.append(EventFunction("tip-pull", lambda x, t: phase.push(x, drive)))
         if problem.mu > 0:
-            evs.append(Event("tip-stick", lambda x, t: _tip_slip_rate(phase, x, t, drive)))
+            evs.append(EventFunction("tip-stick", lambda x, t: _tip_slip_rate(phase, x, t, drive)))
         return evs
     r = drive.radius
 
@@ -717,16 +717,16 @@ def _events(problem: ContactProblem, phase: object) -> list[Event]:
         delta, _ = drive.offset(float(x[-1]))
         return math.hypot(1.0 + delta[0], r + delta[1]) - r
 
-    evs.append(Event("blocked-base", base_gap))
-    evs.append(Event("base", lambda x, t: x[1]))
-    evs.append(Event("pull-off", lambda x, t: problem.length - x[1]))
+    evs.append(EventFunction("blocked-base", base_gap))
+    evs.append(EventFunction("base", lambda x, t: x[1]))
+    evs.append(EventFunction("pull-off", lambda x, t: problem.length - x[1]))
     if isinstance(phase, Slide) and problem.mu > 0:
         sign = math.copysign(1.0, phase.mu_eff)
-        evs.append(Event("stick", lambda x, t: sign * (phase.slip_gradient(x, drive) @ t)))
+        evs.append(EventFunction("stick", lambda x, t: sign * (phase.slip_gradient(x, drive) @ t)))
     if isinstance(phase, Stick):
         lo, hi = friction_chi(problem.mu), friction_chi(-problem.mu)
-        evs.append(Event("slide+", lambda x, t: x[2] - lo))
-        evs.append(Event("slide-", lambda x, t: hi - x[2]))
+        evs.append(EventFunction("slide+", lambda x, t: x[2] - lo))
+        evs.append(EventFunction("slide-", lambda x, t: hi - x[2]))
     return evs
 
 

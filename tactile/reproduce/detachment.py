@@ -255,13 +255,13 @@ def _scale_free(traced: _Traced, d_end: float) -> dict[str, Any]:
     The trace stops at a fold (``d ln d / d arclength`` changes sign) or, with friction, if
     the slip would reverse (stick); neither happens in practice, which is the point.
     """
-    from tactile.mechanics.continuation import Event, Options, trace
+    from tactile.mechanics.continuation import EventFunction, Options, trace
 
     drive = traced.drive
     P0 = math.sinh(traced.x[-1, 0])
     y0 = np.log([P0, traced.x[-1, 1], traced.x[-1, 2]])
     fun = _scaled_residual(traced.phase, drive)
-    events = [Event("fold", lambda y, t: t[-1])]
+    events = [EventFunction("fold", lambda y, t: t[-1])]
     if traced.phase.mu_eff > 0:
 
         def slip(y: Any, t: Any) -> float:
@@ -270,7 +270,7 @@ def _scale_free(traced: _Traced, d_end: float) -> dict[str, Any]:
             tx = np.array([t[0] * P / math.sqrt(1.0 + P * P), t[1] * s, t[2] * d])
             return float(np.asarray(traced.phase.slip_gradient(_x_of(y), drive)) @ tx)
 
-        events.append(Event("stick", slip))
+        events.append(EventFunction("stick", slip))
     tr = trace(
         fun,
         y0,
