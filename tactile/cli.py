@@ -64,6 +64,8 @@ def _float_list(text: str) -> list[float]:
 
 
 def _parser() -> _Parser:
+    from tactile.bench import TARGETS
+
     parser = _Parser(
         prog="tactile",
         description="Robotic whisker sensing: exact whisker-obstacle contact mechanics.",
@@ -156,7 +158,7 @@ def _parser() -> _Parser:
         description="Benchmarks. 'bench estimator' runs the built-in estimators and any "
         "given with --estimator on the standard suite (docs/estimators.md).",
     )
-    b.add_argument("target", choices=["contact", "sweep", "estimator", "stress", "all"])
+    b.add_argument("target", choices=[*TARGETS, "all"])
     b.add_argument(
         "--json", nargs="?", const="-", metavar="OUT",
         help="print JSON instead of a table; estimator: or write it to OUT (the table on stdout)",
@@ -170,6 +172,10 @@ def _parser() -> _Parser:
                    help="estimator: record each estimator's belief beside the truth")  # fmt: skip
     b.add_argument("--timeout", type=_number("--timeout"), metavar="SECONDS",
                    help="estimator: budget of one run (one sweep), s (default 20)")  # fmt: skip
+    b.add_argument("--markdown", metavar="OUT",
+                   help="all: write every report as one Markdown page (BENCHMARKS.md)")  # fmt: skip
+    b.add_argument("--counts", action="append", default=[], metavar="FILE",
+                   help="with --markdown: a test-count report (JSON) to add")  # fmt: skip
 
     r = sub.add_parser(
         "reproduce",
@@ -707,6 +713,14 @@ def _command(argv: Sequence[str] | None) -> int:
             print(f"tactile: reproduce: {report.message}", file=sys.stderr)
             return 1
         return 0
+    if args.counts and args.markdown is None:
+        raise TactileInputError("--counts: only with --markdown")
+    if args.markdown is not None:
+        if args.target != "all":
+            raise TactileInputError(f"--markdown: only for 'bench all', got {args.target!r}")
+        if args.json is not None:
+            raise TactileInputError("--markdown: give either --markdown or --json")
+        _check_output("--markdown", args.markdown, args.counts)
     if args.target == "estimator":
         return _bench_estimator(args)
     for name in ("suite", "rrd", "timeout"):
@@ -719,7 +733,8 @@ def _command(argv: Sequence[str] | None) -> int:
                                 f"takes no file, got {args.json!r}")  # fmt: skip
     from tactile.bench import run_bench
 
-    return run_bench(args.target, as_json=args.json is not None, quick=args.quick)
+    return run_bench(args.target, as_json=args.json is not None, quick=args.quick,
+                     markdown=args.markdown, counts=args.counts)  # fmt: skip
 
 
 if __name__ == "__main__":  # pragma: no cover

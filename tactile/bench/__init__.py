@@ -17,17 +17,16 @@ runs, so importing this package imports no numerics.
 from __future__ import annotations
 
 import json
+import os
 import sys
-from collections.abc import Callable
+import time
+from collections.abc import Callable, Sequence
 from typing import Any
 
-__all__ = ["ALL_TARGETS", "TARGETS", "run_bench"]
+__all__ = ["TARGETS", "run_bench"]
 
-#: The targets of ``tactile bench`` that ``all`` runs, in its order.
-TARGETS = ("contact", "sweep", "estimator")
-
-#: Every target of ``tactile bench`` besides ``all``.
-ALL_TARGETS = (*TARGETS, "stress")
+#: The targets of ``tactile bench`` besides ``all``, in the order ``all`` runs them.
+TARGETS = ("contact", "sweep", "estimator", "stress")
 
 
 def _target(target: str, quick: bool) -> tuple[dict[str, Any], Callable[[dict[str, Any]], str]]:
@@ -53,7 +52,14 @@ def _target(target: str, quick: bool) -> tuple[dict[str, Any], Callable[[dict[st
     return clean(contact.contact_benchmark(config, quick=quick)), contact.format_report
 
 
-def run_bench(target: str, *, as_json: bool = False, quick: bool = False) -> int:
+def run_bench(
+    target: str,
+    *,
+    as_json: bool = False,
+    quick: bool = False,
+    markdown: str | None = None,
+    counts: Sequence[str] = (),
+) -> int:
     """Entry point of ``tactile bench``; prints tables (or JSON) and returns the exit status.
 
     Parameters
@@ -62,13 +68,19 @@ def run_bench(target: str, *, as_json: bool = False, quick: bool = False) -> int
         What to benchmark (``contact``: :mod:`tactile.bench.contact`; ``sweep``:
         :mod:`tactile.bench.sweep`; ``estimator``: the built-ins on the standard suite,
         :mod:`tactile.bench.estimator`; ``stress``: the stress harness,
-        :mod:`tactile.bench.stress`; ``all``: the first three in turn, one JSON document
-        with a key each).
+        :mod:`tactile.bench.stress`; ``all``: the four in turn, one JSON document with a
+        key each).
     as_json : bool
         Print one JSON document (keys in each benchmark's module docstring) instead of
         tables.
     quick : bool
         Use the tiny configuration (a few seconds) instead of the full one.
+    markdown : str, optional
+        ``all`` only: write the page of every report (:mod:`tactile.bench.page`, the
+        repository's BENCHMARKS.md) to this path, atomically, instead of printing them.
+    counts : sequence of str
+        With ``markdown``: test-count reports (JSON) to add to the page; read before any
+        benchmark runs.
 
     Returns
     -------
@@ -77,12 +89,27 @@ def run_bench(target: str, *, as_json: bool = False, quick: bool = False) -> int
         blocked or a reported failure, 2 for an unknown target.
     """
     if target == "all":
+        from tactile.bench.page import markdown_page, read_counts
+
+        clock = time.perf_counter()
+        counted = [(os.path.splitext(os.path.basename(p))[0], read_counts(p)) for p in counts]
         docs = {name: _target(name, quick) for name in TARGETS}
+        ok = all(d.get("ok", True) for d, _ in docs.values())
+        if markdown is not None:
+            from tactile.fileio import write_text
+
+            flags = [*(["--quick"] if quick else []), "--markdown", markdown,
+                     *(f"--counts {p}" for p in counts)]  # fmt: skip
+            command = " ".join(["tactile bench all", *flags])
+            reports = [(name, d, report(d)) for name, (d, report) in docs.items()]
+            write_text(markdown, markdown_page(reports, counted, command=command,
+                                               seconds=time.perf_counter() - clock))  # fmt: skip
+            return 0 if ok else 1
         doc = {"benchmark": "all", "quick": quick, **{k: d for k, (d, _) in docs.items()}}
         text = "\n".join(report(d) for d, report in docs.values())
         sys.stdout.write(json.dumps(doc, allow_nan=False) + "\n" if as_json else text)
-        return 0
-    if target in ALL_TARGETS:
+        return 0 if ok else 1
+    if target in TARGETS:
         doc, report = _target(target, quick)
     else:
         print(f"tactile: error: bench: unknown target {target!r}", file=sys.stderr)

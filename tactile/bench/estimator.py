@@ -866,7 +866,7 @@ def format_estimator_report(doc: dict[str, Any]) -> str:
         goals = [g for g in doc["goals"] if g["measured"] is not None and g["family"] == family]
         if not goals:
             continue
-        parts.append(table(f"Goals (issue 5), ukf on {where[family]}", [
+        parts.append(table(f"Goals, ukf on {where[family]}", [
             column("goal", "goal"),
             ("target", lambda g: ("<= " if g["key"] != "versus_classic" else ">= ")
              + f"{g['target']:g}", ""),

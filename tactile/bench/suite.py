@@ -150,8 +150,8 @@ _FIELD_ATTEMPTS = 20
 _SOURCES = (
     "mechanics/quasistatic.py", "mechanics/continuation.py", "mechanics/multicontact.py",
     "simulate.py", "scene/world.py", "scene/motion.py", "scene/schema.py",
-    "bench/suite.py", "estimate/crlb.py", "estimate/fit.py", "estimate/model.py",
-    "estimate/lookup.py",
+    "bench/suite.py", "estimation/crlb.py", "estimation/fit.py", "estimation/model.py",
+    "estimation/lookup.py",
 )  # fmt: skip
 
 Array = NDArray[np.float64]

@@ -112,7 +112,7 @@ def test_unknown_target_is_an_error() -> None:
     assert run_bench("nothing") == 2
 
 
-def test_bench_all_runs_the_three_benchmarks_into_one_document(monkeypatch):
+def test_bench_all_runs_every_benchmark_into_one_document(monkeypatch):
     """``bench all`` wiring: each benchmark once, one JSON document keyed by target (the
     benchmarks themselves have their own smoke tests; stand-ins keep this one fast)."""
     import tactile.bench as bench
@@ -128,12 +128,13 @@ def test_bench_all_runs_the_three_benchmarks_into_one_document(monkeypatch):
     with contextlib.redirect_stdout(out):
         assert main(["bench", "all", "--quick", "--json"]) == 0
     doc = json.loads(out.getvalue())
-    assert calls == [("contact", True), ("sweep", True), ("estimator", True)]
+    assert calls == [("contact", True), ("sweep", True), ("estimator", True), ("stress", True)]
     assert doc["benchmark"] == "all" and doc["sweep"] == {"benchmark": "sweep"}
     out = io.StringIO()
     with contextlib.redirect_stdout(out):
         assert main(["bench", "all"]) == 0
-    assert out.getvalue() == "report contact\n\nreport sweep\n\nreport estimator\n"
+    assert out.getvalue() == ("report contact\n\nreport sweep\n\nreport estimator\n\n"
+                              "report stress\n")  # fmt: skip
 
 
 def test_bench_stress_runs_the_harness_and_prints_its_counts(monkeypatch):

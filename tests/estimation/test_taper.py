@@ -386,15 +386,15 @@ def test_the_half_resolution_tapered_grid_has_the_distance_axis():
 
 
 def test_exact_loads_simulate_a_full_cone():
-    """taper = inf (a cone to a point) passes the scene schema: it used to be refused as
-    not finite, and the exact model turned that into NaN frames."""
+    """taper = inf (a cone to a point) passes the scene schema, and the exact model
+    simulates it with finite frames."""
     _post("rotation", Whisker(RAT.length, RAT.EI, taper=math.inf), n=3, end=0.03)
 
 
 def test_the_tapered_polish_converges_past_a_quarter_turn_of_the_contact():
     """A state in the table (a wide post whisked 1.17 rad) whose contact tangent has
     turned past -pi/2 - atan(mu): the reference solves it from the table's guess, and so
-    does the polish (whose guess of theta_c used to be 2 pi off there)."""
+    does the polish, whose guess of theta_c must be on the same turn (not 2 pi off)."""
     table = _rat_table("rotation")
     m, mu, control, d = 0.5062, 0.0246, 1.1726, 0.1903
     guess = table.interpolate(m, mu, control, d)[0]

@@ -170,7 +170,7 @@ def test_moving_obstacles_are_recorded_per_frame(tmp_path):
 
 
 def test_a_tapered_whisker_is_recorded_with_its_shapes_and_contacts(tmp_path):
-    """Issue 7's "through every path": a rat-preset (taper 15) whisker turned into a post,
+    """Through every path: a rat-preset (taper 15) whisker turned into a post,
     solved frame by frame, records its deformed shapes (whisker length along each strip)
     and contact points (on the post) like a uniform one."""
     from tactile.recording import write_recording
