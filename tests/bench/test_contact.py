@@ -15,6 +15,9 @@ import pytest
 from tactile.bench.contact import GOALS, QUICK
 from tactile.cli import main
 
+#: Left out of the fast loop (``pytest -m "not slow"``); in the default run.
+pytestmark = pytest.mark.slow
+
 ROW_KEYS = {
     "fast_steps": {
         "case", "mode", "radius", "mu", "length", "states", "sweep_ms", "us_per_state",

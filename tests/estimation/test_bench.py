@@ -40,6 +40,9 @@ from tactile.estimation.model import LookupModel, classify_motion
 from tactile.estimation.protocol import ObstacleEstimate, Setup
 from tactile.estimation.scoring import match
 
+#: Left out of the fast loop (``pytest -m "not slow"``); in the default run.
+pytestmark = pytest.mark.slow
+
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 EXAMPLE = ROOT / "docs" / "examples" / "toy_estimator.py"
 
@@ -83,7 +86,7 @@ def test_same_seeds_give_the_same_suite_bit_for_bit(tiny):
     assert not np.array_equal(s.noisy(0.01, 0).loads, s.noisy(0.01, 1).loads)
 
 
-@pytest.mark.slow
+@pytest.mark.extended
 def test_the_tapered_family_is_made_by_the_simulator_and_repeats_bit_for_bit(tmp_path):
     """A tapered whisk: the rat preset, loads from the frame-wise simulator (not the
     tables the estimators use), a finite bound, and the same data when made again."""
@@ -99,7 +102,7 @@ def test_the_tapered_family_is_made_by_the_simulator_and_repeats_bit_for_bit(tmp
     _same(sweep, again)
 
 
-@pytest.mark.slow
+@pytest.mark.extended
 def test_the_curved_family_is_made_by_the_simulator_and_repeats_bit_for_bit(tmp_path):
     """A curved whisk: the rat preset curled to kappa0 L_w = 1, the post on its rest arc,
     loads from the frame-wise simulator, a finite bound, the same data made again."""
@@ -529,7 +532,7 @@ def test_the_command_runs_user_estimators_and_writes_json(tmp_path, monkeypatch,
     assert "raises" in err.out and "Failed runs: 2" in err.out
 
 
-@pytest.mark.slow
+@pytest.mark.extended
 def test_the_quick_suite_through_the_command(capsys, monkeypatch):
     """The real quick suite (what CI runs as a smoke test; cheap knobs, not the finer
     tables' build): every built-in succeeds on every run, and the UKF is sub-percent at

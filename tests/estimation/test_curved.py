@@ -37,6 +37,9 @@ from tactile.whisker import Whisker
 
 from .conftest import noise_free_estimate
 
+#: Left out of the fast loop (``pytest -m "not slow"``); in the default run.
+pytestmark = pytest.mark.slow
+
 #: 40 mm, curled counter-clockwise through 1 rad at rest (``kappa0 L_w = 1``).
 CURVED = Whisker(0.04, 1e-6, rest_curvature=25.0)
 RESOLUTION = 0.5
@@ -294,7 +297,7 @@ def test_concave_contacts_slide_toward_the_base_until_their_slip_turns(mode):
 # ----------------------------------------------------------------------------------------
 
 
-@pytest.mark.slow
+@pytest.mark.extended
 @pytest.mark.parametrize("mu", [0.0, MU])
 @pytest.mark.parametrize("side", [1, -1])
 @pytest.mark.parametrize("mode", ["rotation", "translation"])

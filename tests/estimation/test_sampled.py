@@ -20,6 +20,9 @@ from tactile.whisker import Whisker
 
 from .conftest import noise_free_estimate
 
+#: Left out of the fast loop (``pytest -m "not slow"``); in the default run.
+pytestmark = pytest.mark.slow
+
 SAMPLES = (25.0, 21.875, 18.75, 15.625, 12.5)
 SAMPLED = Whisker(0.04, 1e-6, rest_curvature=SAMPLES)
 RESOLUTION = 0.5
@@ -96,7 +99,7 @@ def test_a_table_of_constant_samples_is_the_constant_curvatures(mode, curvature)
     assert np.max(diff) <= 1e-11
 
 
-@pytest.mark.slow
+@pytest.mark.extended
 @pytest.mark.parametrize("side", [1, -1])
 @pytest.mark.parametrize("mode", ["rotation", "translation"])
 def test_the_polished_sampled_table_is_the_simulator(directory, post, mode, side):
@@ -188,7 +191,7 @@ def test_a_table_of_a_sampled_taper_is_the_tapers(mode):
     assert np.nanmax(np.abs(sampled.values - taper.values) / scale) <= 1e-8
 
 
-@pytest.mark.slow
+@pytest.mark.extended
 @pytest.mark.parametrize("method", ["ukf", "lookup"])
 def test_noise_free_frames_of_a_sampled_stiffness_recover_the_post(directory, method):
     """The sampled whisker whisked into a post (30 contact frames simulated for it, noise

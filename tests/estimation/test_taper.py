@@ -25,6 +25,9 @@ from tactile.mechanics.drive import OFFSETS
 from tactile.mechanics.reference import solve_tangent_contact
 from tactile.whisker import Whisker
 
+#: Left out of the fast loop (``pytest -m "not slow"``); in the default run.
+pytestmark = pytest.mark.slow
+
 #: The rat-like vibrissa: 30 mm, base/tip radius 15.
 RAT = Whisker.preset("rat")
 RESOLUTION = 0.5
@@ -111,7 +114,7 @@ def _relative(got, want):
 
 # The full cone (taper inf) has its polish checked against the reference below, and its
 # simulation in the regressions; its tables are not built here (two more builds).
-@pytest.mark.slow
+@pytest.mark.extended
 @pytest.mark.parametrize("mode", ["rotation", "translation"])
 @pytest.mark.parametrize("method", ["lookup", "ukf"])
 def test_noise_free_tapered_frames_recover_the_post(rat_post, method, mode):
@@ -278,7 +281,7 @@ def test_the_half_resolution_interpolation_error(mode):
 # ----------------------------------------------------------------------------------------
 
 
-@pytest.mark.slow
+@pytest.mark.extended
 @pytest.mark.parametrize(("kind", "side"), [("rotation", 1), ("translation", -1)])
 def test_the_onset_gradient_matches_finite_differences(kind, side):
     """``d loads / d(log L, m, mu, control)`` of the interpolant, ``log L`` moving both

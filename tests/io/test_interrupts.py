@@ -20,6 +20,9 @@ from tactile.fileio import temporary_name, write_text
 from tactile.progress import Progress
 from tactile.reproduce import Figure, runner
 
+#: Left out of the fast loop (``pytest -m "not slow"``); in the default run.
+pytestmark = pytest.mark.slow
+
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 SCENE = ROOT / "scenes" / "single_post_whisk.toml"
 STATUS = {signal.SIGINT: 130, signal.SIGTERM: 143}

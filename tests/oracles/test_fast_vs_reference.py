@@ -19,6 +19,9 @@ from tactile.mechanics.quasistatic import ContactProblem, sweep
 from tactile.mechanics.reference import reference_fold, reference_pulloff, reference_state
 from tests.oracles.golden import BISSHOPP_DRUCKER
 
+#: Left out of the fast loop (``pytest -m "not slow"``); in the default run.
+pytestmark = pytest.mark.slow
+
 DRIVES = {"translation": Translation, "rotation": Rotation}
 
 #: Loads compared between the two paths (attribute names are the same on both sides).

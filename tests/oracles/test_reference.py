@@ -27,6 +27,9 @@ from tactile.mechanics.reference import (
 )
 from tests.oracles.golden import BISSHOPP_DRUCKER
 
+#: Left out of the fast loop (``pytest -m "not slow"``); in the default run.
+pytestmark = pytest.mark.slow
+
 
 @pytest.mark.parametrize(("alpha", "slope_deg", "x_tip", "y_tip"), BISSHOPP_DRUCKER)
 def test_bisshopp_drucker_table(alpha, slope_deg, x_tip, y_tip):

@@ -6,6 +6,9 @@ from hypothesis import given
 
 from tests.properties import scene_generation as gen
 
+#: Left out of the fast loop (``pytest -m "not slow"``); in the default run.
+pytestmark = pytest.mark.slow
+
 
 @pytest.fixture(scope="module", autouse=True)
 def _report():

@@ -124,7 +124,7 @@ def test_dissipation_claim_matches_the_fig08_table(energy_results):
 # -- the committed REPRODUCTION.md ---------------------------------------------------------
 
 
-@pytest.mark.slow
+@pytest.mark.extended
 def test_committed_reproduction_md_is_regenerated(tmp_path):
     report = runner.run_reproduction(tmp_path, jobs=os.cpu_count())
     assert report.success, report.message

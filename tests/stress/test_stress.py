@@ -45,6 +45,9 @@ from tests import strategies
 
 from . import tables
 
+#: Left out of the fast loop (``pytest -m "not slow"``); in the default run.
+pytestmark = pytest.mark.slow
+
 DEFAULT_N, DEFAULT_SEED = 60, 0
 FULL_N, FULL_SEED = 2000, 1
 
