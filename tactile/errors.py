@@ -16,6 +16,10 @@ from __future__ import annotations
 
 import math
 import numbers
+from typing import TYPE_CHECKING, cast
+
+if TYPE_CHECKING:
+    from typing import SupportsFloat, TypeGuard
 
 __all__ = [
     "TactileInputError", "TactileTypeError", "SolverStalled", "check_real", "check_finite",
@@ -37,7 +41,7 @@ class SolverStalled(RuntimeError):
     message names the whisker, the frame and the obstacle."""
 
 
-def _is_real(value: object) -> bool:
+def _is_real(value: object) -> TypeGuard[SupportsFloat]:
     """Whether ``value`` is a real number: not a bool, a string or a complex number.
 
     numpy's scalars register with :mod:`numbers` (``numpy.bool_`` does not), and a 0-d
@@ -75,9 +79,9 @@ def check_real(name: str, value: object) -> float:
     if not _is_real(value):
         raise TactileTypeError(f"{name}: must be a real number, got {value!r}")
     try:
-        return float(value)  # type: ignore[arg-type]
+        return float(value)
     except OverflowError:  # an int beyond the float range
-        return math.inf if value > 0 else -math.inf  # type: ignore[operator]
+        return math.inf if cast(int, value) > 0 else -math.inf
 
 
 def check_finite(name: str, value: object) -> float:

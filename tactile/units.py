@@ -10,6 +10,7 @@ nondimensional results to newtons, newton-metres, joules and metres, and
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import cast
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -179,7 +180,12 @@ def contact_history(
     pts = res.points
 
     def col(name: str, unit: float) -> NDArray[np.float64]:
-        return np.array([getattr(p.loads, name) for p in pts]) * unit
+        values: NDArray[np.float64] = np.array([getattr(p.loads, name) for p in pts]) * unit
+        return values
+
+    # A sweep with its energies (the default) has the work and the dissipation.
+    work, dissipated = cast("tuple[NDArray[np.float64], NDArray[np.float64]]",
+                            (res.work, res.dissipated))  # fmt: skip
 
     def si(x: float | None) -> float | None:
         return None if x is None else x / to_nd
@@ -194,9 +200,9 @@ def contact_history(
         friction_force=col("friction_force", scale.force),
         contact_arc_length=col("contact_arc_length", scale.L),
         contact_angle=col("contact_angle", 1.0),
-        work=res.work * scale.moment,
+        work=work * scale.moment,
         strain_energy=res.strain_energy * scale.moment,
-        dissipated=res.dissipated * scale.moment,
+        dissipated=dissipated * scale.moment,
         detachment_kind=res.detachment.kind,
         detachment_control=si(res.detachment.control),
         release_control=si(res.release_control),

@@ -10,11 +10,13 @@ validated on construction. Its nondimensional shape for the mechanics is
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import lru_cache
+from typing import Any
 
 import numpy as np
-from numpy.typing import ArrayLike
+from numpy.typing import NDArray
 
 from tactile.errors import (
     TactileInputError,
@@ -169,11 +171,11 @@ def _taper(value: object) -> float:
     return x
 
 
-def _samples(name: str, values: ArrayLike) -> tuple[float, ...]:
+def _samples(name: str, values: Sequence[object] | NDArray[Any]) -> tuple[float, ...]:
     """``values`` as a tuple of at least 2 finite floats, or an error naming ``name``."""
     if isinstance(values, np.ndarray) and values.ndim != 1:
         raise TactileInputError(f"{name}: must be a 1-D sequence, got shape {values.shape}")
-    out = tuple(check_finite(f"{name}[{i}]", v) for i, v in enumerate(values))  # type: ignore[arg-type]
+    out = tuple(check_finite(f"{name}[{i}]", v) for i, v in enumerate(values))
     if len(out) < 2:
         raise TactileInputError(f"{name}: need >= 2 samples, got {out!r}")
     return out
@@ -182,8 +184,8 @@ def _samples(name: str, values: ArrayLike) -> tuple[float, ...]:
 @lru_cache(maxsize=64)
 def _rest_shape(whisker: Whisker, side: int) -> RestArc | RestCurve:
     """:meth:`Whisker.rest_shape` (a sampled shape builds its quadrature table once)."""
-    if not whisker.sampled:  # in 1/m as given, not through 1/L_w
-        return RestArc(side * float(whisker.rest_curvature))  # type: ignore[arg-type]
+    if not isinstance(whisker.rest_curvature, tuple):  # not sampled: in 1/m as given,
+        return RestArc(side * float(whisker.rest_curvature))  # not through 1/L_w
     return Profile.conical(1.0, whisker.relative_curvature(side)).rest_shape(whisker.length)
 
 

@@ -11,7 +11,9 @@ beyond slip-off (or past pull-off) are flagged, never returned as converged: use
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
+from typing import cast
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -31,6 +33,10 @@ BATCH_STATUS = {
 }
 
 Array = NDArray[np.float64]
+
+#: A straight drive's centre offset and its rate at controls ``lam`` for radii ``r``
+#: (:data:`tactile.mechanics.drive.OFFSETS`).
+Offset = Callable[[Array, Array], tuple[tuple[Array, Array], tuple[Array, Array]]]
 
 
 @dataclass(frozen=True)
@@ -69,7 +75,8 @@ class BatchResult:
     @property
     def success(self) -> NDArray[np.bool_]:
         """Which states converged."""
-        return self.status == 0
+        ok: NDArray[np.bool_] = self.status == 0
+        return ok
 
 
 def solve_batch(
@@ -188,7 +195,9 @@ def _check(r: Array, mu: Array, lw: Array, c: Array) -> None:
         raise TactileInputError("controls: must be finite, >= 0 and non-decreasing per row")
 
 
-def _predict(hist, lam, r, chi, offset):  # type: ignore[no-untyped-def]
+def _predict(
+    hist: list[tuple[Array, Array, Array]], lam: Array, r: Array, chi: Array, offset: Offset
+) -> tuple[Array, Array]:
     """Secant extrapolation of ``(z, s_c)`` in the control, or the linear-beam guess."""
     if len(hist) == 2:
         (l0, z0, s0), (l1, z1, s1) = hist
@@ -199,7 +208,13 @@ def _predict(hist, lam, r, chi, offset):  # type: ignore[no-untyped-def]
     return np.arcsinh(3.0 * depth / np.abs(np.sin(chi))), 1.0 + dx
 
 
-def _refine(rows, lam_a, lam_b, z, s, r, chi, offset, tol, max_newton):  # type: ignore[no-untyped-def]
+#: ``(z, s_c, residual, ok)`` of refined rows.
+_Refined = tuple[Array, Array, Array, NDArray[np.bool_]]
+
+
+def _refine(rows: NDArray[np.bool_], lam_a: Array, lam_b: Array, z: Array, s: Array, r: Array,
+            chi: Array, offset: Offset, tol: float,
+            max_newton: int) -> _Refined:  # fmt: skip
     """Retry failed rows from their last good state with 2, 4, ... 16 finer substeps.
 
     A steep stretch of the branch (e.g. a large obstacle pinching the whisker near its
@@ -208,7 +223,7 @@ def _refine(rows, lam_a, lam_b, z, s, r, chi, offset, tol, max_newton):  # type:
     """
     za, sa, ra, ca = z[rows], s[rows], r[rows], chi[rows]
     la, lb = lam_a[rows], lam_b[rows]
-    best = (za, sa, np.full(za.shape, np.inf), np.zeros(za.shape, dtype=bool))
+    best: _Refined = (za, sa, np.full(za.shape, np.inf), np.zeros(za.shape, dtype=bool))
     for depth in range(1, 5):
         m = 2**depth
         zc, sc, good = za.copy(), sa.copy(), np.ones(za.shape, dtype=bool)
@@ -221,15 +236,16 @@ def _refine(rows, lam_a, lam_b, z, s, r, chi, offset, tol, max_newton):  # type:
             zp, sp = zc, sc
             zc, sc = np.where(ok, zn, zc), np.where(ok, sn, sc)
         take = good & ~best[3]
-        best = tuple(
+        best = cast(_Refined, tuple(
             np.where(take, new, old) for new, old in zip((zc, sc, res, good), best, strict=True)
-        )
+        ))  # fmt: skip
         if np.all(best[3]):
             break
     return best
 
 
-def _newton(z, s, lam, r, chi, offset, tol, max_newton):  # type: ignore[no-untyped-def]
+def _newton(z: Array, s: Array, lam: Array, r: Array, chi: Array, offset: Offset, tol: float,
+            max_newton: int) -> tuple[Array, Array, Array, NDArray[np.bool_]]:  # fmt: skip
     """Vectorised Newton on the sliding residual at fixed control; returns ok flags."""
     delta, _ = offset(lam, r)
     res = np.full(z.shape, np.inf)
@@ -250,7 +266,9 @@ def _newton(z, s, lam, r, chi, offset, tol, max_newton):  # type: ignore[no-unty
     return z, s, res, ok
 
 
-def _store(out, j, alive, at_onset, z, s, lam, r, chi, offset, mode) -> None:  # type: ignore[no-untyped-def]
+def _store(out: dict[str, Array], j: int, alive: NDArray[np.bool_], at_onset: NDArray[np.bool_],
+           z: Array, s: Array, lam: Array, r: Array, chi: Array, offset: Offset,
+           mode: str) -> None:  # fmt: skip
     """Write the loads of the converged states at column ``j``."""
     with np.errstate(all="ignore"):
         P = np.sinh(z)

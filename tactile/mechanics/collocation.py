@@ -42,15 +42,17 @@ evaluated, and an unloaded stretch (``m = 0`` exactly) keeps its rest shape exac
 from __future__ import annotations
 
 from functools import lru_cache
-from typing import NamedTuple
+from typing import NamedTuple, cast
 
 import numpy as np
 from numpy.polynomial import legendre
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from tactile.mechanics.profile import Profile
 
 __all__ = ["DENSE_TOL", "NODES", "TOL", "integrate"]
+
+Array = NDArray[np.float64]
 
 #: Collocation nodes of a step's first try (then twice as many).
 NODES = 16
@@ -112,8 +114,9 @@ def _integral_weights(tau: NDArray[np.float64], modal: NDArray[np.float64]) -> N
 @lru_cache(maxsize=4)
 def _rule(n: int) -> _Rule:
     """The tables of ``n``-node Gauss-Legendre collocation on ``[0, 1]``."""
-    x, w = legendre.leggauss(n)
-    modal = np.linalg.inv(legendre.legvander(x, n - 1))
+    # numpy's stubs type these float64 arrays as floating[Any].
+    x, w = cast("tuple[Array, Array]", legendre.leggauss(n))
+    modal = cast(Array, np.linalg.inv(legendre.legvander(x, n - 1)))
     nodes = 0.5 * (x + 1.0)
     points = np.concatenate([[0.0], nodes])
     gaps = points[:, None] - points[None, :]
@@ -130,7 +133,7 @@ def _interpolation(tau: NDArray[np.float64], rule: _Rule) -> NDArray[np.float64]
     gaps = tau[:, None] - points[None, :]
     hit = gaps == 0.0
     with np.errstate(divide="ignore", invalid="ignore"):
-        terms = rule.barycentric / gaps
+        terms: Array = rule.barycentric / gaps
         terms /= terms.sum(axis=1, keepdims=True)
     on = hit.any(axis=1)
     terms[on] = hit[on]
@@ -170,7 +173,8 @@ class _Step(NamedTuple):
         return known @ _interpolation(tau, rule).T
 
 
-def _rates(theta, g, start, length, curvature, flexibility, rule: _Rule):  # type: ignore[no-untyped-def]
+def _rates(theta: Array, g: Array, start: Array, length: Array, curvature: Array,
+           flexibility: Array, rule: _Rule) -> tuple[Array, Array, Array, Array]:  # fmt: skip
     """Nodal ``d/ds`` of ``(x, y, theta, m)``: ``(cos, sin, bend, dm)``, each (B, n).
 
     Parameters
@@ -192,13 +196,21 @@ def _rates(theta, g, start, length, curvature, flexibility, rule: _Rule):  # typ
     return cos, sin, curvature + moment * flexibility, dm
 
 
-def _coupling(length, flexibility, rule: _Rule):  # type: ignore[no-untyped-def]
+def _coupling(length: Array, flexibility: Array, rule: _Rule) -> Array:
     """``H^2 A diag(1/EI) A`` (B, n, n): how the nodal curvatures depend on the nodal
     moment rates, the part of the Jacobian that does not change with the angles."""
     return (length**2)[:, None, None] * ((rule.integral * flexibility[:, None, :]) @ rule.integral)
 
 
-def _system(theta, rates, start, length, g, coupling, rule: _Rule):  # type: ignore[no-untyped-def]
+def _system(
+    theta: Array,
+    rates: tuple[Array, Array, Array, Array],
+    start: Array,
+    length: Array,
+    g: Array,
+    coupling: Array,
+    rule: _Rule,
+) -> tuple[Array, Array]:
     """Residual (B, n) of the collocation equations at nodal angles ``theta`` (B, n), whose
     :func:`_rates` are ``rates``, and its exact Jacobian ``d residual / d theta`` (B, n, n),
     ``I - coupling diag(G_x cos theta + G_y sin theta)`` (``coupling`` from
@@ -209,7 +221,8 @@ def _system(theta, rates, start, length, g, coupling, rule: _Rule):  # type: ign
     return residual, np.eye(len(rule.nodes)) - coupling * lever[:, None, :]
 
 
-def _step(start, s0, length, g, profile: Profile, rule: _Rule) -> _Step:  # type: ignore[no-untyped-def]
+def _step(start: Array, s0: Array, length: Array, g: Array, profile: Profile,
+          rule: _Rule) -> _Step:  # fmt: skip
     """Solve one collocation step of a batch by Newton's method.
 
     The iteration stops when the error left after an update, estimated from quadratic
@@ -260,7 +273,8 @@ def _step(start, s0, length, g, profile: Profile, rule: _Rule) -> _Step:  # type
     return _Step(start, length, np.full((4, *theta.shape), np.nan), np.nan)
 
 
-def integrate(y0, start, length, g, profile: Profile, sigma=None):  # type: ignore[no-untyped-def]
+def integrate(y0: ArrayLike, start: ArrayLike, length: ArrayLike, g: Array, profile: Profile,
+              sigma: ArrayLike | None = None) -> Array:  # fmt: skip
     """Integrate a batch of segments.
 
     Parameters
@@ -304,17 +318,17 @@ def integrate(y0, start, length, g, profile: Profile, sigma=None):  # type: igno
         growth = _growth(step.tail, tol, len(rule.nodes))
         if step.tail <= tol:
             last = h >= 1.0 - done
-            if points is not None:
+            if points is not None and out is not None:  # both or neither
                 pick = (points >= done) & ((points <= 1.0) if last else (points < done + h))
                 out[:, :, pick] = step.dense((points[pick] - done) / h, rule)
             if last:
-                return end if points is None else out
+                return end if out is None else out
             y, done, h = end, done + h, growth * h
         elif not fine:  # first twice the nodes on the same step, then shorter steps
             fine = 1
         else:
             h *= min(growth, 0.5)
-    return np.full(y0.shape if points is None else out.shape, np.nan)
+    return np.full(y0.shape if out is None else out.shape, np.nan)
 
 
 def _growth(tail: float, tol: float, n: int) -> float:

@@ -45,7 +45,7 @@ def log_radius(s: Array, slope: float) -> Array:
     return s if slope == 0.0 else -np.log1p(-slope * s) / slope
 
 
-def _tableau():  # type: ignore[no-untyped-def]
+def _tableau() -> tuple[Array, Array, Array]:
     from scipy.integrate import DOP853
 
     return DOP853.A, DOP853.B, DOP853.C
@@ -100,7 +100,9 @@ def integrate(y0: Array, s0: Array, s1: Array, g: Array, slope: float,
     return y
 
 
-def _rates(y, sigma, gx, gy, slope: float, kappa0, stiffness, out) -> None:  # type: ignore[no-untyped-def]
+def _rates(y: Array, sigma: Array, gx: Array, gy: Array, slope: float,
+           kappa0: float | Array | Callable[[Array], Array],
+           stiffness: Callable[[Array], Array] | None, out: Array) -> None:  # fmt: skip
     """Write ``d(x, y, theta, m)/dsigma`` at states ``y`` (4, B) and ``sigma`` (B,) into
     ``out`` (4, B)."""
     cos, sin = np.cos(y[2]), np.sin(y[2])

@@ -24,9 +24,10 @@ Phases
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from functools import lru_cache
-from typing import NamedTuple
+from typing import TYPE_CHECKING, Any, Generic, NamedTuple, TypeVar, cast, overload
 
 import numpy as np
 from numpy.typing import NDArray
@@ -35,6 +36,9 @@ from scipy.special import ellipk, ellipkinc
 
 from tactile.mechanics.drive import Drive
 from tactile.mechanics.elastica import segment
+
+if TYPE_CHECKING:
+    from tactile.mechanics.continuation import Vector
 
 __all__ = [
     "Clearance",
@@ -51,6 +55,12 @@ __all__ = [
 ]
 
 _FD_STEP = 1e-7
+
+#: A Python float (one state) or an array of them (a batch: :mod:`tactile.mechanics.batch`).
+_F = TypeVar("_F", float, NDArray[np.float64])
+
+#: ``(r, jac)`` of a phase: ``r`` ``n`` floats, ``jac`` ``n`` rows of ``n + 1`` floats.
+Jacobian = tuple[Sequence[float], Sequence[Sequence[float]]]
 
 
 def friction_chi(mu_eff: float) -> float:
@@ -94,28 +104,31 @@ class Loads(NamedTuple):
     chord: tuple[float, float]
 
 
-class _Tangent(NamedTuple):
-    """Tangent-contact terms at ``(P, s_c, chi_c)`` shared by the phases."""
+class _Tangent(NamedTuple, Generic[_F]):
+    """Tangent-contact terms at ``(P, s_c, chi_c)`` shared by the phases (floats, or arrays
+    of a batch's shape)."""
 
-    residual: tuple[float, float]  # D - delta
-    d_dP: tuple[float, float]
-    d_ds: tuple[float, float]
-    theta: float  # Theta = theta_c - theta_b
-    moment: float
-    energy: float
-    chord: tuple[float, float]  # base frame
-    dtheta_dP: float
-    dtheta_ds: float
+    residual: tuple[_F, _F]  # D - delta
+    d_dP: tuple[_F, _F]
+    d_ds: tuple[_F, _F]
+    theta: _F  # Theta = theta_c - theta_b
+    moment: _F
+    energy: _F
+    chord: tuple[_F, _F]  # base frame
+    dtheta_dP: _F
+    dtheta_ds: _F
 
 
 _NAN = float("nan")
-_UNDEFINED = _Tangent(
+_UNDEFINED: _Tangent[float] = _Tangent(
     (_NAN, _NAN), (_NAN, _NAN), (_NAN, _NAN), _NAN, _NAN, _NAN, (_NAN, _NAN), _NAN, _NAN
 )
 
 
 @lru_cache(maxsize=4096)
-def _tangent_terms(P: float, s_c: float, chi_c: float, radius: float, delta) -> _Tangent:  # type: ignore[no-untyped-def]
+def _tangent_terms(
+    P: float, s_c: float, chi_c: float, radius: float, delta: Sequence[float]
+) -> _Tangent[float]:
     """:func:`tangent_terms` for scalars, for either sign of ``P``.
 
     Cached: the events at an accepted point, and the loads assembled after the trace,
@@ -137,7 +150,19 @@ def clear_cache() -> None:
     _tangent_terms.cache_clear()
 
 
-def tangent_terms(P, s_c, chi_c, radius, delta) -> _Tangent:  # type: ignore[no-untyped-def]
+@overload
+def tangent_terms(
+    P: float, s_c: float, chi_c: float, radius: float, delta: Sequence[float]
+) -> _Tangent[float]: ...
+@overload
+def tangent_terms(
+    P: NDArray[np.float64],
+    s_c: NDArray[np.float64],
+    chi_c: NDArray[np.float64],
+    radius: NDArray[np.float64],
+    delta: Sequence[NDArray[np.float64]],
+) -> _Tangent[NDArray[np.float64]]: ...
+def tangent_terms(P: Any, s_c: Any, chi_c: Any, radius: Any, delta: Any) -> Any:
     """Centre mismatch of a tangent contact and its partials in ``(P, s_c)``.
 
     The modelled centre is ``c = r(s_c) + R nu(theta_c)``; it is compared with the drive's
@@ -247,9 +272,7 @@ class Slide:
     def __post_init__(self) -> None:
         object.__setattr__(self, "chi", friction_chi(self.mu_eff))
 
-    def residual(
-        self, x: NDArray[np.float64], drive: Drive
-    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    def residual(self, x: Vector, drive: Drive) -> Jacobian:
         """Residual (2 floats) and Jacobian (2 rows of 3) at ``x = (z, s_c, tau)``."""
         z, s_c, tau = x
         delta, ddelta = drive.offset(tau)
@@ -323,9 +346,7 @@ class Stick:
     name = "stick"
     n = 3
 
-    def residual(
-        self, x: NDArray[np.float64], drive: Drive
-    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    def residual(self, x: Vector, drive: Drive) -> Jacobian:
         """Residual (3 floats) and Jacobian (3 rows of 4) at ``x = (z, s_c, chi_c, tau)``."""
         z, s_c, chi, tau = x
         P, dz = math.sinh(z), math.cosh(z)
@@ -379,7 +400,9 @@ class Tip:
     name = "tip"
     n = 2
 
-    def _terms(self, z: float, chi: float, tau: float, drive: Drive):  # type: ignore[no-untyped-def]
+    def _terms(
+        self, z: float, chi: float, tau: float, drive: Drive
+    ) -> tuple[tuple[float, float], _Tangent[float], tuple[float, float]]:
         delta, _ = drive.offset(tau)
         t = _tangent_terms(math.sinh(z), self.length, chi, 0.0, (0.0, 0.0))
         # Tip position relative to the disk centre (1, R) + delta, in the base frame.
@@ -392,9 +415,7 @@ class Tip:
         res = (dist - drive.radius, (-ny * fx + nx * fy) - self.mu_eff * (nx * fx + ny * fy))
         return res, t, (nx, ny)
 
-    def residual(
-        self, x: NDArray[np.float64], drive: Drive
-    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    def residual(self, x: Vector, drive: Drive) -> Jacobian:
         """Residual (2 floats) and Jacobian (2 rows of 3) at ``x = (z, chi_c, tau)``.
 
         The ``z`` and ``tau`` columns are analytic (from the segment's partials in ``P``
@@ -517,7 +538,16 @@ _CLEARANCE_REFINE = 4
 _ANGLE_SLACK = 1e-8
 
 
-def clearance(P, s_c, chi_c, theta_c, chord, centre, radius, normal) -> Clearance:  # type: ignore[no-untyped-def]
+def clearance(
+    P: float,
+    s_c: float,
+    chi_c: float,
+    theta_c: float,
+    chord: Sequence[float],
+    centre: Sequence[float],
+    radius: float,
+    normal: Sequence[float],
+) -> Clearance:
     """Where the loaded whisker lies relative to the disk, away from the contact point.
 
     The single-contact model knows nothing of the disk except at the contact: a state can
@@ -598,7 +628,7 @@ def clearance(P, s_c, chi_c, theta_c, chord, centre, radius, normal) -> Clearanc
     s_hi = max(s_c - near, s_lo)
     s = np.linspace(s_lo, s_hi, _CLEARANCE_SAMPLES)
 
-    def distance(s):  # type: ignore[no-untyped-def]
+    def distance(s: float | NDArray[np.float64]) -> tuple[Any, Any]:
         x, y = _loaded_points(p, s_c, chi_c, s, theta_c, chord)
         return np.hypot(x - cx, y - cy), np.arctan2(y - cy, x - cx)
 
@@ -630,7 +660,7 @@ def clearance(P, s_c, chi_c, theta_c, chord, centre, radius, normal) -> Clearanc
     picks = picks[np.argsort(d[picks])][:_CLEARANCE_REFINE]
     best = (float(d[picks[0]]), float(s[picks[0]]))
     for j in picks:
-        lo, hi = float(s[max(j - 1, 0)]), float(s[min(j + 1, len(s) - 1)])
+        lo, hi = float(s[max(int(j) - 1, 0)]), float(s[min(int(j) + 1, len(s) - 1)])
         opt = minimize_scalar(
             lambda v: float(distance(float(v))[0]) - radius,
             bounds=(lo, hi),
@@ -642,7 +672,17 @@ def clearance(P, s_c, chi_c, theta_c, chord, centre, radius, normal) -> Clearanc
     return Clearance(best[0], best[1], winding)
 
 
-def _convex_winding(p, s_c, chi_c, theta_c, chord, centre, radius, n, start) -> float | None:  # type: ignore[no-untyped-def]
+def _convex_winding(
+    p: float,
+    s_c: float,
+    chi_c: float,
+    theta_c: float,
+    chord: Sequence[float],
+    centre: Sequence[float],
+    radius: float,
+    n: Sequence[float],
+    start: float,
+) -> float | None:
     """Stage 1 of :func:`clearance`: the winding if the loaded part is certified clear.
 
     Needs the arc convex (``q = p s_c <= 2K``). With ``|Theta_c| <= pi`` the arc lies in
@@ -696,10 +736,12 @@ def _wrap_array(angle: NDArray[np.float64]) -> NDArray[np.float64]:
     return np.pi - np.mod(np.pi - angle, 2.0 * np.pi)
 
 
-def _triangle_distance(c, a, b, d) -> float:  # type: ignore[no-untyped-def]
+def _triangle_distance(
+    c: Sequence[float], a: Sequence[float], b: Sequence[float], d: Sequence[float]
+) -> float:
     """Distance from point ``c`` to the closed triangle ``a, b, d`` (0 inside)."""
 
-    def cross(o, u, v):  # type: ignore[no-untyped-def]
+    def cross(o: Sequence[float], u: Sequence[float], v: Sequence[float]) -> float:
         return (u[0] - o[0]) * (v[1] - o[1]) - (u[1] - o[1]) * (v[0] - o[0])
 
     signs = (cross(a, b, c), cross(b, d, c), cross(d, a, c))
@@ -708,7 +750,7 @@ def _triangle_distance(c, a, b, d) -> float:  # type: ignore[no-untyped-def]
     return min(_segment_distance(c, a, b), _segment_distance(c, b, d), _segment_distance(c, d, a))
 
 
-def _segment_distance(c, a, b) -> float:  # type: ignore[no-untyped-def]
+def _segment_distance(c: Sequence[float], a: Sequence[float], b: Sequence[float]) -> float:
     """Distance from point ``c`` to the segment ``a b``."""
     ux, uy = b[0] - a[0], b[1] - a[1]
     wx, wy = c[0] - a[0], c[1] - a[1]
@@ -717,7 +759,21 @@ def _segment_distance(c, a, b) -> float:  # type: ignore[no-untyped-def]
     return math.hypot(wx - f * ux, wy - f * uy)
 
 
-def _loaded_points(p, s_c, chi_c, s, theta_c, chord):  # type: ignore[no-untyped-def]
+@overload
+def _loaded_points(
+    p: float, s_c: float, chi_c: float, s: float, theta_c: float, chord: Sequence[float]
+) -> tuple[float, float]: ...
+@overload
+def _loaded_points(
+    p: float,
+    s_c: float,
+    chi_c: float,
+    s: NDArray[np.float64],
+    theta_c: float,
+    chord: Sequence[float],
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]: ...
+def _loaded_points(p: float, s_c: float, chi_c: float, s: float | NDArray[np.float64],
+                   theta_c: float, chord: Sequence[float]) -> tuple[Any, Any]:  # fmt: skip
     """Base-frame points ``r(s)`` of the loaded part, ``0 <= s <= s_c`` (units of ``L``).
 
     ``r(s) = r(s_c) - Rot(Theta_c) A_hat(v) / p`` with ``v = p (s_c - s)`` and
@@ -738,7 +794,7 @@ def whisker_shape(
     P: float,
     s_c: float,
     chi_c: float,
-    base: tuple[float, float, float],
+    base: Sequence[float],
     length: float,
     n: int = 65,
 ) -> NDArray[np.float64]:
@@ -774,7 +830,9 @@ def whisker_shape(
         c, sn = math.cos(theta_c), math.sin(theta_c)
         cx = ((full.chord_dev[0] + p * s_c) * c - full.chord_dev[1] * sn) / p
         cy = ((full.chord_dev[0] + p * s_c) * sn + full.chord_dev[1] * c) / p
-        local = np.stack(_loaded_points(p, s_c, chi_c, s, theta_c, (cx, cy)), axis=1)
+        # The scalar path of segment gives floats.
+        chord = cast("tuple[float, float]", (cx, cy))
+        local = np.stack(_loaded_points(p, s_c, chi_c, s, theta_c, chord), axis=1)
     if s_c < length:
         tip = local[-1] + (length - s_c) * np.array([math.cos(theta_c), math.sin(theta_c)])
         local = np.vstack([local, tip])

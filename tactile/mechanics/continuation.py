@@ -28,9 +28,12 @@ __all__ = [
     "tangent", "trace",
 ]  # fmt: skip
 
+#: A point ``x``: a plain sequence of floats (the hot loop's lists) or a float64 array.
+Vector = Sequence[float] | NDArray[np.float64]
+
 #: ``fun(x) -> (r, jac)``: ``x`` a sequence of ``n+1`` floats; ``r`` ``n`` floats and ``jac``
 #: ``n`` rows of ``n+1`` floats (plain sequences: the hot loop avoids numpy overhead).
-Residual = Callable[[Sequence[float]], tuple[Sequence[float], Sequence[Sequence[float]]]]
+Residual = Callable[[Vector], tuple[Sequence[float], Sequence[Sequence[float]]]]
 
 
 @dataclass(frozen=True)
@@ -117,7 +120,7 @@ class TraceResult(NamedTuple):
     nfev: int
 
 
-def solve_small(a: Sequence[Sequence[float]], b: Sequence[float]) -> list[float]:
+def solve_small(a: Sequence[Vector], b: Vector) -> list[float]:
     """Solve ``a x = b`` for the small bordered systems of continuation.
 
     Works on plain lists: 3x3 systems (two unknowns plus the path parameter, the common
@@ -156,7 +159,7 @@ def solve_small(a: Sequence[Sequence[float]], b: Sequence[float]) -> list[float]
     return [x0 / (det * d0), x1 / (det * d1), x2 / (det * d2)]
 
 
-def tangent(jac: Sequence[Sequence[float]], orient: Sequence[float]) -> NDArray[np.float64]:
+def tangent(jac: Sequence[Vector], orient: Vector) -> NDArray[np.float64]:
     """Unit null vector of ``jac`` (``n`` rows of ``n+1``) with ``t . orient > 0``.
 
     Solves the bordered system ``[jac; orient] t = [0; 1]``.
@@ -169,7 +172,7 @@ def tangent(jac: Sequence[Sequence[float]], orient: Sequence[float]) -> NDArray[
 
 def correct(
     fun: Residual, x_pred: NDArray[np.float64], t: NDArray[np.float64], tol: float, max_newton: int
-) -> tuple[NDArray[np.float64], object, NDArray[np.float64], bool, int]:
+) -> tuple[NDArray[np.float64], Sequence[Sequence[float]], NDArray[np.float64], bool, int]:
     """Newton on ``[r(x); t . (x - x_pred)] = 0``.
 
     The loop runs on plain floats: at this size numpy's per-call overhead would cost more
@@ -192,16 +195,16 @@ def correct(
     tl = [float(v) for v in t]
     x = list(xp)
     n = len(x) - 1
-    jac: object = ()
+    jac: Sequence[Sequence[float]] = ()
     for k in range(1, max_newton + 1):
         try:
-            r, jac = fun(x)  # type: ignore[arg-type]
+            r, jac = fun(x)
         except (ValueError, ZeroDivisionError, FloatingPointError, OverflowError):
             return np.array(x), jac, t, False, k
-        rows = [*jac, tl]  # type: ignore[misc]
+        rows = [*jac, tl]
         res = max(map(abs, r))
         # One sum carries any NaN or infinity of the Jacobian (inf - inf is NaN too).
-        if not (math.isfinite(res) and math.isfinite(sum(map(sum, jac)))):  # type: ignore[arg-type]
+        if not (math.isfinite(res) and math.isfinite(sum(map(sum, jac)))):
             return np.array(x), jac, t, False, k
         try:
             if k > 1 and res <= tol:
@@ -283,9 +286,9 @@ def trace(
         move = h * tw + (0.5 * h * h) * bend
         x_pred = x + (move if w is None else w * move)
         landing = stop is not None and x_pred[-1] >= stop[1] and t[-1] > 0
-        if landing:
+        if stop is not None and landing:  # landing implies a stop
             # Land exactly on the stop: Newton at fixed tau from the predictor.
-            x_pred[-1] = stop[1]  # type: ignore[index]
+            x_pred[-1] = stop[1]
             x_new, jac, _, ok, k = correct(fun, x_pred, e_tau, options.tol, options.max_newton)
             # The stop is a kink: the Jacobian there already sees the motion beyond it, so
             # its tangent belongs to the next trace. Arriving, the branch still heads along
@@ -308,9 +311,13 @@ def trace(
                 )
             continue
         g_new = np.array([ev.fun(x_new, t_new) for ev in events])
-        if landing and not np.any([_fires(a, b) for a, b in zip(g_prev, g_new, strict=True)]):
-            points.append(Point(x_new, t_new, stop[0]))  # type: ignore[index]
-            return TraceResult(points, stop[0], True, stop[0], nfev)  # type: ignore[index]
+        if (
+            stop is not None  # landing implies a stop
+            and landing
+            and not np.any([_fires(a, b) for a, b in zip(g_prev, g_new, strict=True)])
+        ):
+            points.append(Point(x_new, t_new, stop[0]))
+            return TraceResult(points, stop[0], True, stop[0], nfev)
         crossed = [i for i in range(len(events)) if _fires(g_prev[i], g_new[i])]
         if crossed:
             located = sorted(

@@ -17,8 +17,10 @@ from __future__ import annotations
 import math
 from bisect import bisect_right
 from dataclasses import dataclass, field
+from typing import Any, Protocol, TypeVar
 
 import numpy as np
+from numpy.typing import NDArray
 
 from tactile.errors import TactileInputError, check_finite, check_nonnegative
 
@@ -35,6 +37,17 @@ __all__ = [
 ]
 
 Vec = tuple[float, ...]
+
+#: A Python float or an array of them: the straight drives' offsets run on either (plain
+#: floats for one solve, arrays for :mod:`tactile.mechanics.batch`).
+_Real = TypeVar("_Real", float, NDArray[np.float64])
+
+
+class Motion(Protocol):
+    """``motion(t, left=False) -> (pose, rate)``: a relative pose and its time derivative
+    (:class:`TimedPath`)."""
+
+    def __call__(self, t: float, left: bool = False, /) -> tuple[Vec, Vec]: ...
 
 
 @dataclass(frozen=True)
@@ -364,7 +377,9 @@ class TimedPath(Drive):
     image, as for :class:`PosePath`.
     """
 
-    motion: object = None
+    # Required: the default only lets it follow Drive's defaulted fields, and
+    # __post_init__ refuses anything not callable.
+    motion: Motion = None  # type: ignore[assignment]
     start: float = 0.0
     end: float = math.inf
     speed: float = 1.0
@@ -419,8 +434,8 @@ class TimedPath(Drive):
     def _turns(self, tau: float) -> bool:
         """Whether the relative motion turns by more than :data:`SHARP_TURN` at ``tau``."""
         t = self.start + tau / self.speed
-        a = np.asarray(self.motion(t, True)[1], dtype=float)  # type: ignore[operator]
-        b = np.asarray(self.motion(t)[1], dtype=float)  # type: ignore[operator]
+        a = np.asarray(self.motion(t, True)[1], dtype=float)
+        b = np.asarray(self.motion(t)[1], dtype=float)
         na, nb = float(np.linalg.norm(a)), float(np.linalg.norm(b))
         if na == 0.0 or nb == 0.0:
             return True
@@ -451,7 +466,7 @@ class TimedPath(Drive):
         return pose, (rate[0] * k, rate[1] * k, rate[2] * k)
 
     def _pose(self, lam: float, left: bool = False) -> tuple[Vec, Vec]:
-        pose, rate = self.motion(self.start + lam, left)  # type: ignore[operator]
+        pose, rate = self.motion(self.start + lam, left)
         if self.mirrored:
             return (pose[0], -pose[1], -pose[2]), (rate[0], -rate[1], -rate[2])
         return pose, rate
@@ -465,34 +480,36 @@ class TimedPath(Drive):
 SHARP_TURN = 0.1
 
 
-def _knots(p: np.ndarray) -> np.ndarray:
+def _knots(p: NDArray[np.float64]) -> NDArray[np.float64]:
     """Cumulative motion at each of the poses ``p``, shape (n, 3) -> (n,)."""
     steps = np.maximum(np.linalg.norm(np.diff(p, axis=0), axis=1), 1e-12)
     return np.concatenate([[0.0], np.cumsum(steps)])
 
 
-def _sharp(p: np.ndarray) -> np.ndarray:
+def _sharp(p: NDArray[np.float64]) -> NDArray[np.bool_]:
     """Whether the path through poses ``p`` turns by more than :data:`SHARP_TURN` at each
     interior pose, shape (n, 3) -> (n - 2,) bool (a pose repeated counts as a corner)."""
     d = np.diff(p, axis=0)
     norm = np.linalg.norm(d, axis=1)
-    ok = norm > 1e-12
+    ok: NDArray[np.bool_] = norm > 1e-12
     u = np.where(ok[:, None], d / np.where(ok, norm, 1.0)[:, None], 0.0)
-    cos = np.einsum("ij,ij->i", u[:-1], u[1:])
+    cos: NDArray[np.float64] = np.einsum("ij,ij->i", u[:-1], u[1:])
     return ~(ok[:-1] & ok[1:]) | (cos < math.cos(SHARP_TURN))
 
 
-def translation_offset(lam, radius):  # type: ignore[no-untyped-def]
+def translation_offset(
+    lam: _Real, radius: _Real
+) -> tuple[tuple[_Real, _Real], tuple[_Real, _Real]]:
     """Centre deviation and its rate for translation by ``lam`` (scalars or arrays)."""
     return (0.0 * lam, -lam), (0.0 * lam, -1.0 + 0.0 * lam)
 
 
-def rotation_offset(lam, radius):  # type: ignore[no-untyped-def]
+def rotation_offset(lam: _Real, radius: _Real) -> tuple[tuple[_Real, _Real], tuple[_Real, _Real]]:
     """Centre deviation ``Rot(-lam) (1, R) - (1, R)`` and its rate (scalars or arrays).
 
     Uses ``cos - 1 = -2 sin^2(lam/2)`` so tiny angles keep their relative accuracy.
     """
-    trig = math if isinstance(lam, float) else np  # math is much faster on plain floats
+    trig: Any = math if isinstance(lam, float) else np  # math is much faster on plain floats
     s, c = trig.sin(lam), trig.cos(lam)
     c1 = -2.0 * trig.sin(0.5 * lam) ** 2
     return (c1 + radius * s, -s + radius * c1), (-s + radius * c, -c - radius * s)

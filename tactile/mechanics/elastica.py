@@ -25,7 +25,7 @@ quadrature of cancellation-free integrands, so relative accuracy holds as ``P ->
 from __future__ import annotations
 
 import math
-from typing import NamedTuple
+from typing import Any, NamedTuple, TypeVar
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -37,6 +37,10 @@ __all__ = ["Q_SPLIT", "Segment", "segment"]
 Q_SPLIT = 0.1
 
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(8)
+
+#: A Python float or an array of them: the closed forms run on either (plain floats are
+#: faster for one point).
+_Real = TypeVar("_Real", float, NDArray[np.float64])
 
 
 class Segment(NamedTuple):
@@ -81,7 +85,7 @@ class Segment(NamedTuple):
         return 2.0 * np.arctan2(self.half_sin, self.half_cos)
 
 
-def _one_minus_cn(sn, cn):  # type: ignore[no-untyped-def]
+def _one_minus_cn(sn: _Real, cn: _Real) -> _Real:
     """``1 - cn`` without cancellation near ``cn = 1`` (scalars or arrays)."""
     if isinstance(cn, float):
         return sn * sn / (1.0 + cn) if cn >= 0.0 else 1.0 - cn
@@ -90,7 +94,9 @@ def _one_minus_cn(sn, cn):  # type: ignore[no-untyped-def]
     return np.where(cn >= 0.0, small, 1.0 - cn)
 
 
-def _quadrature(q, ks, kp, m):  # type: ignore[no-untyped-def]
+def _quadrature(
+    q: ArrayLike, ks: ArrayLike, kp: ArrayLike, m: ArrayLike
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
     """Chord deviation and energy by Gauss-Legendre quadrature over ``v in [0, q]``.
 
     Inputs have one shape ``(n,)`` (or are scalars); outputs match it.
@@ -106,7 +112,7 @@ def _quadrature(q, ks, kp, m):  # type: ignore[no-untyped-def]
     return dev1, dev2, 2.0 * m[..., 0] * kp[..., 0] ** 2 * sd2
 
 
-def _closed(q, ks, kp, m):  # type: ignore[no-untyped-def]
+def _closed(q: Any, ks: Any, kp: Any, m: Any) -> tuple[Any, ...]:
     """All segment functions from the closed forms (scalars or arrays of one shape)."""
     sn, cn, dn, ph = ellipj(q, m)
     if isinstance(q, float):  # plain floats: arithmetic on them is faster than on numpy's
@@ -160,8 +166,8 @@ def segment(q: ArrayLike, chi_c: ArrayLike) -> Segment:
     -1.0
     """
     if isinstance(q, float | int) and isinstance(chi_c, float | int):
-        q = float(q)  # type: ignore[arg-type]
-        ks, kp = math.sin(0.5 * float(chi_c)), math.cos(0.5 * float(chi_c))  # type: ignore[arg-type]
+        q = float(q)
+        ks, kp = math.sin(0.5 * float(chi_c)), math.cos(0.5 * float(chi_c))
         out = list(_closed(q, ks, kp, ks * ks))
         if q < Q_SPLIT:
             d1, d2, e = _quadrature(q, ks, kp, ks * ks)

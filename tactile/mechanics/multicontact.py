@@ -50,8 +50,9 @@ and sub-steps the motion when Newton fails. It returns a result with ``success``
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, replace
-from typing import NamedTuple
+from typing import NamedTuple, cast, overload
 
 import numpy as np
 from numpy.typing import NDArray
@@ -59,6 +60,9 @@ from numpy.typing import NDArray
 from tactile.errors import TactileInputError
 from tactile.mechanics.collocation import integrate
 from tactile.mechanics.profile import Profile
+
+Array = NDArray[np.float64]
+Pose = tuple[float, float, float]
 
 __all__ = [
     "Disk", "Contact", "MultiState", "MultiResult", "advance", "free_state", "shape_at", "STATUS",
@@ -217,7 +221,7 @@ class MultiResult:
 def free_state(base: tuple[float, float, float], profile: Profile | None = None) -> MultiState:
     """The unloaded whisker (its rest shape) at ``base``; uniform and straight by default."""
     profile = UNIFORM if profile is None else profile
-    return MultiState(tuple(float(b) for b in base), 0.0, (), profile)  # type: ignore[arg-type]
+    return MultiState(cast(Pose, tuple(float(b) for b in base)), 0.0, (), profile)
 
 
 # ---------------------------------------------------------------------------------------
@@ -225,7 +229,9 @@ def free_state(base: tuple[float, float, float], profile: Profile | None = None)
 # ---------------------------------------------------------------------------------------
 
 
-def _along(base, moment, arcs, forces, profile: Profile):  # type: ignore[no-untyped-def]
+def _along(
+    base: Sequence[float], moment: Array, arcs: Array, forces: Array, profile: Profile
+) -> Array:
     """States at the contacts for a batch.
 
     Parameters
@@ -284,7 +290,7 @@ def shape_at(state: MultiState, s: NDArray[np.float64]) -> NDArray[np.float64]:
         states = integrate(y[:, None], np.array([start]), np.array([span]), g[:, None],
                            profile, np.append(sigma, 1.0))[:, 0, :]  # fmt: skip
         out[pick] = states[:, :-1].T
-        if last:
+        if c is None:  # the last segment
             break
         y = states[:, -1]
         g = g - np.asarray(c.force)
@@ -303,7 +309,7 @@ def _sigma(mode: str) -> float:
     return {"slide+": 1.0, "slide-": -1.0}.get(mode, 0.0)
 
 
-def _unpack(contacts: tuple[Contact, ...], u: NDArray[np.float64]):  # type: ignore[no-untyped-def]
+def _unpack(contacts: tuple[Contact, ...], u: Array) -> tuple[Array, Array, Array]:
     """Split unknowns ``u`` (n, B) into the base moment (B,), arcs (k, B), forces (k, 2, B)."""
     arcs, forces, j = [], [], 1
     for c in contacts:
@@ -327,7 +333,9 @@ def _pack(state: MultiState) -> NDArray[np.float64]:
     return np.array(u, dtype=float)
 
 
-def _local(c: Contact, disk: Disk, arc, y, f):  # type: ignore[no-untyped-def]
+def _local(
+    c: Contact, disk: Disk, arc: Array, y: Array, f: Array
+) -> tuple[Array, Array, Array, list[Array]]:
     """Normal force, friction force, slip coordinate and geometric residuals of a contact.
 
     ``arc`` (B,), ``y`` (4, B) the whisker state at the contact and ``f`` (2, B) its force.
@@ -348,7 +356,8 @@ def _local(c: Contact, disk: Disk, arc, y, f):  # type: ignore[no-untyped-def]
     return normal, friction, slip, [dist - disk.radius]
 
 
-def _residual(base, contacts, disks, u, profile: Profile):  # type: ignore[no-untyped-def]
+def _residual(base: Sequence[float], contacts: tuple[Contact, ...], disks: dict[int, Disk],
+              u: Array, profile: Profile) -> tuple[Array, Array]:  # fmt: skip
     """Residuals (n, B) of unknowns ``u`` (n, B) for a fixed active set and modes, and the
     states at the contacts (k, 4, B) (see :func:`_along`)."""
     moment, arcs, forces = _unpack(contacts, u)
@@ -373,7 +382,8 @@ def _residual(base, contacts, disks, u, profile: Profile):  # type: ignore[no-un
     return np.array(rows), ys
 
 
-def _linearise(base, contacts, disks, u, profile: Profile):  # type: ignore[no-untyped-def]
+def _linearise(base: Sequence[float], contacts: tuple[Contact, ...], disks: dict[int, Disk],
+               u: Array, profile: Profile) -> tuple[Array, Array, Array]:  # fmt: skip
     """Residual (n,) at ``u`` (n,), its forward-difference Jacobian (n, n) and the states
     at the contacts (k, 4, 1), from one batched integration of ``u`` and its ``n``
     perturbations."""
@@ -383,7 +393,8 @@ def _linearise(base, contacts, disks, u, profile: Profile):  # type: ignore[no-u
     return rows[:, 0], (rows[:, 1:] - rows[:, :1]) / h, ys[:, :, :1]
 
 
-def _newton(base, contacts, disks, u0, profile: Profile):  # type: ignore[no-untyped-def]
+def _newton(base: Sequence[float], contacts: tuple[Contact, ...], disks: dict[int, Disk],
+            u0: Array, profile: Profile) -> tuple[Array, Array, bool, int]:  # fmt: skip
     """Damped Newton with a batched forward-difference Jacobian.
 
     Returns ``(u, ys, ok, nfev)``: the unknowns, the states at the contacts (k, 4, 1)
@@ -422,7 +433,8 @@ def _newton(base, contacts, disks, u0, profile: Profile):  # type: ignore[no-unt
     return u, ys, bool(np.max(np.abs(r)) <= TOL), nfev
 
 
-def _state(base, contacts, disks, u, ys, profile: Profile) -> MultiState:  # type: ignore[no-untyped-def]
+def _state(base: Pose, contacts: tuple[Contact, ...], disks: dict[int, Disk], u: Array,
+           ys: Array, profile: Profile) -> MultiState:  # fmt: skip
     """The state of converged unknowns ``u`` (n,), with each contact's loads filled in
     from the states ``ys`` (k, 4, 1) at the contacts."""
     moment, arcs, forces = _unpack(contacts, u[:, None])
@@ -458,7 +470,7 @@ def _slip_change(c: Contact, previous: float) -> float:
     return _wrapped(d) if c.kind == "tip" else d
 
 
-def _deepest(state: MultiState, disks: dict[int, Disk]):  # type: ignore[no-untyped-def]
+def _deepest(state: MultiState, disks: dict[int, Disk]) -> tuple[float, int, float, Array] | None:
     """The most penetrated disk: ``(depth, disk, arc length, (x, y, theta))`` or None.
 
     The shape is sampled and each disk's distance taken to the polyline exactly (per
@@ -491,7 +503,7 @@ def _deepest(state: MultiState, disks: dict[int, Disk]):  # type: ignore[no-unty
     return best
 
 
-def _new_contact(j: int, disk: Disk, s: float, point, kind: str) -> Contact:  # type: ignore[no-untyped-def]
+def _new_contact(j: int, disk: Disk, s: float, point: Array, kind: str) -> Contact:
     """A contact with disk ``j`` where the whisker point ``(x, y, theta)`` at arc length
     ``s`` penetrates it.
 
@@ -508,7 +520,11 @@ def _new_contact(j: int, disk: Disk, s: float, point, kind: str) -> Contact:  # 
     return Contact(j, "tangent", side, "slide+", s, (0.0, 0.0), slip=s - side * disk.radius * th)
 
 
-def _settle(previous: MultiState, base, disks: dict[int, Disk]):  # type: ignore[no-untyped-def]
+#: ``(state, events, nfev, onset depth)`` of a settled equilibrium.
+_Settled = tuple[MultiState, tuple[str, ...], int, float]
+
+
+def _settle(previous: MultiState, base: Pose, disks: dict[int, Disk]) -> _Settled | str:
     """Equilibrium at ``base``: ``(state, events, nfev, onset_depth)`` or a failure message.
 
     Starting from the previous state's contacts and modes, solve; then fix the first
@@ -594,7 +610,9 @@ def _settle(previous: MultiState, base, disks: dict[int, Disk]):  # type: ignore
     return "no consistent active set and friction modes after repeated switches"
 
 
-def _violation(state: MultiState, contacts: list[Contact], disks, target):  # type: ignore[no-untyped-def]
+def _violation(
+    state: MultiState, contacts: list[Contact], disks: dict[int, Disk], target: dict[int, float]
+) -> tuple[list[Contact], str] | str | None:
     """The first complementarity or friction violation as ``(contacts, event)``.
 
     ``None`` if there is none; a message if the state is blocked.
@@ -625,7 +643,9 @@ def _switch(contacts: list[Contact], i: int, mode: str) -> list[Contact]:
     return [*contacts[:i], replace(contacts[i], mode=mode), *contacts[i + 1 :]]
 
 
-def _slip_off(current: MultiState, pose, disks):  # type: ignore[no-untyped-def]
+def _slip_off(
+    current: MultiState, pose: Pose, disks: dict[int, Disk]
+) -> tuple[MultiState, tuple[str, ...], int] | None:
     """The state after a contact's equilibrium is lost within a finest sub-step.
 
     Without a quasi-static equilibrium near the last state (the branch folds, or no
@@ -647,7 +667,11 @@ def _slip_off(current: MultiState, pose, disks):  # type: ignore[no-untyped-def]
     return None
 
 
-def _blend(a, b, lam: float):  # type: ignore[no-untyped-def]
+@overload
+def _blend(a: tuple[float, float], b: tuple[float, float], lam: float) -> tuple[float, float]: ...
+@overload
+def _blend(a: Pose, b: Pose, lam: float) -> Pose: ...
+def _blend(a: tuple[float, ...], b: tuple[float, ...], lam: float) -> tuple[float, ...]:
     return tuple(float(x + lam * (y - x)) for x, y in zip(a, b, strict=True))
 
 

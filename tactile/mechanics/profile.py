@@ -18,12 +18,15 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from tactile.errors import TactileInputError, check_finite, check_positive
+
+if TYPE_CHECKING:
+    from tactile.mechanics.touch import RestArc, RestCurve
 
 __all__ = ["Profile", "spline"]
 
@@ -175,7 +178,7 @@ class Profile:
             return np.zeros_like(s)
         return np.asarray(self.rest_curvature(s))
 
-    def rest_shape(self, length: float = 1.0):  # type: ignore[no-untyped-def]
+    def rest_shape(self, length: float = 1.0) -> RestArc | RestCurve:
         """The unloaded centreline, lengths in units of ``L_w / length``:
         :class:`tactile.mechanics.touch.RestArc` for a constant rest curvature (closed
         forms), else :class:`tactile.mechanics.touch.RestCurve`."""

@@ -21,8 +21,9 @@ the branch was lost, a failure), ``breakpoint``, ``end``.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any, NamedTuple
+from typing import TYPE_CHECKING, NamedTuple, cast
 
 import numpy as np
 from numpy.typing import NDArray
@@ -57,10 +58,21 @@ from tactile.mechanics.continuation import (
 )
 from tactile.mechanics.drive import Drive, Translation
 
+if TYPE_CHECKING:
+    from tactile.mechanics.contact import Jacobian
+    from tactile.mechanics.continuation import Vector
+
 __all__ = [
     "ContactProblem", "StatePoint", "Detachment", "SweepResult", "sweep", "shape", "STATUS",
     "check_controls",
 ]  # fmt: skip
+
+#: A contact phase: its residual over ``x = (unknowns, tau)`` and its loads.
+_Phase = Slide | Stick | Tip
+#: A history row: ``(state, x in its phase's layout, phase)``.
+_Row = tuple["StatePoint", NDArray[np.float64], _Phase]
+#: A run: ``(row index, x in the run's phase layout)`` of consecutive branch points.
+_Run = list[tuple[int, NDArray[np.float64]]]
 
 #: Termination status codes and their meaning (``SweepResult.status``).
 STATUS = {
@@ -225,7 +237,7 @@ class SweepResult:
 
 
 class _Segment(NamedTuple):
-    phase: object
+    phase: _Phase
     points: list[Point]
 
 
@@ -291,7 +303,7 @@ def sweep(
         return SweepResult(False, 2, msg, (), empty, empty, empty, Detachment("none"), None, None)
     segments: list[_Segment] = []
     nfev = 0
-    phase: object = Slide(problem.mu)
+    phase: _Phase = Slide(problem.mu)
     x = x1
     outcome = Detachment("none")
     release = None
@@ -301,8 +313,12 @@ def sweep(
         orient = np.zeros(len(x))
         orient[-1] = 1.0
         stop = _stop(drive, tau_end, float(x[-1]), energies)
+
+        def residual(z: Vector, ph: _Phase = phase) -> Jacobian:
+            return ph.residual(z, drive)
+
         res = trace(
-            lambda z, ph=phase: ph.residual(z, drive),
+            residual,
             x,
             orient,
             events,
@@ -316,13 +332,13 @@ def sweep(
         if left is not None:
             status = 2
             message = (
-                f"{phase.name} phase: the continuation left the branch at path "  # type: ignore[attr-defined]
+                f"{phase.name} phase: the continuation left the branch at path "
                 f"parameter {float(res.points[left].x[-1]):.10g}"
             )
             del res.points[left:]
             break
         if not res.success:
-            status, message = 2, f"{phase.name} phase: {res.message}"  # type: ignore[attr-defined]
+            status, message = 2, f"{phase.name} phase: {res.message}"
             break
         last = res.points[-1] = _onto_stop(res.points[-1], stop)
         ev = res.event
@@ -396,8 +412,8 @@ def sweep(
             )
             res.points[-1] = last._replace(event="release")
             break
-        if ev == "stick":
-            phase, x = Stick(loads.slip_coordinate), _stick_start(phase, last.x)
+        if ev == "stick":  # an event of the slide phase
+            phase, x = Stick(loads.slip_coordinate), _stick_start(cast(Slide, phase), last.x)
             continue
         if ev in ("slide+", "slide-"):
             mu_eff = problem.mu if ev == "slide+" else -problem.mu
@@ -554,7 +570,9 @@ def _reals(name: str, values: object) -> NDArray[np.float64]:
     return raw.astype(float)
 
 
-def _released_at(phase, point: Point, drive: Drive, tol: float) -> NDArray[np.float64] | None:  # type: ignore[no-untyped-def]
+def _released_at(
+    phase: _Phase, point: Point, drive: Drive, tol: float
+) -> NDArray[np.float64] | None:
     """The unloaded state at ``point`` where the contact releases there, else ``None``.
 
     A release is located where the load ``P = sinh(x[0])`` crosses zero; where it reaches
@@ -596,6 +614,7 @@ def _onset_state(problem: ContactProblem, tau: float) -> tuple[NDArray[np.float6
     depth = max(-float(delta[1]), 1e-300)
     normal = 3.0 * depth
     x = np.array([math.asinh(normal / abs(math.sin(phase.chi))), 1.0 + float(delta[0]), tau])
+    r: Vector
     try:
         # An obstacle far beyond the scales the solver resolves (radius 1e15 L, say)
         # overflows or leaves the Jacobian singular: no onset state, not an exception.
@@ -644,7 +663,9 @@ def _onto_stop(point: Point, stop: tuple[str, float] | None) -> Point:
 _KINK_SNAP = 1e-12
 
 
-def _step_scale(problem: ContactProblem, phase: object):  # type: ignore[no-untyped-def]
+def _step_scale(
+    problem: ContactProblem, phase: _Phase
+) -> Callable[[NDArray[np.float64]], NDArray[np.float64] | None] | None:
     """Per-coordinate scales of the continuation (:func:`trace`'s ``scale``), or ``None``.
 
     Far from the obstacle a long whisker's state is self-similar in its loaded length
@@ -675,7 +696,7 @@ def _step_scale(problem: ContactProblem, phase: object):  # type: ignore[no-unty
 
 
 def _left_branch(
-    problem: ContactProblem, phase: object, points: list[Any], stop: tuple[str, float] | None
+    problem: ContactProblem, phase: _Phase, points: list[Point], stop: tuple[str, float] | None
 ) -> int | None:
     """Index of the first traced point outside the physical domain, or None.
 
@@ -696,7 +717,7 @@ def _left_branch(
     return None
 
 
-def _events(problem: ContactProblem, phase: object) -> list[EventFunction]:
+def _events(problem: ContactProblem, phase: _Phase) -> list[EventFunction]:
     """The event functions that apply in ``phase``."""
     drive = problem.drive
     evs: list[EventFunction] = []
@@ -722,7 +743,8 @@ def _events(problem: ContactProblem, phase: object) -> list[EventFunction]:
     evs.append(EventFunction("pull-off", lambda x, t: problem.length - x[1]))
     if isinstance(phase, Slide) and problem.mu > 0:
         sign = math.copysign(1.0, phase.mu_eff)
-        evs.append(EventFunction("stick", lambda x, t: sign * (phase.slip_gradient(x, drive) @ t)))
+        # A 1-D @ 1-D product is a scalar; numpy's stubs say an array.
+        evs.append(EventFunction("stick", lambda x, t: sign * (phase.slip_gradient(x, drive) @ t)))  # type: ignore[arg-type, return-value]
     if isinstance(phase, Stick):
         lo, hi = friction_chi(problem.mu), friction_chi(-problem.mu)
         evs.append(EventFunction("slide+", lambda x, t: x[2] - lo))
@@ -739,7 +761,7 @@ def _wrap_margin(cl: Clearance) -> float:
     return min(cl.gap, math.pi - abs(cl.winding), 1.0)
 
 
-def _wrap_message(phase, x: NDArray[np.float64], drive: Drive) -> str:  # type: ignore[no-untyped-def]
+def _wrap_message(phase: _Phase, x: NDArray[np.float64], drive: Drive) -> str:
     """What ended the branch at a ``wrap`` event at ``x``: where the second touch is."""
     cl = phase.clearance(x, drive)
     at = "" if cl.arc_length is None else f" at s = {cl.arc_length:.6g}"
@@ -771,7 +793,14 @@ def _tip_slip_rate(
 _POLISH_TOL = 1e-14
 
 
-def _between(phase, xa, xb, tau: float, drive: Drive, guess=None):  # type: ignore[no-untyped-def]
+def _between(
+    phase: _Phase,
+    xa: NDArray[np.float64],
+    xb: NDArray[np.float64],
+    tau: float,
+    drive: Drive,
+    guess: NDArray[np.float64] | None = None,
+) -> tuple[NDArray[np.float64], bool]:
     """The branch point at path parameter ``tau`` between traced points ``xa`` and ``xb``.
 
     First Newton at fixed ``tau`` from ``guess`` (default: the chord's interpolant; one
@@ -812,7 +841,7 @@ def _between(phase, xa, xb, tau: float, drive: Drive, guess=None):  # type: igno
         if fixed and abs(float(np.dot(x_fast - xa, unit)) / length - g) <= 0.1:
             return x_fast, True
 
-    def on_branch(s: float):  # type: ignore[no-untyped-def]
+    def on_branch(s: float) -> tuple[NDArray[np.float64], bool]:
         x, _, ok, _ = on_chord(fun, xa, unit, s, opts.tol, opts.max_newton)
         return x, ok
 
@@ -846,7 +875,9 @@ def _extrapolate(points: list[NDArray[np.float64]], tau: float) -> NDArray[np.fl
     return extrapolate(taus, points, tau)
 
 
-def _after_kink(problem: ContactProblem, phase: object, x: NDArray[np.float64]):  # type: ignore[no-untyped-def]
+def _after_kink(
+    problem: ContactProblem, phase: _Phase, x: NDArray[np.float64]
+) -> tuple[_Phase, NDArray[np.float64]]:
     """Choose the phase that is consistent just after a kink of the drive."""
     if not isinstance(phase, Slide) or problem.mu == 0.0:
         return phase, x
@@ -868,7 +899,7 @@ def _stick_start(phase: Slide, x: NDArray[np.float64]) -> NDArray[np.float64]:
     return np.array([x[0], x[1], phase.chi, x[2]])
 
 
-def _tip_start(phase: object, x: NDArray[np.float64]) -> NDArray[np.float64]:
+def _tip_start(phase: _Phase, x: NDArray[np.float64]) -> NDArray[np.float64]:
     chi = phase.chi if isinstance(phase, Slide) else float(x[2])
     return np.array([x[0], chi, x[-1]])
 
@@ -882,18 +913,26 @@ def _clears(problem: ContactProblem, tau: float) -> bool:
     return math.hypot(cx - nearest, cy) > r
 
 
-def _assemble(  # type: ignore[no-untyped-def]
-    problem, segments, targets, outcome, release, status, message, nfev, energies
+def _assemble(
+    problem: ContactProblem,
+    segments: list[_Segment],
+    targets: NDArray[np.float64] | None,
+    outcome: Detachment,
+    release: float | None,
+    status: int,
+    message: str,
+    nfev: int,
+    energies: bool,
 ) -> SweepResult:
     """Turn traced segments into the history, with energies and requested samples."""
     drive = problem.drive
     # Each row: (state, x in its phase's layout, phase).
-    rows: list[tuple[StatePoint, NDArray[np.float64], object]] = [
+    rows: list[_Row] = [
         (StatePoint(0.0, 0.0, "slide", _ZERO_LOADS, "onset"), _ONSET_X, segments[0].phase)
     ]
     # A run is a list of (row index, x in the run's phase layout): the point shared by two
     # phases appears in both, each time in its own layout.
-    runs: list[list[tuple[int, NDArray[np.float64]]]] = []
+    runs: list[_Run] = []
     for n_seg, seg in enumerate(segments):
         run = [(0, _ONSET_X)] if n_seg == 0 else []
         for k, pt in enumerate(seg.points):
@@ -939,7 +978,7 @@ def _assemble(  # type: ignore[no-untyped-def]
     )
 
 
-def _work(drive: Drive, rows, runs) -> NDArray[np.float64]:  # type: ignore[no-untyped-def]
+def _work(drive: Drive, rows: list[_Row], runs: list[_Run]) -> NDArray[np.float64]:
     """The work done by the drive up to each row, integrated run by run (error-controlled,
     see :func:`_cumulative_work`)."""
     power = np.array([_power(drive, r[0]) for r in rows])
@@ -965,7 +1004,7 @@ def _mirror(row: StatePoint) -> StatePoint:
     return row._replace(loads=loads)
 
 
-def _row(phase, x: NDArray[np.float64], drive: Drive, event: str | None) -> StatePoint:  # type: ignore[no-untyped-def]
+def _row(phase: _Phase, x: NDArray[np.float64], drive: Drive, event: str | None) -> StatePoint:
     """A history row for branch point ``x`` of ``phase``."""
     tau = float(x[-1])
     return StatePoint(
@@ -973,7 +1012,7 @@ def _row(phase, x: NDArray[np.float64], drive: Drive, event: str | None) -> Stat
     )
 
 
-def _unknowns(phase, x: NDArray[np.float64]) -> tuple[float, float, float]:  # type: ignore[no-untyped-def]
+def _unknowns(phase: _Phase, x: NDArray[np.float64]) -> tuple[float, float, float]:
     """``(P, s_c, chi_c)`` of a branch point in any phase layout."""
     if isinstance(phase, Slide):
         return math.sinh(x[0]), float(x[1]), phase.chi
@@ -989,7 +1028,7 @@ _ZERO_LOADS = Loads(0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 1.0, (1.0, 0.0))
 _ONSET_X = np.array([0.0, 1.0, 0.0])
 
 
-def _split_run(run, rows, drive: Drive):  # type: ignore[no-untyped-def]
+def _split_run(run: _Run, rows: list[_Row], drive: Drive) -> list[_Run]:
     """Split a run where the drive has a kink; the kink point belongs to both halves."""
     out, cur = [], [run[0]]
     for item in run[1:]:
@@ -1042,7 +1081,7 @@ class _WorkRun(NamedTuple):
     to its point.
     """
 
-    phase: object
+    phase: _Phase
     rows: list[int]
     xs: NDArray[np.float64]
     tau: NDArray[np.float64]
@@ -1051,8 +1090,8 @@ class _WorkRun(NamedTuple):
 
 
 def _work_run(
-    run: list[tuple[int, NDArray[np.float64]]],
-    rows: list[tuple[StatePoint, NDArray[np.float64], object]],
+    run: _Run,
+    rows: list[_Row],
     power: NDArray[np.float64],
     ends: set[int],
     drive: Drive,
@@ -1146,7 +1185,14 @@ def _cuts(err: NDArray[np.float64], tol: float) -> NDArray[np.intp]:
     return np.where(err > tol, np.maximum(k, 2), 1).astype(np.intp)
 
 
-def _refine(phase, drive: Drive, xs, tau, power, cuts):  # type: ignore[no-untyped-def]
+def _refine(
+    phase: _Phase,
+    drive: Drive,
+    xs: NDArray[np.float64],
+    tau: NDArray[np.float64],
+    power: NDArray[np.float64],
+    cuts: NDArray[np.intp],
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.intp], bool]:
     """Cut interval ``i`` of a run into ``cuts[i]`` pieces by solved branch points.
 
     Returns the new points, path parameters and power, the positions of the old points
@@ -1241,7 +1287,9 @@ def _stencil_work(
 _CONTROL_ROUNDING = 1e-14
 
 
-def _insert_targets(problem, rows, runs, targets):  # type: ignore[no-untyped-def]
+def _insert_targets(
+    problem: ContactProblem, rows: list[_Row], runs: list[_Run], targets: NDArray[np.float64]
+) -> tuple[list[_Row], list[_Run], list[int], list[float]]:
     """Add exact states at the requested controls, matched in order along the path.
 
     A target that falls on a traced point (a corner of a pose path, say) reuses it; one
@@ -1275,16 +1323,17 @@ def _insert_targets(problem, rows, runs, targets):  # type: ignore[no-untyped-de
             keep_old.append((j, tau))
     # The left end of each interval in the layout of the interval's phase (from the runs).
     left = {k: xa for run in runs for (_, xa), (k, _) in zip(run, run[1:], strict=False)}
-    extra: dict[int, list[tuple[StatePoint, NDArray[np.float64], object]]] = {}
+    extra: dict[int, list[_Row]] = {}
     missed: list[float] = []
     solved: list[NDArray[np.float64]] = []  # the last targets solved in phase ``current``
-    current = None
-    for n_done, (j, tau) in enumerate(keep_old):
-        if tau is not None:
+    current: _Phase | None = None
+    for n_done, (j, solve_at) in enumerate(keep_old):
+        if solve_at is not None:
             _, x_right, phase = rows[j]
             if phase is not current:
                 solved, current = [], phase
-            x, ok = _between(phase, left[j], x_right, tau, drive, _extrapolate(solved, tau))
+            x, ok = _between(phase, left[j], x_right, solve_at, drive,
+                             _extrapolate(solved, solve_at))  # fmt: skip
             if not ok:
                 # No state at this control: the history stops before it (a point that
                 # missed its tolerance is no state, and may be far off the branch).
@@ -1294,7 +1343,8 @@ def _insert_targets(problem, rows, runs, targets):  # type: ignore[no-untyped-de
                 break
             solved = [*solved[-2:], x]
             extra.setdefault(j, []).append((_row(phase, x, drive, None), x, phase))
-    new_rows, old_to_new = [], {}
+    new_rows: list[_Row] = []
+    old_to_new: dict[int, int] = {}
     inserted: dict[int, list[int]] = {}
     for i, r in enumerate(rows):
         for e in extra.get(i, []):
@@ -1303,8 +1353,8 @@ def _insert_targets(problem, rows, runs, targets):  # type: ignore[no-untyped-de
         old_to_new[i] = len(new_rows)
         new_rows.append(r)
     keep, taken = [], dict.fromkeys(inserted, 0)
-    for j, tau in keep_old:
-        if tau is None:
+    for j, solve_at in keep_old:
+        if solve_at is None:
             keep.append(old_to_new[j])
         else:
             keep.append(inserted[j][taken[j]])

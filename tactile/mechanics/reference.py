@@ -70,8 +70,10 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
+from typing import cast
 
 import numpy as np
+from numpy.typing import ArrayLike
 from scipy.integrate import quad, solve_ivp
 from scipy.optimize import minimize_scalar, root
 
@@ -121,6 +123,9 @@ _COST_CAP = 500.0
 _XI_START = 0.05  # control up to which the xi-march is started by the control march
 
 Profile = Callable[[float], float]
+
+#: The right-hand side ``rhs(tau, z, s_c, Fx, Fy)`` of the shooting ODE in ``tau = s / s_c``.
+_Rhs = Callable[[float, np.ndarray, float, float, float], list[float]]
 
 
 # ----------------------------------------------------------------------------------------
@@ -259,7 +264,7 @@ class ReferenceState:
     clearance: float = float("nan")
 
 
-class BranchStates(list):
+class BranchStates(list[ReferenceState]):
     """List of :class:`ReferenceState` along a branch, with how the march ended.
 
     Attributes
@@ -375,7 +380,7 @@ def _rhs_uniform(tau: float, z: np.ndarray, sc: float, fx: float, fy: float) -> 
     return [sc * c, sc * s, sc * m, sc * (fx * s - fy * c), 0.5 * sc * m * m]
 
 
-def _make_rhs(stiffness: Profile | None, rest_curvature: Profile | None) -> Callable:
+def _make_rhs(stiffness: Profile | None, rest_curvature: Profile | None) -> _Rhs:
     """Right-hand side in ``tau = s / s_c``; checks that the profiles are callable."""
     _check_callable("stiffness", stiffness)
     _check_callable("rest_curvature", rest_curvature)
@@ -398,8 +403,8 @@ def _make_rhs(stiffness: Profile | None, rest_curvature: Profile | None) -> Call
 
 
 def _integrate(
-    rhs: Callable,
-    base: tuple[float, ...],
+    rhs: _Rhs,
+    base: Sequence[float],
     m0: float,
     fx: float,
     fy: float,
@@ -428,7 +433,8 @@ def _integrate(
     )
     if sol.status != 0 or not np.all(np.isfinite(sol.y[:, -1])):
         return np.full((5, n), np.nan)
-    return sol.y
+    states: np.ndarray = sol.y
+    return states
 
 
 def integrate_whisker(
@@ -507,7 +513,7 @@ class _Setup:
     side: int
     length: float
     mu_eff: float
-    rhs: Callable
+    rhs: _Rhs
     rtol: float
     contact: str = "tangent"
     law: str = "slide"
@@ -520,7 +526,9 @@ def _contact_forces(st: _Setup, fx: float, fy: float, ang: float) -> tuple[float
     return -st.side * (fx * nx + fy * ny), fx * math.cos(ang) + fy * math.sin(ang)
 
 
-def _residual(st: _Setup, base, m0, fx, fy, last) -> tuple[np.ndarray, np.ndarray]:
+def _residual(
+    st: _Setup, base: Sequence[float], m0: float, fx: float, fy: float, last: float
+) -> tuple[np.ndarray, np.ndarray]:
     """Contact equations (4,) and end state (5,) for the unknowns ``(m0, Fx, Fy, last)``.
 
     ``last`` is ``s_c`` (tangent contact) or ``alpha`` (tip contact, ``s_c = L_w``).
@@ -550,7 +558,9 @@ def _residual(st: _Setup, base, m0, fx, fy, last) -> tuple[np.ndarray, np.ndarra
     return r, end
 
 
-def _root(fun: Callable[[np.ndarray], np.ndarray], x0: np.ndarray, *, fallback: bool = True):
+def _root(
+    fun: Callable[[np.ndarray], np.ndarray], x0: ArrayLike, *, fallback: bool = True
+) -> tuple[np.ndarray, float, str, int]:
     """hybr (always run, to polish), then lm from the better point if hybr missed.
 
     Returns ``(x, residual, message, nfev)``. With ``fallback=False`` (used inside
@@ -559,7 +569,7 @@ def _root(fun: Callable[[np.ndarray], np.ndarray], x0: np.ndarray, *, fallback: 
     x0 = np.asarray(x0, dtype=float)
     nfev = 0
 
-    def f(x):
+    def f(x: np.ndarray) -> np.ndarray:
         nonlocal nfev
         nfev += 1
         with np.errstate(all="ignore"):
@@ -591,7 +601,16 @@ def _root(fun: Callable[[np.ndarray], np.ndarray], x0: np.ndarray, *, fallback: 
 
 
 def _finish(
-    st: _Setup, base, z, residual, message, nfev, *, control=None, mode=None, end=None
+    st: _Setup,
+    base: Sequence[float],
+    z: Sequence[float] | np.ndarray,
+    residual: float,
+    message: str,
+    nfev: int,
+    *,
+    control: float | None = None,
+    mode: str | None = None,
+    end: np.ndarray | None = None,
 ) -> ReferenceState:
     """Build the state from solved unknowns ``z``; ``end`` only for the unloaded state."""
     m0, fx, fy, last = (float(v) for v in z)
@@ -659,7 +678,7 @@ def _finish(
         strain_energy=u,
         contact_point=(x, y),
         slip_coordinate=sc - st.side * st.radius * ang,
-        base_pose=tuple(float(b) for b in base),
+        base_pose=cast("tuple[float, float, float]", tuple(float(b) for b in base)),
         control=control,
         mode=mode,
         contact=st.contact,
@@ -671,12 +690,20 @@ def _finish(
     )
 
 
-def _solve(st: _Setup, base, g, control=None, mode=None, *, fallback=True) -> ReferenceState:
+def _solve(
+    st: _Setup,
+    base: Sequence[float],
+    g: np.ndarray,
+    control: float | None = None,
+    mode: str | None = None,
+    *,
+    fallback: bool = True,
+) -> ReferenceState:
     z, res, msg, nfev = _root(lambda z: _residual(st, base, *z)[0], g, fallback=fallback)
     return _finish(st, base, z, res, msg, nfev, control=control, mode=mode)
 
 
-def _guess_vector(guess, contact: str = "tangent") -> np.ndarray:
+def _guess_vector(guess: ReferenceState | ArrayLike, contact: str = "tangent") -> np.ndarray:
     """Unknowns to start from; a state given to a tip solve lends its ``contact_angle``."""
     if isinstance(guess, ReferenceState) and contact == "tip":
         return np.array([guess.M, guess.Fx, guess.Fy, guess.contact_angle])
@@ -693,7 +720,16 @@ def _guess_vector(guess, contact: str = "tangent") -> np.ndarray:
 
 
 def _contact_setup(
-    centre, radius, length, side, mu_eff, law, xi_fixed, stiffness, rest_curvature, rtol
+    centre: Sequence[float],
+    radius: float,
+    length: float,
+    side: int,
+    mu_eff: float,
+    law: str,
+    xi_fixed: float | None,
+    stiffness: Profile | None,
+    rest_curvature: Profile | None,
+    rtol: float,
 ) -> _Setup:
     """Check the arguments of a single (tangent) contact solve and build its setup."""
     c = _check_coords("centre", centre, 2)
@@ -718,7 +754,7 @@ def solve_tangent_contact(
     centre: Sequence[float],
     radius: float,
     length: float,
-    guess,
+    guess: ReferenceState | ArrayLike,
     *,
     side: int = 1,
     mu_eff: float = 0.0,
@@ -772,7 +808,7 @@ def solve_tip_contact(
     centre: Sequence[float],
     radius: float,
     length: float,
-    guess,
+    guess: ReferenceState | ArrayLike,
     *,
     side: int = 1,
     mu_eff: float = 0.0,
@@ -836,7 +872,15 @@ def _pose(mode: str, lam: float) -> tuple[float, float, float]:
     return (0.0, lam, 0.0) if mode == "translation" else (0.0, 0.0, lam)
 
 
-def _mode_setup(mode, radius, mu, length, stiffness, rtol, contact="tangent") -> _Setup:
+def _mode_setup(
+    mode: str,
+    radius: float,
+    mu: float,
+    length: float,
+    stiffness: Profile | None,
+    rtol: float,
+    contact: str = "tangent",
+) -> _Setup:
     """Check the mode-level arguments; the paper's setup ``c = (1, m)``, ``R = m``, side +1."""
     _check_mode(mode)
     radius = check_nonnegative("radius", radius)
@@ -889,14 +933,16 @@ def _extrapolate(hist: list[tuple[float, np.ndarray]], t: float) -> np.ndarray:
     (t1, z1), (t2, z2) = hist[-2], hist[-1]
     if t2 == t1:
         return z2.copy()
-    return z2 + (z2 - z1) * ((t - t2) / (t2 - t1))
+    z: np.ndarray = z2 + (z2 - z1) * ((t - t2) / (t2 - t1))
+    return z
 
 
 def _interpolate(ts: Sequence[float], vs: Sequence[np.ndarray], t: float) -> np.ndarray:
     """Linear interpolation of ``vs`` at ``t`` in the bracketing (else the end) interval of
     the increasing ``ts`` (at least two)."""
     i = int(np.clip(np.searchsorted(ts, t), 1, len(ts) - 1))
-    return vs[i - 1] + (vs[i] - vs[i - 1]) * ((t - ts[i - 1]) / (ts[i] - ts[i - 1]))
+    v: np.ndarray = vs[i - 1] + (vs[i] - vs[i - 1]) * ((t - ts[i - 1]) / (ts[i] - ts[i - 1]))
+    return v
 
 
 def _step_growth(new: np.ndarray, pred: np.ndarray, last: np.ndarray) -> float:
@@ -968,14 +1014,22 @@ class _LambdaMarch:
         return "ok", self.state
 
 
-def _at_control(st: _Setup, mode: str, z, lam: float, res, msg, nfev) -> ReferenceState:
+def _at_control(
+    st: _Setup,
+    mode: str,
+    z: Sequence[float] | np.ndarray,
+    lam: float,
+    res: float,
+    msg: str,
+    nfev: int,
+) -> ReferenceState:
     return _finish(st, _pose(mode, lam), z, res, msg, nfev, control=lam, mode=mode)
 
 
 def _solve_fixed_sc(st: _Setup, mode: str, sc: float, g: np.ndarray) -> ReferenceState:
     """Slide state with prescribed contact arc length; unknowns (m0, Fx, Fy, lambda)."""
 
-    def fun(z):
+    def fun(z: np.ndarray) -> np.ndarray:
         return _residual(st, _pose(mode, z[3]), z[0], z[1], z[2], sc)[0]
 
     z, res, msg, nfev = _root(fun, g)
@@ -991,7 +1045,7 @@ def _solve_fixed_xi(
     ``s_c - side R theta_c - xi = 0``.
     """
 
-    def fun(z):
+    def fun(z: np.ndarray) -> np.ndarray:
         r4, end = _residual(st, _pose(mode, z[4]), z[0], z[1], z[2], z[3])
         th = end[2]
         r5 = z[3] - st.side * st.radius * th - xi if math.isfinite(th) else _BAD_RESIDUAL
@@ -1075,17 +1129,15 @@ class _XiMarch:
         hist = [(xi, _vec5(s))]
         if len(self.points) > 1:
             hist.insert(0, (self.points[-2][0], _vec5(self.points[-2][1])))
-        best = s.control
+        best = cast(float, s.control)  # every marched state has its control
         # near onset lambda ~ sqrt(xi - 1): start with a step comparable to xi - 1
         h = min(0.02, max(1e-6, 2.0 * (xi - 1.0)))
         while xi < 10.0 * self.st.length + 10.0:
             xi_new = xi + h
             pred = _extrapolate(hist, xi_new)
             new = self.solve(xi_new, pred, fallback=False)
-            if not (
-                _state_ok(new, s)
-                and abs(new.control - s.control) <= 0.25 * max(1.0, abs(s.control))
-            ):
+            lam_new, lam_old = cast(float, new.control), cast(float, s.control)
+            if not (_state_ok(new, s) and abs(lam_new - lam_old) <= 0.25 * max(1.0, abs(lam_old))):
                 h *= 0.5
                 if h < self.H_MIN:
                     return "failure"
@@ -1098,9 +1150,9 @@ class _XiMarch:
             self.add(new)
             xi, s = xi_new, new
             h = min(self.H_MAX, h * grow)
-            if new.control > best:
-                best = new.control
-            elif new.control < best:
+            if lam_new > best:
+                best = lam_new
+            elif lam_new < best:
                 self.passed_max = True
                 if stop_after_max:
                     return "max"
@@ -1114,7 +1166,7 @@ def reference_state(
     length: float,
     control: float,
     *,
-    guess=None,
+    guess: ReferenceState | ArrayLike | None = None,
     rtol: float = DEFAULT_RTOL,
     stiffness: Profile | None = None,
 ) -> ReferenceState:
@@ -1152,6 +1204,7 @@ def reference_state(
     lam = check_nonnegative("control", control)
     if lam == 0.0:
         return _trivial_state(st, mode)
+    s: ReferenceState | None
     if guess is not None:
         s = _solve(st, _pose(mode, lam), _guess_vector(guess), control=lam, mode=mode)
         if s.residual <= _SUCCESS_RESIDUAL:
@@ -1170,7 +1223,7 @@ def reference_state(
                 f"folds (slip-off) near control {s.control:.12g}"
             ),
         )
-    if status == "pull-off" and s.control < lam:
+    if status == "pull-off" and cast(float, s.control) < lam:
         # keep following the (unphysical) tangent continuation to the requested control
         _, s2 = march.advance(lam)
         if s2 is not None and s2.control == lam:
@@ -1183,7 +1236,7 @@ def reference_branch(
     radius: float,
     mu: float,
     length: float,
-    controls: Sequence[float],
+    controls: ArrayLike,
     *,
     rtol: float = DEFAULT_RTOL,
     stiffness: Profile | None = None,
@@ -1233,7 +1286,8 @@ def reference_branch(
         if status == "ok" and s is not None:
             out.append(s)
             continue
-        if status == "pull-off":
+        if status == "pull-off":  # with its state
+            s = cast(ReferenceState, s)
             prev = march.prev_state if march.prev_state is not None else s
             s = _pulloff_between(st, mode, prev, s)
             at, kind = s.control, "pull-off"
@@ -1262,7 +1316,8 @@ def _no_fold(
 def _pulloff_fold(message: str, po: ReferenceState) -> FoldResult:
     """A :class:`FoldResult` for pull-off (no fold before ``s_c = L_w``)."""
     sc = po.contact_arc_length
-    return FoldResult(po.success, message, "pull-off", False, po.control, sc, None, None, po)
+    control = cast(float, po.control)  # a pull-off state's control is solved for
+    return FoldResult(po.success, message, "pull-off", False, control, sc, None, None, po)
 
 
 def reference_fold(
@@ -1311,11 +1366,11 @@ def reference_fold(
             f"branch folds below control {_XI_START} (near {s0.control:.6g}); not resolved", s0
         )
     if status == "pull-off":
-        po = xm.pulloff
+        po = cast(ReferenceState, xm.pulloff)  # set with "pull-off"
         return _pulloff_fold(f"pull-off before control {_XI_START}; {po.message}", po)
     mstat = xm.march(stop_after_max=True)
     if mstat == "pull-off":
-        po = xm.pulloff
+        po = cast(ReferenceState, xm.pulloff)  # set with "pull-off"
         return _pulloff_fold(
             f"pull-off: control still increasing when s_c reaches "
             f"L_w = {st.length:.6g}, at control {po.control:.14g}; {po.message}",
@@ -1331,7 +1386,7 @@ def reference_fold(
             f"{last.contact_arc_length:.6g}) before a maximum of the control "
             "was bracketed",
             last,
-            last.control,
+            cast(float, last.control),
             last.contact_arc_length,
         )
     cache: dict[float, ReferenceState] = {}
@@ -1342,7 +1397,7 @@ def reference_fold(
         if s.residual > _SUCCESS_RESIDUAL:
             return -float(lams[i]) + 1.0  # a failed solve is treated as far from the top
         xm.add(s)
-        return -s.control
+        return -cast(float, s.control)
 
     opt = minimize_scalar(
         neg_lambda,
@@ -1365,7 +1420,8 @@ def reference_fold(
         f"state: {s_f.message}"
     )
     s_f = replace(s_f, success=ok)
-    return FoldResult(ok, msg, "slip-off", True, s_f.control, sc_f, s_f.control, sc_f, s_f)
+    lam_f = cast(float, s_f.control)
+    return FoldResult(ok, msg, "slip-off", True, lam_f, sc_f, lam_f, sc_f, s_f)
 
 
 def reference_pulloff(
@@ -1407,9 +1463,9 @@ def reference_pulloff(
             message="could not start the branch from first contact",
         )
     if status == "pull-off":
-        return xm.pulloff
+        return cast(ReferenceState, xm.pulloff)  # set with "pull-off"
     if xm.march(stop_after_max=False) == "pull-off":
-        po = xm.pulloff
+        po = cast(ReferenceState, xm.pulloff)
         if xm.passed_max:
             po = replace(
                 po,
@@ -1481,7 +1537,7 @@ def reference_work(
         nan = math.nan
         msg = f"branch does not reach control {lam:.12g}: {branch.message}"
         return WorkResult(False, msg, nan, nan, nan, nan, last, 0)
-    known_l = [float(s.control) for s in branch]
+    known_l = [float(cast(float, s.control)) for s in branch]
     known_z = [np.array(s.unknowns) for s in branch]
     failures: list[float] = []
     neval = 0
@@ -1511,7 +1567,7 @@ def reference_tip_state(
     length: float,
     control: float,
     *,
-    guess=None,
+    guess: ReferenceState | ArrayLike | None = None,
     rtol: float = DEFAULT_RTOL,
     stiffness: Profile | None = None,
 ) -> ReferenceState:
@@ -1539,7 +1595,7 @@ def reference_tip_state(
     if guess is not None:
         return _solve(st, _pose(mode, lam), _guess_vector(guess, "tip"), control=lam, mode=mode)
     po = reference_pulloff(mode, radius, mu, length, rtol=rtol, stiffness=stiffness)
-    cur = float(po.control)
+    cur = float(cast(float, po.control))
     z = np.array([po.M, po.Fx, po.Fy, po.contact_angle])
     hist = [(cur, z)]
     s = _at_control(st, mode, z, cur, po.residual, po.message, po.nfev)
@@ -1603,7 +1659,7 @@ def cantilever_tip_load(alpha: float, *, rtol: float = DEFAULT_RTOL) -> tuple[fl
     for k in range(1, n + 1):
         ak = a * k / n
 
-        def fun(z, ak=ak):
+        def fun(z: np.ndarray, ak: float = ak) -> np.ndarray:
             e = _integrate(_rhs_uniform, base, z[0], 0.0, ak, 1.0, rtol)[:, -1]
             return np.array([e[3] if np.isfinite(e[3]) else _BAD_RESIDUAL])
 

@@ -44,7 +44,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any, NamedTuple
+from typing import Any, NamedTuple, cast
 
 import numpy as np
 from numpy.typing import NDArray
@@ -57,6 +57,8 @@ from tactile.mechanics.profile import Profile
 __all__ = ["SlidingResult", "solve_sliding", "refine", "slip_coordinate", "TOL"]
 
 Array = NDArray[np.float64]
+Index = NDArray[np.intp]
+Mask = NDArray[np.bool_]
 
 #: Residual tolerance (max norm, units of ``L_w`` and rad).
 TOL = 1e-11
@@ -131,7 +133,7 @@ class _Law(NamedTuple):
     xi0: Array
     turn: Array
 
-    def take(self, idx: NDArray[np.int64]) -> _Law:
+    def take(self, idx: Index) -> _Law:
         return _Law(self.mode[idx], self.mu[idx], self.xi0[idx], self.turn[idx])
 
 
@@ -209,7 +211,8 @@ def _jacobian(
     return base[:, :, 0], np.moveaxis(jac, 1, 0)
 
 
-def _newton(v, centre, radius, law, profile, tol):  # type: ignore[no-untyped-def]
+def _newton(v: Array, centre: Array, radius: Array, law: _Law, profile: Profile,
+            tol: float) -> tuple[Array, Array, Array, Mask]:  # fmt: skip
     """Chord-Newton from unknowns ``v`` (3, B) under ``law`` on the base mismatch.
 
     The Jacobian is taken at the start and again only where an iteration did not cut the
@@ -238,7 +241,8 @@ def _newton(v, centre, radius, law, profile, tol):  # type: ignore[no-untyped-de
         if not idx.size:
             break
         with np.errstate(all="ignore"):
-            usable = np.isfinite(jac[idx]).all(axis=(1, 2))
+            # numpy's stubs give all() over some axes as "bool_ or array".
+            usable = cast(Mask, np.isfinite(jac[idx]).all(axis=(1, 2)))
             usable[usable] = np.abs(np.linalg.det(jac[idx[usable]])) > 0
         idx = idx[usable]
         active[:] = False
@@ -310,7 +314,7 @@ def refine(profile: Profile, guess: Array, centre: Array, radius: Array, mu: Arr
 
 def solve_sliding(
     profile: Profile,
-    centre: Callable[[Any, Array], Array],
+    centre: Callable[[Any, Index], Array],
     radius: Array,
     mu: Array,
     onset: Array,
@@ -404,7 +408,7 @@ class _March:
     step) and their residuals."""
 
     profile: Profile
-    centre: Callable[[Any, Array], Array]
+    centre: Callable[[Any, Index], Array]
     radius: Array
     law: _Law
     spin: float
@@ -415,8 +419,8 @@ class _March:
     def __post_init__(self) -> None:
         self.residual = np.zeros(len(self.radius))
 
-    def solve(self, guess: Array, lam: float, rows: Array, before: Array, lam_before: float,  # type: ignore[no-untyped-def]
-              *, first: bool, extrapolated: bool):  # fmt: skip
+    def solve(self, guess: Array, lam: float, rows: Index, before: Array, lam_before: float,
+              *, first: bool, extrapolated: bool) -> tuple[Array, Array, Mask, Mask]:  # fmt: skip
         """Newton for configurations ``rows`` at control ``lam`` from ``guess`` (4, r), the
         states ``before`` (4, r) at the last control solved (``lam_before``).
 
@@ -471,7 +475,8 @@ class _March:
             todo = todo[flip | retry]
         return new, moment, ok, changed
 
-    def advance(self, x, moment, hist, alive, lam, lam_new, j):  # type: ignore[no-untyped-def]
+    def advance(self, x: Array, moment: Array, hist: list[tuple[float, Array]], alive: Mask,
+                lam: float, lam_new: float, j: int) -> tuple[Array, Array, Mask]:  # fmt: skip
         """One control step of the live configurations. One that fails is retried from
         its last state in 2, ..., 2^:data:`_MAX_HALVINGS` substeps (the first step from
         the onset in up to 2^:data:`_FIRST_HALVINGS`); what still fails is

@@ -102,7 +102,8 @@ def rotation_touch(kappa: ArrayLike, distance: ArrayLike, radius: ArrayLike) -> 
     k, L = np.asarray(kappa, dtype=float), np.asarray(distance, dtype=float)
     with np.errstate(invalid="ignore", divide="ignore"):
         root = np.sqrt(1.0 - k * np.asarray(radius, dtype=float))
-        return L / root * _asin_ratio(0.5 * k * L / root)
+        s0: Array = L / root * _asin_ratio(0.5 * k * L / root)
+        return s0
 
 
 def translation_touch(kappa: ArrayLike, along: ArrayLike, radius: ArrayLike) -> Array:
@@ -124,7 +125,7 @@ def translation_touch(kappa: ArrayLike, along: ArrayLike, radius: ArrayLike) -> 
     k = np.asarray(kappa, dtype=float)
     scale = 1.0 - k * np.asarray(radius, dtype=float)
     with np.errstate(invalid="ignore", divide="ignore"):
-        a = np.asarray(along, dtype=float) / np.where(scale > 0, scale, np.nan)
+        a: Array = np.asarray(along, dtype=float) / np.where(scale > 0, scale, np.nan)
     return a * _asin_ratio(k * a)
 
 
@@ -148,7 +149,8 @@ def rest_gap(x: ArrayLike, y: ArrayLike, radius: float, length: float, kappa: fl
     x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
     if kappa == 0.0:
         near = np.clip(x, 0.0, length)
-        return np.hypot(x - near, y) - radius
+        straight: Array = np.hypot(x - near, y) - radius
+        return straight
     k = abs(kappa)
     y = y * np.sign(kappa)  # the mirror image: curling counter-clockwise
     # From the centre of curvature (0, 1/k), scaled by k: the circle's point nearest the
@@ -159,7 +161,8 @@ def rest_gap(x: ArrayLike, y: ArrayLike, radius: float, length: float, kappa: fl
     off = (k * (x * x + y * y) - 2.0 * y) / (np.hypot(vx, vy) + 1.0)
     tip = arc(k, length)
     ends = np.minimum(np.hypot(x, y), np.hypot(x - tip[0], y - tip[1]))
-    return np.where(turned <= k * length, np.abs(off), ends) - radius
+    gap: Array = np.where(turned <= k * length, np.abs(off), ends) - radius
+    return gap
 
 
 @dataclass(frozen=True)
@@ -186,7 +189,8 @@ class RestArc:
 
     def angle(self, s: ArrayLike) -> Array:
         """The tangent angle ``phi(s) = kappa s``, rad."""
-        return self.kappa * np.asarray(s, dtype=float)
+        phi: Array = self.kappa * np.asarray(s, dtype=float)
+        return phi
 
     def curvature(self, s: ArrayLike) -> Array:
         """``kappa0(s)``: ``kappa`` everywhere."""
@@ -265,7 +269,8 @@ class RestCurve:
         x, w = _GAUSS
         half = 0.5 * (u - a)
         nodes = (a + half)[..., None] + half[..., None] * x
-        return np.sum(f(nodes) * w, axis=-1) * half
+        integral: Array = np.sum(f(nodes) * w, axis=-1) * half
+        return integral
 
     def _tangent(self, nodes: Array) -> Array:
         phi = self._angle(nodes)
@@ -289,7 +294,7 @@ class RestCurve:
         steps = self._integral(self._tangent, u[:-1], u[1:])
         return np.concatenate([np.zeros((2, 1)), np.cumsum(steps, axis=1)], axis=1)
 
-    def _start(self, u: Array) -> tuple[Array, Array]:
+    def _start(self, u: Array) -> tuple[Array, NDArray[np.intp]]:
         """The node at or before each ``u`` (clipped to the table; NaN: the first) and its
         index."""
         j = np.clip(np.floor(np.nan_to_num(u) * _CURVE_INTERVALS), 0,
@@ -378,7 +383,7 @@ class RestCurve:
                         0.0, length)  # fmt: skip
         q = self._point(s)[0]
         ends = [np.hypot(e[0] - c[0], e[1] - c[1]) for e in self._point([0.0, length])[0].T]
-        gap = np.minimum(np.hypot(q[0] - c[0], q[1] - c[1]), np.minimum(*ends)) - radius
+        gap: Array = np.minimum(np.hypot(q[0] - c[0], q[1] - c[1]), np.minimum(*ends)) - radius
         return gap.reshape(x.shape)
 
 
