@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import math
 from bisect import bisect_right
-from collections.abc import Callable
+from typing import Protocol, cast
 
 from tactile.scene.motion import BasePath, BaseRotation, BaseTranslation, Waypoints
 from tactile.scene.schema import Obstacle, Scene
@@ -25,6 +25,12 @@ __all__ = ["Pose", "whisker_program", "obstacle_program", "relative_program", "k
 
 #: ``(pose, rate)``: a pose ``(x, y, heading)`` (m, m, rad) and its time derivative.
 Pose = tuple[tuple[float, float, float], tuple[float, float, float]]
+
+
+class PoseProgram(Protocol):
+    """``f(t, left=False) -> (pose, rate)``: a :data:`Pose` as a function of time."""
+
+    def __call__(self, t: float, left: bool = False, /) -> Pose: ...
 
 
 def _waypoint(path: Waypoints, t: float, left: bool) -> tuple[list[float], list[float]]:
@@ -61,7 +67,7 @@ def _compose(a: Pose, b: Pose) -> Pose:
     return pose, rate
 
 
-def whisker_program(scene: Scene, w: int) -> Callable[[float, bool], Pose]:
+def whisker_program(scene: Scene, w: int) -> PoseProgram:
     """Whisker ``w``'s base pose and rate as a function of time.
 
     Parameters
@@ -85,7 +91,10 @@ def whisker_program(scene: Scene, w: int) -> Callable[[float, bool], Pose]:
         if w in k.whiskers
     ]
     motions = base.motions
-    start = (tuple(map(float, base.pose)), (0.0, 0.0, 0.0))
+    start: Pose = (
+        cast("tuple[float, float, float]", tuple(map(float, base.pose))),
+        (0.0, 0.0, 0.0),
+    )
     ox, oy = (float(v) for v in mounted.offset)
     angle = float(mounted.angle)
 
@@ -100,13 +109,13 @@ def whisker_program(scene: Scene, w: int) -> Callable[[float, bool], Pose]:
             else:
                 p, r = _waypoint(m.waypoints, t, left)
                 step = ((p[0], p[1], p[2]), (r[0], r[1], r[2]))
-            body = _compose(body, step)  # type: ignore[arg-type]
+            body = _compose(body, step)
         a, rate = angle, 0.0
         for omega, amp, setpoint, phase in whisks:
             arg = omega * t + phase
             a += setpoint + amp * math.sin(arg)
             rate += omega * amp * math.cos(arg)
-        return _compose(body, ((ox, oy, a), (0.0, 0.0, rate)))  # type: ignore[arg-type]
+        return _compose(body, ((ox, oy, a), (0.0, 0.0, rate)))
 
     return program
 
@@ -115,7 +124,13 @@ def whisker_program(scene: Scene, w: int) -> Callable[[float, bool], Pose]:
 Centre = tuple[tuple[float, float], tuple[float, float]]
 
 
-def obstacle_program(obstacle: Obstacle) -> Callable[[float, bool], Centre]:
+class CentreProgram(Protocol):
+    """``f(t, left=False) -> (centre, velocity)``: a :data:`Centre` as a function of time."""
+
+    def __call__(self, t: float, left: bool = False, /) -> Centre: ...
+
+
+def obstacle_program(obstacle: Obstacle) -> CentreProgram:
     """An obstacle's centre and velocity as a function of time.
 
     Returns
@@ -127,7 +142,7 @@ def obstacle_program(obstacle: Obstacle) -> Callable[[float, bool], Centre]:
     if obstacle.path is not None:
         path = obstacle.path
 
-        def on_path(t: float, left: bool = False):  # type: ignore[no-untyped-def]
+        def on_path(t: float, left: bool = False) -> Centre:
             p, r = _waypoint(path, t, left)
             return (p[0], p[1]), (r[0], r[1])
 
@@ -136,7 +151,7 @@ def obstacle_program(obstacle: Obstacle) -> Callable[[float, bool], Centre]:
     return lambda t, left=False: ((cx + vx * t, cy + vy * t), (vx, vy))
 
 
-def relative_program(scene: Scene, w: int, j: int, scale: float) -> Callable[[float, bool], Pose]:
+def relative_program(scene: Scene, w: int, j: int, scale: float) -> PoseProgram:
     """Whisker ``w``'s base pose relative to obstacle ``j``'s centre, lengths over ``scale``.
 
     The obstacle translates without turning, so the relative pose is
@@ -174,6 +189,8 @@ def kinks(scene: Scene, j: int | None = None) -> tuple[float, ...]:
     for m in scene.base.motions:
         if isinstance(m, BasePath):
             times.update(m.waypoints.times)
-    if j is not None and scene.obstacles[j].path is not None:
-        times.update(scene.obstacles[j].path.times)  # type: ignore[union-attr]
+    if j is not None:
+        path = scene.obstacles[j].path
+        if path is not None:
+            times.update(path.times)
     return tuple(sorted(times))

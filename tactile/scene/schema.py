@@ -21,7 +21,7 @@ import math
 import numbers
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
@@ -179,7 +179,7 @@ def check_integer(path: str, value: Any, *, minimum: int, maximum: int) -> int:
     integer, not a bool) in the closed range."""
     if isinstance(value, bool) or not isinstance(value, numbers.Integral):
         raise SceneError(f"{path}: must be an integer, got {value!r}")
-    if not minimum <= value <= maximum:
+    if not minimum <= cast(int, value) <= maximum:  # an Integral, compared as it is
         raise SceneError(f"{path}: must be in [{minimum}, {maximum}], got {value!r}")
     return int(value)
 
@@ -572,7 +572,8 @@ def field_uniforms(seed: int, count: int) -> np.ndarray:
     z = (z ^ (z >> np.uint64(30))) * np.uint64(0xBF58476D1CE4E5B9)
     z = (z ^ (z >> np.uint64(27))) * np.uint64(0x94D049BB133111EB)
     z = z ^ (z >> np.uint64(31))
-    return (z >> np.uint64(11)).astype(float) * 2.0**-53
+    uniform: np.ndarray = (z >> np.uint64(11)).astype(float) * 2.0**-53
+    return uniform
 
 
 def _field_from_dict(data: Any, path: str) -> list[Obstacle]:
@@ -716,7 +717,7 @@ class Scene:
             description = table["description"]
             if not isinstance(description, str):
                 raise SceneError(f"description: must be a string, got {description!r}")
-        whiskers = []
+        whiskers: list[MountedWhisker] = []
         for i, item in enumerate(check_tables("whiskers", table["whiskers"], min_count=1)):
             w = MountedWhisker.from_dict(item, _index("whiskers", i))
             for j, other in enumerate(whiskers):
@@ -879,6 +880,7 @@ def check_sweep_arguments(
         if frames < 1:
             raise TactileInputError(f"frames: must be >= 1, got {frames!r}")
         frames = int(frames)
+    count: int | None = frames
     if not isinstance(detail, bool):
         raise errors.TactileTypeError(f"detail: must be True or False, got {detail!r}")
     if progress is not None and not all(
@@ -888,4 +890,4 @@ def check_sweep_arguments(
             f"progress: must have update and close methods (tactile.progress.Progress), "
             f"got {progress!r:.80}"
         )
-    return frames
+    return count

@@ -29,6 +29,7 @@ pymunk 7 pitfalls this module handles, each pinned by a test in tests/scene/test
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from typing import NamedTuple
 
 import numpy as np
@@ -123,7 +124,7 @@ class World:
         # Strong references: pymunk shapes refer to their bodies only weakly.
         self._bodies = bodies
         self._shapes = shapes
-        self._index = {shape: i for i, shape in enumerate(shapes)}
+        self._index: dict[pymunk.Shape, int] = {shape: i for i, shape in enumerate(shapes)}
         self._moving = tuple(i for i, o in enumerate(scene.obstacles) if o.kinematic)
         self._radii = np.array([o.radius for o in scene.obstacles], dtype=float)
         self._centres = motion.obstacle_centres(scene.obstacles, 0.0).reshape(-1, 2)
@@ -324,13 +325,13 @@ class World:
             found = found[_sector_distance(offset, base.angle, beta, reach) <= self._radii[found]]
         return found
 
-    def near(self, point: Array, reach: float) -> NDArray[np.intp]:
+    def near(self, point: Sequence[float] | Array, reach: float) -> NDArray[np.intp]:
         """Obstacles whose disk comes within ``reach`` of ``point`` (the broad phase of
         :meth:`candidates` at a given base point), by one pymunk point query.
 
         Parameters
         ----------
-        point : ndarray, shape (2,)
+        point : pair of float or ndarray, shape (2,)
             m.
         reach : float
             m.
@@ -348,7 +349,8 @@ class World:
         found = np.array(sorted(self._index[h.shape] for h in hits), dtype=np.intp)
         offset = self._centres[found] - point
         keep = np.hypot(offset[:, 0], offset[:, 1]) - self._radii[found] <= reach
-        return found[keep]
+        near: NDArray[np.intp] = found[keep]
+        return near
 
     def obstacle_state(self, obstacle_index: int) -> ObstacleState:
         """An obstacle's centre, velocity, radius and friction coefficient now.
