@@ -117,7 +117,7 @@ def _bending(whisker: Whisker, steps: int) -> tuple[int, Array | None]:
         return steps, None
     profile = whisker.profile
     taken = steps if profile.ei(np.array(1.0)) > 0.0 else steps - 1
-    s = np.arange(2 * taken + 1) * (0.5 / steps)
+    s: Array = np.arange(2 * taken + 1) * (0.5 / steps)  # type: ignore[assignment]
     return taken, np.stack([profile.kappa0(s), 1.0 / profile.ei(s)])
 
 
@@ -232,7 +232,7 @@ def circle_from_normals(points: Array, normals: Array) -> tuple[Array, Array]:
     b = points.ravel()
     sol, *_ = np.linalg.lstsq(A, b, rcond=None)
     if n < 2:
-        return sol, np.full((3, 3), np.inf)
+        return sol, np.full((3, 3), np.inf)  # type: ignore[return-value]
     rss = float(np.sum((A @ sol - b) ** 2))
     s2 = rss / max(2 * n - 3, 1)
     with np.errstate(all="ignore"):
@@ -240,7 +240,7 @@ def circle_from_normals(points: Array, normals: Array) -> tuple[Array, Array]:
             cov = s2 * np.linalg.inv(A.T @ A)
         except np.linalg.LinAlgError:
             cov = np.full((3, 3), np.inf)
-    return sol, cov
+    return sol, cov  # type: ignore[return-value]
 
 
 def world_normals(

@@ -79,8 +79,9 @@ def setup_for(
     return Setup(whiskers, noise, mu), frames
 
 
-def _check_range(name: str, value: float, field: str) -> float:
-    """A whisker parameter of the command line, within :data:`WHISKER_RANGE`."""
+def _check_range(name: str, value: float | None, field: str) -> float:
+    """A whisker parameter of the command line, within :data:`WHISKER_RANGE` (``None``
+    is refused)."""
     x = check_positive(name, value)
     lo, hi = WHISKER_RANGE[field]
     if not lo <= x <= hi:

@@ -33,7 +33,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 from numpy.typing import NDArray
@@ -304,7 +304,9 @@ class Residuals:
             centre, radius = self.anchor.to_world(u)
             h = predict_batch(self.model, self.observations, centre, radius, mu)
         else:
-            h = np.concatenate([self.anchor.loads_at(self.model, o.motion, u, mu, c, o.whisker)
+            # Every frame's coordinates are known here (none is None).
+            h = np.concatenate([self.anchor.loads_at(self.model, o.motion, u, mu,
+                                                     cast(Array, c), o.whisker)
                                 for o, c in zip(self.observations, self._along, strict=True)],
                                axis=1)  # fmt: skip
         return self._residuals(u, (h * self._inv_sigma).reshape(len(u), -1))
@@ -357,7 +359,7 @@ class Residuals:
         self.evaluations += 1
         rows, loads = [], []
         for o, along in zip(self.observations, self._along, strict=True):
-            L, m, control = (v[0] for v in a.onset_at(u[None, :], along))
+            L, m, control = (v[0] for v in a.onset_at(u[None, :], cast(Array, along)))
             n = len(o.t)
             mu = np.full(n, self.mu if self.mu is not None else max(float(u[3]), 0.0))
             with np.errstate(invalid="ignore", divide="ignore"):
@@ -365,7 +367,7 @@ class Residuals:
                                                  control, o.whisker)  # fmt: skip
             loads.append(h)
             dc = g[:, 3]
-            J = np.empty((n, self.size, 3))
+            J: Array = np.empty((n, self.size, 3))
             if a.kind == "rotation":
                 J[:, 0], J[:, 1] = g[:, 0], -a.side * dc
             else:
@@ -460,7 +462,7 @@ class Residuals:
 def _gauss_newton_cov(jac: Array) -> Array:
     with np.errstate(all="ignore"):
         try:
-            return np.linalg.inv(jac.T @ jac)
+            return np.linalg.inv(jac.T @ jac)  # type: ignore[return-value]
         except np.linalg.LinAlgError:
             return np.full((jac.shape[1], jac.shape[1]), np.inf)
 

@@ -46,12 +46,18 @@ import pathlib
 from dataclasses import asdict, dataclass, replace
 from functools import lru_cache
 from itertools import product
-from typing import Any, NamedTuple
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from tactile.errors import TactileInputError, check_positive
+
+if TYPE_CHECKING:
+    from collections.abc import Sequence
+
+    from tactile.mechanics.profile import Profile
+    from tactile.mechanics.touch import RestArc, RestCurve
 
 __all__ = [
     "TABLE_FORMAT",
@@ -188,7 +194,7 @@ class TableSpec:
     @property
     def axes(self) -> tuple[Array, ...]:
         """The grid nodes ``(m, mu, control)``, and ``L/L_w`` if tapered or curved."""
-        axes = (
+        axes: tuple[Array, ...] = (
             np.linspace(0.0, self.radius_max, self.radius_nodes),
             np.linspace(0.0, self.mu_max, self.mu_nodes),
             np.linspace(0.0, self.control_max, self.control_nodes),
@@ -350,7 +356,7 @@ class Table:
 
     def _interpolate(self, x: Array, *, gradient: bool) -> tuple[Array, Array | None]:
         hi, n, inv_step = self._layout()
-        inside = ((x >= 0.0) & (x <= hi)).all(axis=1)
+        inside: NDArray[np.bool_] = ((x >= 0.0) & (x <= hi)).all(axis=1)  # type: ignore[assignment]
         everywhere = bool(inside.all())
         # outside: masked below
         u = (x if everywhere else np.where(inside[:, None], x, 0.0)) * inv_step
@@ -367,7 +373,7 @@ class Table:
         if redo.size:
             moves = _SHIFTS[len(n)]
             moved = i[redo, None, :] - moves  # (r, moves, d)
-            holds = (moved >= 0).all(axis=2)
+            holds: NDArray[np.bool_] = (moved >= 0).all(axis=2)  # type: ignore[assignment]
             holds[holds] = self._clean()[tuple(moved[holds].T)]
             rows = np.flatnonzero(holds.any(axis=1))
             if rows.size:
@@ -398,7 +404,9 @@ class Table:
                 values[snapped, :4] = np.inf
         return values, grad
 
-    def _stencils(self, i: Array, t: Array, gradient: bool) -> tuple[Array, Array | None]:
+    def _stencils(
+        self, i: NDArray[np.int64], t: Array, gradient: bool
+    ) -> tuple[Array, Array | None]:
         """Values (k, F) and with ``gradient`` derivatives (k, d, F) of the stencils
         starting at nodes ``i`` (k, d), at positions ``t`` (k, d) from their first node.
 
@@ -493,7 +501,7 @@ class Table:
         if memo is None:
             bad = np.isnan(self.values[..., 0])
             for axis in range(bad.ndim):
-                bad = np.lib.stride_tricks.sliding_window_view(bad, 4, axis=axis).any(axis=-1)
+                bad = np.lib.stride_tricks.sliding_window_view(bad, 4, axis=axis).any(axis=-1)  # type: ignore[assignment]
             memo = ~bad
             object.__setattr__(self, "_clean_memo", memo)
         return memo
@@ -522,7 +530,7 @@ class Table:
         if not polish:
             return NondimLoads(guess[:, 0], guess[:, 1], guess[:, 2], guess[:, 3])
         if self.spec.has_distance:
-            return _polish_shaped(self.spec, *q, guess)
+            return _polish_shaped(self.spec, *q, guess)  # type: ignore[call-arg]
         return _polish(self.spec.mode, q[0], q[1], q[2], guess)
 
 
@@ -581,7 +589,9 @@ def _grid_strides(shape: tuple[int, ...]) -> tuple[NDArray[np.int64], NDArray[np
     return strides, strides @ corners
 
 
-def _contract_at(grid: Array, at: list[int], start: Array, w: Array) -> Array:
+def _contract_at(
+    grid: Array, at: list[int], start: Sequence[int] | NDArray[np.int64], w: Array
+) -> Array:
     """``grid`` (node axes, then fields) contracted along its axes ``at`` over the four
     nodes from ``start`` (per axis) with weights ``w`` (per axis, (p, 4)), in one
     matrix product with their tensor product: the grid of the other axes, its fields
@@ -701,7 +711,7 @@ def trace_from_rest(mode: str, profile: Any, distance: Array, m: Array, mu: Arra
 
     rest = profile.rest_shape()
 
-    def centres(lam: float, rows: Array) -> Array:
+    def centres(lam: float, rows: NDArray[np.intp]) -> Array:
         return rest_centres(mode, distance[rows], m[rows], lam, rest)
 
     onset = np.stack([distance, rest.angle(distance)], axis=1)
@@ -710,7 +720,7 @@ def trace_from_rest(mode: str, profile: Any, distance: Array, m: Array, mu: Arra
 
 
 @lru_cache(maxsize=8)
-def _profile(spec: TableSpec):  # type: ignore[no-untyped-def]
+def _profile(spec: TableSpec) -> tuple[Profile, RestArc | RestCurve]:
     """The whisker of a tapered or curved table (:class:`tactile.mechanics.profile.
     Profile`, ``s`` in ``L_w``), and its rest shape."""
     from tactile.mechanics.profile import Profile
@@ -844,7 +854,7 @@ def _shaped_values(spec: TableSpec, progress: Any) -> Array:
     after[rows] = _fields(tip, dd[rows])
     snap = np.full(len(dd), 2.0 * spec.control_max)  # none: past the grid
     resume = snap.copy()
-    found = _resumption(*(_slip_coordinates(spec.mode, r, mm[rows] * dd[rows], c_axis)
+    found = _resumption(*(_slip_coordinates(spec.mode, r, mm[rows] * dd[rows], c_axis)  # type: ignore[call-arg]
                           for r in (kept, tip)), c_axis)  # fmt: skip
     snap[rows] = np.where(np.isfinite(found[0]), found[0], snap[rows])
     resume[rows] = np.where(np.isfinite(found[1]), found[1], resume[rows])

@@ -47,7 +47,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, replace
-from typing import Any
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -179,6 +179,10 @@ class _EpisodeMethod:
         """Take one frame."""
         self._feed.push(frame)
 
+    if TYPE_CHECKING:  # each method's own: what makes it an Estimator
+
+        def estimates(self) -> list[ObstacleEstimate]: ...
+
 
 def _check_table_mu(setup: Setup, method: str) -> None:
     """Refuse a known ``mu`` beyond the lookup tables' range (:data:`MU_MAX`)."""
@@ -250,7 +254,9 @@ def _few(ep: EpisodeFrames, usable: int, what: str, least: int, model: str) -> O
     return _unfitted(ep, f"{usable} of its {len(ep.t)} frames {what}, fewer than {least}", model)
 
 
-def _estimate_from_fit(res: FitResult, observations: list[Observation], mu: float | None):  # type: ignore[no-untyped-def]
+def _estimate_from_fit(
+    res: FitResult, observations: list[Observation], mu: float | None
+) -> ObstacleEstimate:
     t = np.concatenate([o.t[o.lead :] for o in observations])
     return ObstacleEstimate(
         x=res.x, y=res.y, radius=res.radius, mu=res.mu if mu is None else None,
@@ -287,6 +293,7 @@ class LookupEstimator(_EpisodeMethod):
                 if len(ep.t) >= least:
                     failed.append(_few(ep, usable, _ADMITTED, least, f"lookup-{motion.kind}"))
                 continue
+            obs = cast(Observation, obs)  # it has usable frames
             key = (id(ep), len(ep.t))
             if key not in self._fits:
                 self._fits[key] = fit_episode(obs, self.setup.noise, self._model,
@@ -571,6 +578,7 @@ class UKFEstimator(_EpisodeMethod):
             st.done = final
             st.next_try = 2 * len(ep.t)
             return
+        obs = cast(Observation, obs)  # it has usable frames
         if obs.exact:
             if final:
                 self._start_exact(ep, obs, st, tracks, failed)

@@ -43,6 +43,7 @@ from __future__ import annotations
 
 import copy
 import math
+import os
 from dataclasses import dataclass
 from typing import Any
 
@@ -233,7 +234,7 @@ class LookupModel:
     curvature on the obstacle's side; the model holds no other state.
     """
 
-    def __init__(self, *, polish: bool = False, directory=None,  # type: ignore[no-untyped-def]
+    def __init__(self, *, polish: bool = False, directory: str | os.PathLike[str] | None = None,
                  specs: dict[str, TableSpec] | None = None,
                  resolution: float = 1.0) -> None:  # fmt: skip
         self.polish = polish

@@ -36,12 +36,17 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from tactile.errors import TactileInputError
 from tactile.mechanics.touch import RestArc, RestCurve
+
+if TYPE_CHECKING:
+    from tactile.estimation.model import LookupModel, Motion
+    from tactile.whisker import Whisker
 
 __all__ = ["Anchor"]
 
@@ -219,8 +224,8 @@ class Anchor:
         along = self.coordinates(base)
         return None if along is None else self.onset_at(u, along)
 
-    def lookup_loads(self, model, motion, u: Array, mu: Array, base: Array,  # type: ignore[no-untyped-def]
-                     whisker) -> Array | None:  # fmt: skip
+    def lookup_loads(self, model: LookupModel, motion: Motion, u: Array, mu: Array, base: Array,
+                     whisker: Whisker) -> Array | None:  # fmt: skip
         """The lookup's loads of obstacles ``u`` at frames moving as the anchor does.
 
         Parameters
@@ -248,8 +253,8 @@ class Anchor:
         along = self.coordinates(base)
         return None if along is None else self.loads_at(model, motion, u, mu, along, whisker)
 
-    def loads_at(self, model, motion, u: Array, mu: Array, coordinates: Array,  # type: ignore[no-untyped-def]
-                 whisker) -> Array:  # fmt: skip
+    def loads_at(self, model: LookupModel, motion: Motion, u: Array, mu: Array,
+                 coordinates: Array, whisker: Whisker) -> Array:  # fmt: skip
         """:meth:`lookup_loads` at frames of known :meth:`coordinates` (b,), of the
         anchor's motion (a fit's frames: found once, used at every iteration)."""
         b = len(coordinates)
@@ -274,8 +279,8 @@ class Anchor:
         """
         u = np.asarray(u, dtype=float)
         n = len(u)
-        _, t, nu, L, m = self._frame(u[None, :])
-        t, nu, L, m = t[0], nu[0], float(L[0]), float(m[0])
+        _, ts, nus, Ls, ms = self._frame(u[None, :])
+        t, nu, L, m = ts[0], nus[0], float(Ls[0]), float(ms[0])
         s, R = self.side, m * L
         # In the clamp frame at first touch, with the rest shape's tangent angle phi(L)
         # (sigma times the mirrored shape's) and kappa = sigma kappa0(L) the mirrored

@@ -27,11 +27,15 @@ import math
 import os
 from collections.abc import Mapping
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, cast
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from tactile.errors import TactileInputError, check_finite
+
+if TYPE_CHECKING:
+    from tactile.sensing import Sensor
 
 __all__ = [
     "INPUTS",
@@ -377,7 +381,7 @@ class Noise:
                 raise TactileInputError(f"noise {name}: must be >= {NOISE_MIN:g}, got {s!r}")
 
     @classmethod
-    def from_sensor(cls, sensor, floor: ArrayLike = (0.0, 0.0, 0.0)) -> Noise:  # type: ignore[no-untyped-def]
+    def from_sensor(cls, sensor: Sensor, floor: ArrayLike = (0.0, 0.0, 0.0)) -> Noise:
         """A scene sensor's noise, quantisation included as ``q^2 / 12`` per channel.
 
         ``floor`` (N, N, N·m) is the least standard deviation kept (for a noise-free
@@ -422,7 +426,7 @@ def estimate_noise(frames: Frames) -> Noise:
         if len(series) >= 3:
             parts.append(series[2:] - 2.0 * series[1:-1] + series[:-2])
     if not parts:
-        return Noise(tuple(float(v) for v in floor))  # type: ignore[arg-type]
+        return Noise(cast("tuple[float, float, float]", tuple(float(v) for v in floor)))
     d2 = np.concatenate(parts)
     sigma = np.maximum(1.4826 * np.median(np.abs(d2), axis=0) / math.sqrt(6.0), floor)
     return Noise((float(sigma[0]), float(sigma[1]), float(sigma[2])))

@@ -41,7 +41,9 @@ from __future__ import annotations
 
 import functools
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -195,7 +197,7 @@ def spd_sqrt(P: Array) -> Array:
     """
     S = 0.5 * (P + P.T)
     try:
-        return np.linalg.cholesky(S).T
+        return np.linalg.cholesky(S).T  # type: ignore[return-value]
     except np.linalg.LinAlgError:
         w, V = np.linalg.eigh(S)
         w = np.maximum(w, 1e-15 * max(float(w.max()), 1e-300))
@@ -298,7 +300,9 @@ class ObstacleFilter:
         regenerates the sigma points from the current ``P``); the sigma points."""
         from filterpy.kalman import unscented_transform
 
-        def with_noise(sigmas, Wm, Wc, Q, *args):  # type: ignore[no-untyped-def]
+        def with_noise(
+            sigmas: Array, Wm: Array, Wc: Array, Q: Array, *args: Any
+        ) -> tuple[Array, Array]:
             return unscented_transform(sigmas, Wm, Wc, Q * frames, *args)
 
         self._kf.predict(UT=with_noise)
@@ -309,7 +313,7 @@ class ObstacleFilter:
         rows = {s.tobytes(): row for s, row in zip(self._kf.sigmas_f, h, strict=True)}
         self._kf.update(z, R=R, hx=lambda s: rows[s.tobytes()])
 
-    def _progressive(self, z: Array, h: Array, R: Array, predict_h,  # type: ignore[no-untyped-def]
+    def _progressive(self, z: Array, h: Array, R: Array, predict_h: Callable[[Array], Array],
                      identity: bool = False) -> None:  # fmt: skip
         """The measurement update in steps, each with a share ``w_i`` of the information
         (``R / w_i``, the shares summing to 1), new sigma points between them.
@@ -381,7 +385,7 @@ class ObstacleFilter:
         h = self._whitened(motion, whisker, sigmas, base)
         z = np.asarray(loads, dtype=float).reshape(b, 3) * self._inv_sigma
         kf = self._kf
-        available = np.isfinite(h).all(axis=(0, 2))
+        available: NDArray[np.bool_] = np.isfinite(h).all(axis=(0, 2))  # type: ignore[assignment]
         hz = h if available.all() else np.where(available[None, :, None], h, 0.0)
         zp = np.einsum("s,sbi->bi", kf.Wm, hz)
         dev = hz - zp
@@ -454,8 +458,8 @@ def _simplex_points() -> type:
     """
     from filterpy.kalman import SimplexSigmaPoints
 
-    class Simplex(SimplexSigmaPoints):  # type: ignore[misc]
-        def __init__(self, n: int, sqrt_method) -> None:  # type: ignore[no-untyped-def]
+    class Simplex(SimplexSigmaPoints):
+        def __init__(self, n: int, sqrt_method: Callable[[Array], Array]) -> None:
             super().__init__(n, sqrt_method=sqrt_method)
             unit = SimplexSigmaPoints(n, sqrt_method=lambda P: P)
             self._unit = unit.sigma_points(np.zeros(n), np.eye(n))  # (n + 1, n)
