@@ -326,21 +326,31 @@ def _check_output(name: str, path: str, inputs: Sequence[str] = ()) -> None:
         raise TactileInputError(f"{name}: file name longer than {longest} bytes, got {path!r:.80}")
 
 
-#: Peak memory of ``tactile sweep`` per row (frame x whisker), bytes: the signals, their
-#: measured copy and the simulator's arrays (measured: 430 MB for 1e6 rows).
-SWEEP_BYTES_PER_ROW = 400
+#: Peak memory of ``tactile sweep`` per row held (frame x whisker), bytes: the signals,
+#: their measured copy, the simulator's arrays and the CSV's text. A sweep streamed to
+#: its CSV holds one chunk of rows (:data:`tactile.simulate.CHUNK`): measured 70-78 MB
+#: above the imports for 2e5 to 1e7 frames of one whisker (158 MB peak in all at 1e7).
+SWEEP_BYTES_PER_ROW = 1200
+#: The same with ``--rrd``, which holds every row with its shape (65 points) and
+#: contacts until the recording is written.
+RECORDING_BYTES_PER_ROW = 2000
 #: Largest CSV row, bytes (13 columns at full precision).
 CSV_BYTES_PER_ROW = 260
 
 
-def _check_room(scene: Any, frames: int | None, out: str) -> None:
+def _check_room(scene: Any, frames: int | None, out: str, *, whole: bool) -> None:
     """Refuse a sweep whose rows would not fit in the memory available or whose CSV
-    might not fit on the output's file system, before any work, naming the sizes."""
+    might not fit on the output's file system, before any work, naming the sizes. A
+    sweep streamed to its CSV holds a chunk of rows; one with a recording (``whole``)
+    holds every row."""
     import os
     import shutil
 
+    from tactile.simulate import CHUNK
+
     rows = min(scene.sensor.frames, frames or scene.sensor.frames) * len(scene.whiskers)
-    need = rows * SWEEP_BYTES_PER_ROW
+    held = rows if whole else min(rows, CHUNK * len(scene.whiskers))
+    need = held * (RECORDING_BYTES_PER_ROW if whole else SWEEP_BYTES_PER_ROW)
     available = _available_memory()
     if available is not None and need > available:
         raise TactileInputError(
@@ -372,14 +382,16 @@ def _available_memory() -> int | None:
 def _sweep(args: argparse.Namespace) -> int:
     """``tactile sweep``: load, simulate, measure, write; a summary line on stdout.
 
-    The recording (``--rrd``) is written from the same signals as the CSV, and the CSV
-    moves into place after it: a sweep, CSV or recording that fails leaves both old
-    files.
+    The sweep streams: its chunks (:func:`tactile.simulate.sweep_chunks`) are measured
+    and written to the CSV one by one, so memory is bounded by a chunk. The recording
+    (``--rrd``) needs the whole sweep in memory; it is written from the same signals as
+    the CSV, and the CSV moves into place after it: a sweep, CSV or recording that fails
+    leaves both old files.
     """
     import os
 
     from tactile.scene import load_scene
-    from tactile.simulate import measured, sweep_scene
+    from tactile.simulate import join, measured, sweep_chunks
 
     if args.frames is not None and args.frames < 1:
         raise TactileInputError(f"--frames: must be >= 1, got {args.frames!r}")
@@ -392,37 +404,45 @@ def _sweep(args: argparse.Namespace) -> int:
         if os.path.realpath(args.rrd) == os.path.realpath(args.out):
             raise TactileInputError(f"--rrd: the same file as --out, got {args.rrd!r}")
     scene = load_scene(args.scene)
-    _check_room(scene, args.frames, args.out)
+    _check_room(scene, args.frames, args.out, whole=args.rrd is not None)
+    from tactile.fileio import atomic_path, write_table
     from tactile.progress import Progress
 
-    signals = sweep_scene(
-        scene, frames=args.frames, detail=args.rrd is not None, progress=Progress("sweep", 0)
-    )
-    if not args.no_noise:
-        signals = measured(signals, scene.sensor)
-    from tactile.fileio import atomic_path, write_table
-
+    chunks = sweep_chunks(scene, frames=args.frames, detail=args.rrd is not None,
+                          progress=Progress("sweep", 0))  # fmt: skip
+    rng = scene.sensor.rng()  # one noise stream over the chunks: the same as one sweep's
+    kinds: dict[str, int] = {}
+    rows = unsolved = 0
+    failure = None
+    kept = []
     # The CSV moves into place once the recording is written: a recording that fails
     # leaves the old CSV.
     with atomic_path(args.out) as tmp:
         with open(tmp, "w", encoding="utf-8", newline="") as f:
-            write_table(f, signals.columns())
+            for signals in chunks:
+                if not args.no_noise:
+                    signals = measured(signals, scene.sensor, rng)
+                write_table(f, signals.columns(), header=rows == 0)
+                rows += len(signals.t)
+                unsolved += int((signals.status != 0).sum())
+                for e in signals.events:
+                    kinds[e.kind] = kinds.get(e.kind, 0) + 1
+                    if e.kind == "solver-failure" and (failure is None or e.t < failure.t):
+                        failure = e
+                if args.rrd is not None:
+                    kept.append(signals)
         if args.rrd is not None:
             from tactile.recording import write_recording
 
-            write_recording(args.rrd, scene, signals)
-    kinds: dict[str, int] = {}
-    for e in signals.events:
-        kinds[e.kind] = kinds.get(e.kind, 0) + 1
-    unsolved = int((signals.status != 0).sum())
-    summary = {"out": args.out, "rrd": args.rrd, "rows": int(len(signals.t)),
-               "unsolved": unsolved, "events": kinds}  # fmt: skip
+            write_recording(args.rrd, scene, join(kept))
+    summary = {"out": args.out, "rrd": args.rrd, "rows": rows, "unsolved": unsolved,
+               "events": dict(sorted(kinds.items()))}  # fmt: skip
     sys.stdout.write(json.dumps(summary) + "\n")
-    if unsolved:
-        first = next(e for e in signals.events if e.kind == "solver-failure")
-        print(f"tactile: sweep: {unsolved} of {len(signals.t)} rows unsolved (status 1, loads "
-              f"empty); the first at t = {first.t:.6g} s, whisker {first.whisker}, obstacle "
-              f"{first.obstacle}: {first.message}", file=sys.stderr)  # fmt: skip
+    if unsolved and failure is not None:
+        first = failure
+        print(f"tactile: sweep: {unsolved} of {rows} rows unsolved (status 1, loads "
+              f"empty); the first at t = {first.t:.6g} s, whisker {first.whisker}, "
+              f"obstacle {first.obstacle}: {first.message}", file=sys.stderr)  # fmt: skip
         return 1 if args.strict else 0
     return 0
 

@@ -244,7 +244,9 @@ def write_csv(
 CSV_CHUNK = 65536
 
 
-def write_table(f: TextIO, table: dict[str, Sequence[Any]] | np.ndarray) -> None:
+def write_table(
+    f: TextIO, table: dict[str, Sequence[Any]] | np.ndarray, *, header: bool = True
+) -> None:
     """Write a table of equal-length columns as CSV text to an open file, in chunks of
     :data:`CSV_CHUNK` rows.
 
@@ -255,6 +257,8 @@ def write_table(f: TextIO, table: dict[str, Sequence[Any]] | np.ndarray) -> None
     table : dict of sequences, or structured ndarray
         Columns by name. Floats are written with full precision (``repr``); NaN (no
         value) as an empty cell.
+    header : bool
+        Write the header row first (``False``: more rows of a table already begun).
 
     Raises
     ------
@@ -272,7 +276,8 @@ def write_table(f: TextIO, table: dict[str, Sequence[Any]] | np.ndarray) -> None
         raise ValueError(f"columns differ in length: {lengths}")
     n = next(iter(lengths.values()), 0)
     writer = csv.writer(f, lineterminator="\n")
-    writer.writerow(table)
+    if header:
+        writer.writerow(table)
     for start in range(0, n, CSV_CHUNK):
         chunk = [
             np.asarray(v[start : start + CSV_CHUNK]).tolist()

@@ -26,17 +26,19 @@ import os
 import pathlib
 import time
 from bisect import bisect_left, bisect_right
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, replace
 
 import numpy as np
 from numpy.typing import NDArray
 from scipy.optimize import brentq
 
-from tactile.errors import SolverStalled
+from tactile.errors import SolverStalled, TactileInputError
 from tactile.scene import motion, program
 
 __all__ = [
-    "Event", "Signals", "ContactTable", "sweep_scene", "measured", "COLUMNS",
+    "Event", "Signals", "ContactTable", "sweep_scene", "sweep_chunks", "join", "measured",
+    "COLUMNS", "CHUNK",
     "SHAPE_POINTS", "SOLVED", "UNSOLVED", "FRAME_BUDGET",
 ]  # fmt: skip
 
@@ -56,6 +58,13 @@ UNSOLVED = 1
 #: with :class:`tactile.errors.SolverStalled` (every solver loop is bounded in its
 #: iterations as well; this is the guarantee that a sweep never spins).
 FRAME_BUDGET = 10.0
+
+#: Frames per chunk of a sweep (:func:`sweep_chunks`): what a sweep holds at once,
+#: besides the frames of a contact that outlasts it.
+CHUNK = 65536
+
+#: Frames whose base poses are evaluated at once (vectorised) when a sweep needs them.
+POSE_BLOCK = 4096
 
 
 @dataclass(frozen=True)
@@ -224,8 +233,10 @@ class _Whisker:
     unsolved (:attr:`status`), never stored as a plausible state.
     """
 
-    def __init__(self, scene, w: int, times, poses, world, detail: bool, reach) -> None:  # type: ignore[no-untyped-def]
-        self.scene, self.w, self.times, self.poses, self.world = scene, w, times, poses, world
+    def __init__(self, scene, w: int, n: int, world, detail: bool, reach) -> None:  # type: ignore[no-untyped-def]
+        self.scene, self.w, self.n, self.world = scene, w, n, world
+        self.rate = scene.sensor.rate
+        self._pose_blocks: dict[int, NDArray[np.float64]] = {}
         mounted = scene.whiskers[w]
         self.length, self.EI = mounted.length, mounted.EI
         self.uniform = mounted.whisker.uniform
@@ -243,21 +254,84 @@ class _Whisker:
             from tactile.mechanics.multicontact import free_state
 
             self.rest = free_state((0.0, 0.0, 0.0), self.profile).shape(SHAPE_POINTS) * self.length
-        n = len(times)
-        self.load = np.zeros((n, 3))
-        self.contact = np.zeros(n, dtype=np.int64)
-        self.obstacle = np.full(n, -1, dtype=np.int64)
-        self.status = np.zeros(n, dtype=np.int64)
-        self.point = np.full((n, 2), np.nan)
-        self.shapes = self._rest_shapes(np.arange(n)) if detail else None
+        # The output rows held, [lo, lo + len(self.load)): a sweep releases them in
+        # chunks (:meth:`take`), so memory is bounded by a chunk, not by the frame count.
+        self.detail = detail
+        self.lo = 0
+        self.load = np.zeros((0, 3))
+        self.contact = np.zeros(0, dtype=np.int64)
+        self.obstacle = np.zeros(0, dtype=np.int64)
+        self.status = np.zeros(0, dtype=np.int64)
+        self.point = np.zeros((0, 2))
+        self.shapes: NDArray[np.float64] | None = np.zeros((0, SHAPE_POINTS, 2)) if detail else None
         self.touches: list[tuple[int, int, float, float, float, float]] = []
         self.events: list[Event] = []
         self._last_near: tuple[tuple[float, float], NDArray[np.intp]] | None = None
         self._progress = None
+        self._span = (0, n)
+
+    def _t(self, row: int) -> float:
+        """Time of frame ``row``, s (the sensor's schedule: ``row / rate``)."""
+        return row / self.rate
+
+    def _times(self, a: int, b: int) -> NDArray[np.float64]:
+        """Times of frames ``a`` to ``b - 1``, s."""
+        return np.arange(a, b, dtype=float) / self.rate
+
+    def _pose(self, row: int) -> NDArray[np.float64]:
+        """The base pose ``(x, y, angle)`` at frame ``row`` (m, m, rad), from the motion
+        program evaluated in blocks of :data:`POSE_BLOCK` frames at once."""
+        k, at = divmod(row, POSE_BLOCK)
+        block = self._pose_blocks.get(k)
+        if block is None:
+            if len(self._pose_blocks) >= 4:
+                self._pose_blocks.pop(next(iter(self._pose_blocks)))
+            times = self._times(k * POSE_BLOCK, min(self.n, (k + 1) * POSE_BLOCK))
+            block = self._pose_blocks[k] = motion.whisker_base_poses(self.scene, times)[:, self.w]
+        return block[at]
+
+    def _slot(self, row: int) -> int:
+        """Index of frame ``row`` in the held output arrays, growing them to hold it
+        (frames not written are free: no load, no contact, the unloaded shape)."""
+        k = row - self.lo
+        held = len(self.load)
+        if k >= held:
+            grow = max(k + 1 - held, min(max(held, 64), self.n - self.lo - held))
+            rows = np.arange(self.lo + held, self.lo + held + grow)
+            self.load = np.concatenate([self.load, np.zeros((grow, 3))])
+            self.contact = np.concatenate([self.contact, np.zeros(grow, dtype=np.int64)])
+            self.obstacle = np.concatenate([self.obstacle, np.full(grow, -1, dtype=np.int64)])
+            self.status = np.concatenate([self.status, np.zeros(grow, dtype=np.int64)])
+            self.point = np.concatenate([self.point, np.full((grow, 2), np.nan)])
+            if self.shapes is not None:
+                self.shapes = np.concatenate([self.shapes, self._rest_shapes(rows)])
+        return k
+
+    def take(self, b: int) -> dict[str, object]:
+        """Release the output of frames up to ``b - 1`` (from the first held one), with
+        the contacts and events found so far; the last frame taken stays held, since the
+        next frame looks back at it."""
+        self._slot(b - 1)
+        k = b - self.lo
+        out: dict[str, object] = {"lo": self.lo} | {
+            name: getattr(self, name)[:k].copy()
+            for name in ("load", "contact", "obstacle", "status", "point")
+        }
+        out["shapes"] = None if self.shapes is None else self.shapes[:k].copy()
+        out["touches"] = [e for e in self.touches if e[0] < b]
+        out["events"] = self.events
+        self.touches = [e for e in self.touches if e[0] >= b]
+        self.events = []
+        keep = k - 1
+        for name in ("load", "contact", "obstacle", "status", "point", "shapes"):
+            if getattr(self, name) is not None:
+                setattr(self, name, getattr(self, name)[keep:].copy())
+        self.lo = b - 1
+        return out
 
     def _rest_shapes(self, rows: NDArray[np.intp]) -> NDArray[np.float64]:
         """Unloaded whisker shapes at frames ``rows``, shape (len(rows), K, 2), m."""
-        p = self.poses[rows]
+        p = np.array([self._pose(int(r)) for r in rows]).reshape(-1, 3)
         c, s = np.cos(p[:, None, 2]), np.sin(p[:, None, 2])
         x, y = self.rest[None, :, 0], self.rest[None, :, 1]
         return np.stack([p[:, None, 0] + c * x - s * y, p[:, None, 1] + s * x + c * y], axis=2)
@@ -267,7 +341,7 @@ class _Whisker:
 
     def _centres(self, j: int, frames: slice) -> NDArray[np.float64]:
         obstacle = self.scene.obstacles[j]
-        return motion.obstacle_centres([obstacle], self.times[frames])[:, 0, :]
+        return motion.obstacle_centres([obstacle], self._times(frames.start, frames.stop))[:, 0, :]
 
     def _centre_at(self, j: int, t: float) -> tuple[float, float]:
         """Obstacle ``j``'s centre at time ``t`` (between frames too), m."""
@@ -276,10 +350,13 @@ class _Whisker:
             prog = self._obstacle_programs[j] = program.obstacle_program(self.scene.obstacles[j])
         return prog(t)[0]  # type: ignore[operator]
 
-    def run(self, progress=None) -> None:  # type: ignore[no-untyped-def]
-        self._progress = progress
-        i, n = 0, len(self.times)
-        while i < n:
+    def run(self, i: int, until: int, progress=None) -> int:  # type: ignore[no-untyped-def]
+        """Sweep from frame ``i`` (a frame the whisker meets free of any contact state)
+        to at least frame ``until - 1``; return the next frame to look at, where the
+        whisker again carries no contact state (``until`` or later, or the end)."""
+        self._progress, self._span = progress, (i, min(until, self.n))
+        n = self.n
+        while i < min(until, n):
             self._tick(i)
             near = self._near(i)
             if not near.size:  # nothing in reach: a free frame, no solver
@@ -304,20 +381,24 @@ class _Whisker:
                     self._event(onset[0], j, f"{end}-touch", "the obstacle first touches the "
                                 f"whisker at its {end}")  # fmt: skip
                 i = self._multi(i, None)
+        return i
 
     def _tick(self, row: int) -> None:
         """Report frame ``row`` to the progress display, if any."""
         if self._progress is not None:
-            self._progress.update(self.w * len(self.times) + row, f"whisker {self.w}")
+            a, b = self._span
+            done = len(self.scene.whiskers) * a + self.w * (b - a) + min(row, b) - a
+            self._progress.update(done, f"whisker {self.w}")
 
     def _near(self, row: int) -> NDArray[np.intp]:
         """Obstacles in reach of the whisker at frame ``row`` (the broad phase: one pymunk
         query at the frame's base point). The world moves only if anything in it does;
         if nothing does, a base point queried last time (a whisker whisking in place)
         has the same answer."""
-        point = (float(self.poses[row, 0]), float(self.poses[row, 1]))
+        pose = self._pose(row)
+        point = (float(pose[0]), float(pose[1]))
         if self.world.moving:
-            self.world.advance_to(float(self.times[row]))
+            self.world.advance_to(self._t(row))
         elif self._last_near is not None and self._last_near[0] == point:
             return self._last_near[1]
         found = self.world.near(point, self.length)
@@ -341,10 +422,10 @@ class _Whisker:
         found = []
         for j in near:
             state = self.world.obstacle_state(int(j))
-            gap = self._rest_gap(self.poses[i], state.centre, state.radius)
+            gap = self._rest_gap(self._pose(i), state.centre, state.radius)
             if gap < 0:
                 found.append((gap, int(j)))
-        return [(j, float(self.times[i])) for _, j in sorted(found)]
+        return [(j, self._t(i)) for _, j in sorted(found)]
 
     def _across(self, j: int, t: float) -> float:
         """Signed distance of obstacle ``j``'s centre from the undeformed straight
@@ -375,9 +456,10 @@ class _Whisker:
     def _crossed(self, i: int, near) -> list[tuple[int, float]]:  # type: ignore[no-untyped-def]
         """:meth:`_crossings` between frames ``i - 1`` and ``i`` of a straight whisker
         free at both, as ``(obstacle, t)``."""
-        if i == 0 or not self.rest_shape.straight or self.contact[i - 1] or self.status[i - 1]:
+        before = self._slot(i - 1) if i > 0 else 0
+        if i == 0 or not self.rest_shape.straight or self.contact[before] or self.status[before]:
             return []
-        found = self._crossings(float(self.times[i - 1]), float(self.times[i]), near)
+        found = self._crossings(self._t(i - 1), self._t(i), near)
         return [(j, t) for t, j in found]
 
     def _first_touch(self, i: int, hits: list[tuple[int, float]]):  # type: ignore[no-untyped-def]
@@ -396,7 +478,7 @@ class _Whisker:
             meet[j] = min(t, meet.get(j, t))
         first = None
         for j, t in meet.items():
-            onset = self._onset(j, float(self.times[i - 1]), t)
+            onset = self._onset(j, self._t(i - 1), t)
             if onset is None:
                 return None
             if first is None or onset[0] < first[1][0]:
@@ -447,17 +529,26 @@ class _Whisker:
 
         t0, _, _, s0 = onset
         scale_l = s0
-        centres = self._centres(j, slice(i, None))
         drive = TimedPath(
             self.scene.obstacles[j].radius / scale_l,
             motion=program.relative_program(self.scene, self.w, j, scale_l),
             start=t0,
-            end=float(self.times[-1]),
+            end=self._t(self.n - 1),
             speed=self._speed(j, scale_l),
             kinks=program.kinks(self.scene, j),
         )
         problem = ContactProblem(drive, self.length / scale_l, self.scene.contact_mu(self.w, j))
-        res = sweep(problem, at=self.times[i:] - t0, energies=False)
+        # The frames requested from the core, a block at a time: a contact that outlasts
+        # the block is traced again with four times as many (the core's history does not
+        # depend on what is requested past its first frame, so the states are the same).
+        span = CHUNK
+        while True:
+            stop = min(self.n, i + span)
+            res = sweep(problem, at=self._times(i, stop) - t0, energies=False)
+            if len(res.points) < stop - i or stop == self.n:
+                break
+            span *= 4
+        centres = self._centres(j, slice(i, i + len(res.points)))
         self._event(t0, j, "onset", f"contact at arc length {s0:.6g} m")
         points = res.points
         for k, p in enumerate(points):
@@ -485,8 +576,8 @@ class _Whisker:
         if points:
             start = self._handover(points[-1], problem, centres[len(points) - 1], scale_l, j,
                                    row - 1)  # fmt: skip
-        if row < len(self.times):
-            self._event(self.times[row], j, "handover",
+        if row < self.n:
+            self._event(self._t(row), j, "handover",
                         f"frame-wise solver from here: {res.message}")  # fmt: skip
         return self._multi(row, start)
 
@@ -511,31 +602,34 @@ class _Whisker:
     def _store_single(self, row: int, j: int, p, scale_l: float, shape) -> None:  # type: ignore[no-untyped-def]
         force, moment = self.EI / scale_l**2, self.EI / scale_l
         fx, fy = p.loads.Fx * force, p.loads.Fy * force
-        point = self.poses[row, :2] + np.asarray(p.loads.chord) * scale_l
+        point = self._pose(row)[:2] + np.asarray(p.loads.chord) * scale_l
         self._store(row, (fx, fy), p.loads.M * moment, [(j, point, (fx, fy))], shape)
 
     def _store(self, row: int, force, moment: float, touches, shape) -> None:  # type: ignore[no-untyped-def]
         """Frame ``row``: world force on the base, moment, and ``(obstacle, point, force)``
         per contact (innermost first)."""
-        c, s = math.cos(self.poses[row, 2]), math.sin(self.poses[row, 2])
-        self.load[row] = (c * force[0] + s * force[1], -s * force[0] + c * force[1], moment)
+        angle = self._pose(row)[2]
+        c, s = math.cos(angle), math.sin(angle)
+        k = self._slot(row)
+        self.load[k] = (c * force[0] + s * force[1], -s * force[0] + c * force[1], moment)
         if touches:
-            self.contact[row] = 1
-            self.obstacle[row] = min(k for k, _, _ in touches)
-            self.point[row] = touches[-1][1]
-        self.touches.extend((row, k, *pt, *f) for k, pt, f in touches)
+            self.contact[k] = 1
+            self.obstacle[k] = min(j for j, _, _ in touches)
+            self.point[k] = touches[-1][1]
+        self.touches.extend((row, j, *pt, *f) for j, pt, f in touches)
         if self.shapes is not None and shape is not None:
-            self.shapes[row] = shape
+            self.shapes[k] = shape
 
     def _unsolved(self, row: int, j: int) -> None:
         """Mark frame ``row`` unsolved: no loads, no contact point, no shape."""
-        self.status[row] = UNSOLVED
-        self.load[row] = np.nan
-        self.contact[row] = 1
-        self.obstacle[row] = j
-        self.point[row] = np.nan
+        k = self._slot(row)
+        self.status[k] = UNSOLVED
+        self.load[k] = np.nan
+        self.contact[k] = 1
+        self.obstacle[k] = j
+        self.point[k] = np.nan
         if self.shapes is not None:
-            self.shapes[row] = np.nan
+            self.shapes[k] = np.nan
 
     def _handover(self, p, problem, centre, scale_l: float, j: int, row: int):  # type: ignore[no-untyped-def]
         """The single-contact state ``p`` (frame ``row``) as a multi-contact state."""
@@ -552,7 +646,8 @@ class _Whisker:
         mode = "stick" if p.phase == "stick" else slide
         ratio = lw / scale_l
         force = (loads.Fx * ratio**2, loads.Fy * ratio**2)
-        base = (self.poses[row, 0] / lw, self.poses[row, 1] / lw, float(self.poses[row, 2]))
+        p = self._pose(row)
+        base = (p[0] / lw, p[1] / lw, float(p[2]))
         contact = mc.Contact(j, kind, side, mode, arc, force)
         state = mc.MultiState(base, loads.M * ratio, (contact,))
         x, y, th, _ = mc.shape_at(state, np.array([arc]))[0]
@@ -598,10 +693,11 @@ class _Whisker:
         from tactile.mechanics import multicontact as mc
 
         lw = self.length
-        pose = (self.poses[row, 0] / lw, self.poses[row, 1] / lw, float(self.poses[row, 2]))
+        p = self._pose(row)
+        pose = (p[0] / lw, p[1] / lw, float(p[2]))
         if row == 0:
             return mc.advance(state, pose, disks, start_disks=before)
-        ta, tb = float(self.times[row - 1]), float(self.times[row])
+        ta, tb = self._t(row - 1), self._t(row)
         events: list[str] = []
         nfev = 0
         for t in self._stations(ta, tb, state, disks):
@@ -628,10 +724,10 @@ class _Whisker:
         from tactile.mechanics import multicontact as mc
 
         lw = self.length
-        n = len(self.times)
+        n = self.n
         start = max(row - 1, 0)
         if state is None:
-            p = self.poses[start]
+            p = self._pose(start)
             state = mc.free_state((p[0] / lw, p[1] / lw, float(p[2])), self.profile)
         before = self._disks(start, [c.disk for c in state.contacts])
         snapped = state.contacts == () and row > 0 and self._touching_now(row - 1)
@@ -644,7 +740,7 @@ class _Whisker:
             if time.perf_counter() - clock > FRAME_BUDGET:
                 involved = [c.disk for c in res.state.contacts] or list(disks)
                 raise SolverStalled(
-                    f"whisker {self.w}, frame {row} (t = {self.times[row]:.6g} s), obstacle "
+                    f"whisker {self.w}, frame {row} (t = {self._t(row):.6g} s), obstacle "
                     f"{involved[0] if involved else -1}: one frame took more than "
                     f"{FRAME_BUDGET:g} s to solve"
                 )
@@ -652,7 +748,7 @@ class _Whisker:
                 involved = [c.disk for c in res.state.contacts] or list(disks)
                 j = involved[0] if involved else -1
                 if not failing:
-                    self._event(self.times[row], j, "solver-failure", f"unsolved: {res.message}")
+                    self._event(self._t(row), j, "solver-failure", f"unsolved: {res.message}")
                 failing = True
                 self._unsolved(row, j)
                 row += 1
@@ -673,7 +769,7 @@ class _Whisker:
         return bool(self._touching(row, self._near(row)))
 
     def _multi_events(self, row: int, old, res, snapped: bool) -> None:  # type: ignore[no-untyped-def]
-        t = self.times[row]
+        t = self._t(row)
         kinds = {"add": "snap" if snapped else "onset", "release": "release",
                  "tip": "pull-off", "wrap": "tip-wrap", "slip-off": "slip-off"}  # fmt: skip
         for e in res.events:
@@ -728,47 +824,117 @@ def sweep_scene(
     -------
     Signals
         Noise-free loads; apply :func:`tactile.sensing.measure` for the sensor's reading.
+        The same rows as the chunks of :func:`sweep_chunks`, joined.
+    """
+    return join(list(sweep_chunks(scene, frames=frames, detail=detail, progress=progress)))
+
+
+def sweep_chunks(
+    scene, *, frames: int | None = None, detail: bool = False, progress=None,
+    chunk: int | None = None,
+) -> Iterator[Signals]:  # type: ignore[no-untyped-def]
+    """:func:`sweep_scene` in chunks of consecutive frames, so that memory is bounded by
+    a chunk (plus the longest contact), not by the frame count.
+
+    Each whisker is swept to at least the chunk's last frame and on to where it again
+    carries no contact state, so the chunks are exactly the whole sweep's rows, cut; a
+    chunk ends at the first frame some whisker has not reached. Events come with the
+    chunk in which they are found (in time order per whisker).
+
+    Parameters
+    ----------
+    scene, frames, detail, progress
+        As :func:`sweep_scene`.
+    chunk : int, optional
+        Frames per chunk, at least 1; default :data:`CHUNK`.
+
+    Yields
+    ------
+    Signals
+        Consecutive rows (frame, then whisker), at least one frame each.
     """
     from tactile.scene import World
     from tactile.scene.schema import check_sweep_arguments
 
     frames = check_sweep_arguments(scene, frames=frames, detail=detail, progress=progress)
+    chunk = CHUNK if chunk is None else chunk
+    if isinstance(chunk, bool) or not isinstance(chunk, int) or chunk < 1:
+        raise TactileInputError(f"chunk: must be an integer >= 1, got {chunk!r}")
     sensor = scene.sensor
-    times = np.arange(min(sensor.frames, frames or sensor.frames), dtype=float) / sensor.rate
-    poses = motion.whisker_base_poses(scene, times)  # (n, w, 3)
+    n, nw = min(sensor.frames, frames or sensor.frames), len(scene.whiskers)
     world = World.from_scene(scene)
-    world.prepare(times)
-    reach = _reach(scene, float(times[-1]))
-    runs = []
+    reach = _reach(scene, (n - 1) / sensor.rate)
+    sims = [_Whisker(scene, w, n, world, detail, reach[w]) for w in range(nw)]
     if progress is not None:
-        progress.total = len(times) * len(scene.whiskers)
-    for w in range(len(scene.whiskers)):
-        sim = _Whisker(scene, w, times, poses[:, w, :], world, detail, reach[w])
-        sim.run(progress)
-        runs.append(sim)
+        progress.total = n * nw
+    nxt, done = [0] * nw, 0
+    while done < n:
+        until = min(n, done + chunk)
+        world.prepare(np.arange(done, min(n, until + chunk), dtype=float) / sensor.rate)
+        nxt = [sim.run(i, until, progress) for sim, i in zip(sims, nxt, strict=True)]
+        upto = min(nxt)
+        yield _rows(scene, sims, done, upto, detail)
+        done = upto
     if progress is not None:
         progress.close()
-    n, nw = len(times), len(runs)
 
-    def interleave(get) -> NDArray[np.generic]:  # type: ignore[no-untyped-def]
-        return np.stack([get(r) for r in runs], axis=1).reshape(n * nw, *get(runs[0]).shape[1:])
 
-    load = interleave(lambda r: r.load)
-    point = interleave(lambda r: r.point)
-    pose = np.asarray(poses).reshape(n * nw, 3)
+def _rows(scene, sims, a: int, b: int, detail: bool) -> Signals:  # type: ignore[no-untyped-def]
+    """The signals of frames ``a`` to ``b - 1``, released from each whisker's sweep."""
+    parts = [sim.take(b) for sim in sims]
+    nw, n = len(sims), b - a
+    skip = [a - p["lo"] for p in parts]
+
+    def interleave(name: str) -> NDArray[np.generic]:
+        cols = [p[name][k:] for p, k in zip(parts, skip, strict=True)]
+        return np.stack(cols, axis=1).reshape(n * nw, *cols[0].shape[1:])
+
+    times = np.arange(a, b, dtype=float) / scene.sensor.rate
+    pose = motion.whisker_base_poses(scene, times).reshape(n * nw, 3)
+    load, point = interleave("load"), interleave("point")
+    contacts = None
+    if detail:
+        rows = [((frame - a) * nw + w, *rest) for w, p in enumerate(parts)
+                for frame, *rest in p["touches"] if frame >= a]  # fmt: skip
+        contacts = _contact_table(rows)
     return Signals(
         t=np.repeat(times, nw),
         whisker=np.tile(np.arange(nw), n),
         base_x=pose[:, 0], base_y=pose[:, 1], base_angle=pose[:, 2],
         fx=load[:, 0], fy=load[:, 1], m=load[:, 2],
-        contact=interleave(lambda r: r.contact),
-        obstacle=interleave(lambda r: r.obstacle),
+        contact=interleave("contact"), obstacle=interleave("obstacle"),
         contact_x=point[:, 0], contact_y=point[:, 1],
-        status=interleave(lambda r: r.status),
-        events=tuple(e for r in runs for e in r.events),
-        shapes=interleave(lambda r: r.shapes) if detail else None,
-        contacts=_contact_table(runs, nw) if detail else None,
+        status=interleave("status"),
+        events=tuple(e for p in parts for e in p["events"]),
+        shapes=interleave("shapes") if detail else None,
+        contacts=contacts,
     )  # fmt: skip
+
+
+def join(chunks: Sequence[Signals]) -> Signals:
+    """The chunks of :func:`sweep_chunks` as one :class:`Signals` (events by whisker,
+    each whisker's in time order)."""
+    first = chunks[0]
+    if len(chunks) == 1:
+        return first
+
+    def cat(name: str) -> NDArray[np.generic]:
+        return np.concatenate([getattr(c, name) for c in chunks])
+
+    events = sorted((e for c in chunks for e in c.events), key=lambda e: e.whisker)
+    contacts = None
+    if first.contacts is not None:
+        tables = [c.contacts for c in chunks]
+        offsets = np.cumsum([0, *(len(c.t) for c in chunks[:-1])])
+        rows = np.concatenate([t.row + k for t, k in zip(tables, offsets, strict=True)])
+        contacts = ContactTable(rows, *(np.concatenate([getattr(t, f) for t in tables])
+                                        for f in ("obstacle", "x", "y", "fx", "fy")))  # fmt: skip
+    return Signals(
+        **{name: cat(name) for name in COLUMNS},
+        events=tuple(events),
+        shapes=cat("shapes") if first.shapes is not None else None,
+        contacts=contacts,
+    )
 
 
 def _within(times: tuple[float, ...], ta: float, tb: float) -> tuple[float, ...]:
@@ -791,10 +957,9 @@ def _reach(scene, end: float) -> list[tuple[float, float]]:  # type: ignore[no-u
     return [(float(v), float(r)) for v, r in zip(speed, turn, strict=True)]
 
 
-def _contact_table(runs, nw: int) -> ContactTable:  # type: ignore[no-untyped-def]
-    """Merge the whiskers' contact lists, with rows in the interleaved order."""
-    rows = [(frame * nw + r.w, *rest) for r in runs for frame, *rest in r.touches]
-    rows.sort(key=lambda e: e[0])
+def _contact_table(rows) -> ContactTable:  # type: ignore[no-untyped-def]
+    """Contacts ``(row, obstacle, x, y, fx, fy)`` as a table in row order."""
+    rows = sorted(rows, key=lambda e: e[0])
     a = np.array(rows, dtype=float).reshape(-1, 6)
     return ContactTable(a[:, 0].astype(np.int64), a[:, 1].astype(np.int64), a[:, 2], a[:, 3],
                         a[:, 4], a[:, 5])  # fmt: skip

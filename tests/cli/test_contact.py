@@ -185,6 +185,8 @@ frames = {frames}
 
 
 def test_a_sweep_too_large_for_memory_or_disk_is_refused_up_front(tmp_path, capsys, monkeypatch):
+    """A sweep streamed to its CSV holds one chunk, so only the disk bounds it; one with a
+    recording holds every row, so memory does too."""
     import shutil
 
     import tactile.cli as cli
@@ -193,6 +195,10 @@ def test_a_sweep_too_large_for_memory_or_disk_is_refused_up_front(tmp_path, caps
     scene.write_text(_LONG_SCENE.format(frames=999_999_999))
     out = tmp_path / "s.csv"
     status, _, err = _run(capsys, ["sweep", str(scene), "--out", str(out)])
+    assert status == 2 and err.count("\n") == 1
+    assert "999999999 rows" in err and "GB free" in err and not out.exists()
+    status, _, err = _run(capsys, ["sweep", str(scene), "--out", str(out), "--rrd",
+                                   str(tmp_path / "s.rrd")])  # fmt: skip
     assert status == 2 and err.count("\n") == 1
     assert "999999999 rows" in err and "GB of memory" in err and not out.exists()
     scene.write_text(_LONG_SCENE.format(frames=1000))
@@ -205,26 +211,33 @@ def test_a_sweep_too_large_for_memory_or_disk_is_refused_up_front(tmp_path, caps
     assert status == 2 and "1000 rows" in err and "memory" in err and not out.exists()
 
 
-def test_a_long_sweeps_peak_memory_is_within_its_documented_bound(tmp_path):
-    """Peak RSS (``resource``, not time) of a 2e5-row sweep and its CSV, less that of the
-    same process before the sweep, within :data:`tactile.cli.SWEEP_BYTES_PER_ROW`."""
+def test_a_long_sweeps_peak_memory_is_bounded_by_its_chunk(tmp_path):
+    """Peak RSS (``resource``, not time) of a streamed sweep and its CSV, less that of the
+    same process before the sweep: within :data:`tactile.cli.SWEEP_BYTES_PER_ROW` per row
+    of one chunk, and the same for two chunks of frames as for six."""
     import subprocess
     import sys
 
     from tactile.cli import SWEEP_BYTES_PER_ROW
+    from tactile.simulate import CHUNK
 
-    rows = 200_000
-    scene = tmp_path / "long.toml"
-    scene.write_text(_LONG_SCENE.format(frames=rows))
-    code = (
-        "import resource, sys\n"
-        "import tactile.simulate, tactile.scene, tactile.sensing, tactile.fileio\n"
-        "before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss\n"
-        "from tactile.cli import main\n"
-        f"assert main(['sweep', {str(scene)!r}, '--out', {str(tmp_path / 's.csv')!r}]) == 0\n"
-        "print(before, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)\n"
-    )
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                         check=True)  # fmt: skip
-    before, after = map(int, out.stdout.split()[-2:])  # KiB
-    assert (after - before) * 1024 <= rows * SWEEP_BYTES_PER_ROW
+    growth = []
+    for rows in (2 * CHUNK, 6 * CHUNK):
+        scene = tmp_path / "long.toml"
+        scene.write_text(_LONG_SCENE.format(frames=rows))
+        code = (
+            "import resource, sys\n"
+            "import tactile.simulate, tactile.scene, tactile.sensing, tactile.fileio\n"
+            "before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss\n"
+            "from tactile.cli import main\n"
+            f"assert main(['sweep', {str(scene)!r}, '--out', {str(tmp_path / 's.csv')!r}]) == 0\n"
+            "print(before, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)\n"
+        )
+        out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                             check=True)  # fmt: skip
+        before, after = map(int, out.stdout.split()[-2:])  # KiB
+        growth.append((after - before) * 1024)
+    assert max(growth) <= CHUNK * SWEEP_BYTES_PER_ROW
+    # Four more chunks of rows cost less than a quarter of what holding them would (the
+    # allocator's high-water mark settles: 1e7 frames peak 12 MB above 2e5).
+    assert growth[1] - growth[0] <= 0.25 * 4 * CHUNK * 400

@@ -203,7 +203,7 @@ def test_a_signal_during_the_write_removes_the_temporary(
     out.write_text("old\n")
     seen = []
 
-    def write_table(f, table):  # type: ignore[no-untyped-def]
+    def write_table(f, table, header=True):  # type: ignore[no-untyped-def]
         f.write("half of the new file")
         f.flush()
         seen.append(_temporaries(tmp_path))

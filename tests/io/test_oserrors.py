@@ -78,7 +78,7 @@ def test_disk_full_while_writing_keeps_the_old_file_and_no_temporary(tmp_path, c
     out = tmp_path / "signals.csv"
     out.write_text("old\n")
 
-    def write_half_then_fill(f, table):  # type: ignore[no-untyped-def]
+    def write_half_then_fill(f, table, header=True):  # type: ignore[no-untyped-def]
         f.write("t,whisker\n0.0,")
         f.flush()
         raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
