@@ -22,9 +22,14 @@ import math
 import os
 import time
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from collections.abc import Sequence
+
+    from tactile.estimation.protocol import ObstacleEstimate
 
 __all__ = ["DemoRow", "DemoResult", "run_demo", "format_table", "demo_json"]
 
@@ -92,7 +97,11 @@ class DemoResult:
     recording: str | None
 
 
-def _rows(method: str, truth, estimates) -> list[DemoRow]:  # type: ignore[no-untyped-def]
+def _rows(
+    method: str,
+    truth: tuple[tuple[float, float, float], ...],
+    estimates: Sequence[ObstacleEstimate],
+) -> list[DemoRow]:
     from tactile.estimation.scoring import match
 
     # No gate: every estimate may take any post.

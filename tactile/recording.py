@@ -273,7 +273,8 @@ def default_force_scale(
     """
     longest = max(w.length for w in scene.whiskers)
     largest = float(np.max(np.hypot(contact_fx, contact_fy), initial=0.0))
-    return _ARROW_FRACTION * longest / (largest if largest > 0.0 else 1.0)
+    scale: float = _ARROW_FRACTION * longest / (largest if largest > 0.0 else 1.0)
+    return scale
 
 
 def _layout(scene: Any, signals: Any) -> tuple[int, int, NDArray[np.float64]]:
@@ -534,7 +535,8 @@ def _covariance_outline(centre: NDArray[np.float64], covariance: Any,
         return None
     phi = np.linspace(0.0, 2.0 * np.pi, _ELLIPSE_POINTS)
     unit = np.stack([np.cos(phi), np.sin(phi)], axis=1)
-    return centre + sigmas * (unit * np.sqrt(values)) @ vectors.T
+    ellipse: NDArray[np.float64] = centre + sigmas * (unit * np.sqrt(values)) @ vectors.T
+    return ellipse
 
 
 def _send_beliefs(stream: Any, root: str, samples: list[tuple[float, list[Any]]],

@@ -142,4 +142,5 @@ def measure(
     y = x + np.asarray(sensor.bias, dtype=float) + sigma * generator.standard_normal(x.shape)
     quantised = step > 0
     safe = np.where(quantised, step, 1.0)
-    return np.where(quantised, safe * np.round(y / safe), y)
+    reading: NDArray[np.float64] = np.where(quantised, safe * np.round(y / safe), y)
+    return reading

@@ -81,12 +81,18 @@ import math
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, replace
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from tactile.bench.report import cell, column, document, finished, heading, table
 from tactile.bench.timing import clear_caches, progress_note, timed
+
+if TYPE_CHECKING:
+    from tactile.mechanics.contact import Jacobian
+    from tactile.mechanics.continuation import Residual, Vector
+    from tactile.mechanics.quasistatic import ContactProblem
 
 __all__ = [
     "ContactCase",
@@ -222,7 +228,7 @@ Solver = Callable[[float, Any], tuple[bool, Loads3, Any]]
 # ----------------------------------------------------------------------------------------
 
 
-def _problem(case: ContactCase):  # type: ignore[no-untyped-def]
+def _problem(case: ContactCase) -> ContactProblem:
     from tactile.mechanics.drive import MODES
     from tactile.mechanics.quasistatic import ContactProblem
 
@@ -236,7 +242,8 @@ def _loads(points: Sequence[Any]) -> np.ndarray:
 
 def _scale(points: Sequence[Any]) -> np.ndarray:
     """Per-component max ``|load|`` of a sweep's history (never zero)."""
-    return np.maximum(np.max(np.abs(_loads(points)), axis=0), np.finfo(float).tiny)
+    scale: np.ndarray = np.maximum(np.max(np.abs(_loads(points)), axis=0), np.finfo(float).tiny)
+    return scale
 
 
 def _match(points: Sequence[Any], controls: np.ndarray, phase: str | None = None) -> list[Any]:
@@ -258,7 +265,7 @@ def _error(values: np.ndarray, ok: np.ndarray, truth: np.ndarray, scale: np.ndar
     return float(np.max(np.abs(values[ok] - truth[ok]) / scale))
 
 
-def _median(values: Sequence[float]) -> float:
+def _median(values: Sequence[float] | NDArray[Any]) -> float:
     return float(np.median(values)) if len(values) else float("nan")
 
 
@@ -288,24 +295,30 @@ def _replay_steps(
     x0 = np.array([math.asinh(p), s_c, first.path])
     end = 0.95 * (res.detachment.control or res.points[-1].control)
 
-    def fun(x):  # type: ignore[no-untyped-def]
+    def fun(x: Vector) -> Jacobian:
         return phase.residual(x, drive)
 
     calls: list[Any] = []
     original = continuation.correct
 
-    def recording(f, x_pred, t, tol, max_newton):  # type: ignore[no-untyped-def]
+    def recording(
+        fun: Residual,
+        x_pred: NDArray[np.float64],
+        t: NDArray[np.float64],
+        tol: float,
+        max_newton: int,
+    ) -> tuple[NDArray[np.float64], Sequence[Sequence[float]], NDArray[np.float64], bool, int]:
         args = (np.array(x_pred, dtype=float), np.array(t, dtype=float), tol, max_newton)
-        out = original(f, x_pred, t, tol, max_newton)
+        out = original(fun, x_pred, t, tol, max_newton)
         if out[3]:
             calls.append(args)
         return out
 
-    continuation.correct = recording  # type: ignore[assignment]
+    continuation.correct = recording
     try:
         continuation.trace(fun, x0, np.array([0.0, 0.0, 1.0]), [], stop=("end", end))
     finally:
-        continuation.correct = original  # type: ignore[assignment]
+        continuation.correct = original
     return fun, calls
 
 
@@ -655,7 +668,9 @@ def _skips(config: ContactConfig) -> dict[str, Any]:
     rows = []
     for key, what, field, tiny in _SKIPS:
         base = ContactCase("rotation", 0.1, 0.2)
-        skipped, forced = replace(base, **{field: 0.0}), replace(base, **{field: tiny})
+        zero: dict[str, Any] = {field: 0.0}  # a float field of the case
+        small: dict[str, Any] = {field: tiny}
+        skipped, forced = replace(base, **zero), replace(base, **small)
         t_skip, r_skip = timed(lambda c=skipped: sweep(_problem(c)), config.repeats)
         t_full, r_full = timed(lambda c=forced: sweep(_problem(c)), config.repeats)
         rows.append({

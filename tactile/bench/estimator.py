@@ -371,7 +371,8 @@ def variants(entries: Mapping[str, Factory],
             raise TactileInputError(f"knobs: {name!r} has no setting {knob!r}")
         default = getattr(defaults, knob)
         for v in sorted({*values, default}):
-            made = fac if v == default else factory(name, replace(defaults, **{knob: v}))
+            change: dict[str, Any] = {knob: v}  # a MethodConfig field
+            made = fac if v == default else factory(name, replace(defaults, **change))
             out.append(Variant(name, made, ((knob, v),), v == default))
     return out
 
@@ -758,7 +759,8 @@ def estimator_benchmark(
     doc["runs"] = runs
     if rrd is not None:
         _record(rrd, sweeps, spec.levels[len(spec.levels) // 2], entries, timeout)
-    return clean(finished(doc))
+    report: dict[str, Any] = clean(finished(doc))
+    return report
 
 
 def _swept(rows_of: Sequence[Variant], sweep: Sweep) -> list[Variant]:

@@ -53,7 +53,7 @@ import warnings
 from collections import Counter
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from typing import Any, TypeVar
+from typing import Any, TypeVar, cast
 
 import numpy as np
 from numpy.typing import NDArray
@@ -468,7 +468,8 @@ def _guarded(fn: Callable[[], T], timeout: float) -> T:
         raise _Hang
     if "error" in box:
         raise box["error"]
-    return box["value"]  # type: ignore[no-any-return]
+    value: T = box["value"]
+    return value
 
 
 # -- independent checks -------------------------------------------------------------------------
@@ -931,7 +932,8 @@ def _check_si(
     # per interval), not relative to each state's own, tiny early on. A control on the way
     # back from a reversal is 2 x - tau, known to the path parameter's rounding, and so is
     # every value of that state relative to the control (they vanish with it).
-    work_floor = WORK_QUADRATURE / SI_TOL * float(np.max(np.abs(nd.work), initial=0.0))
+    work = cast("NDArray[np.float64]", nd.work)  # a sweep with its energies
+    work_floor = WORK_QUADRATURE / SI_TOL * float(np.max(np.abs(work), initial=0.0))
     for k, p in enumerate(nd.points):
         if abs(p.control - end) <= SI_FOLD_GAP * end or p.event == "onset":
             continue
@@ -949,7 +951,7 @@ def _check_si(
             ("M", si.M[k] / moment, ld.M, f * ld.contact_arc_length),
             ("s_c", si.contact_arc_length[k] / L, ld.contact_arc_length, ld.contact_arc_length),
             ("contact_angle", si.contact_angle[k], ld.contact_angle, abs(ld.contact_angle) + th_b),
-            ("work", si.work[k] / moment, nd.work[k], abs(nd.work[k]) + work_floor),
+            ("work", si.work[k] / moment, work[k], abs(work[k]) + work_floor),
         ]
         for name, got, want, scale in pairs:
             if abs(got - want) > SI_TOL * scale * stretch:

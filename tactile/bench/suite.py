@@ -82,7 +82,7 @@ import pathlib
 import re
 from dataclasses import asdict, dataclass, replace
 from itertools import product
-from typing import Any
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 from numpy.typing import NDArray
@@ -91,6 +91,9 @@ from tactile.errors import TactileInputError
 from tactile.estimation.onset import Anchor
 from tactile.estimation.signals import Frames, Noise
 from tactile.whisker import Whisker
+
+if TYPE_CHECKING:
+    from tactile.simulate import ContactTable
 
 __all__ = [
     "SUITE_VERSION",
@@ -303,7 +306,8 @@ class Sweep:
     @property
     def full_scale(self) -> Array:
         """Largest ``|fx|, |fy|, |m|`` over the sweep (N, N, N·m), shape (3,)."""
-        return np.max(np.abs(self.frames.loads), axis=0)
+        largest: Array = np.max(np.abs(self.frames.loads), axis=0)
+        return largest
 
     def noise(self, level: float) -> Noise:
         """Noise of ``level`` times each channel's full scale."""
@@ -419,7 +423,7 @@ def single_post(
     return t, poses, y, centre, R
 
 
-def _substeps(path: Array, start: int, intervals: int, k: int) -> tuple[Array, Array]:
+def _substeps(path: Array, start: int, intervals: int, k: int) -> tuple[Array, NDArray[np.intp]]:
     """``path`` (n,) with ``k`` equal substeps in its ``intervals`` intervals from node
     ``start``, and the indices of the original nodes in it."""
     ends = path[start : start + intervals + 1]
@@ -568,8 +572,9 @@ def _field(name: str, seed: int, rng: np.random.Generator) -> Sweep:
             "sensor": {"rate": rate, "frames": n},
         })  # fmt: skip
         sig = sweep_scene(scene, detail=True)
+        contacts = cast("ContactTable", sig.contacts)  # a sweep with detail has them
         loads = np.stack([sig.fx, sig.fy, sig.m], axis=1)
-        touched = np.flatnonzero([_longest_run(sig.contacts.row[sig.contacts.obstacle == j])
+        touched = np.flatnonzero([_longest_run(contacts.row[contacts.obstacle == j])
                                   >= _FIELD_TRUTH_FRAMES for j in range(len(radii))])  # fmt: skip
         failed = any(e.kind == "solver-failure" for e in sig.events)
         if failed or len(touched) < 2 or not np.all(np.isfinite(loads)):

@@ -274,8 +274,9 @@ def whisk_scene(frames: int, *, post: bool = True, field: int = 0, seed: int = 2
     return Scene.from_dict(data)
 
 
-def _interleaved(jobs: dict[str, Callable[[], Any]], repeats: int) -> dict[str, tuple[float, Any]]:
-    """Median wall time (s) and last result of each job, the jobs interleaved per pass."""
+def _interleaved(jobs: dict[str, Callable[..., Any]], repeats: int) -> dict[str, tuple[float, Any]]:
+    """Median wall time (s) and last result of each job (called with no arguments: a
+    lambda may bind its inputs as defaults), the jobs interleaved per pass."""
     times: dict[str, list[float]] = {name: [] for name in jobs}
     last: dict[str, Any] = {}
     for r in range(max(1, repeats)):
@@ -421,7 +422,7 @@ def _profile_rows(config: SweepConfig) -> list[dict[str, Any]]:
     uniform = {"length": rat.length, "EI": rat.EI}
     a = 1.0 - 1.0 / rat.taper
     ei = [(1.0 - a * s) ** 4 for s in np.linspace(0.0, 1.0, 65)]  # the taper, sampled
-    whiskers = {"taper": {"preset": "rat"}, "uniform": uniform,
+    whiskers: dict[str, dict[str, Any]] = {"taper": {"preset": "rat"}, "uniform": uniform,
                 "stiffness": {**uniform, "stiffness": ei},
                 "curved": {**uniform, "rest_curvature": 20.0},
                 "sampled": {**uniform, "rest_curvature": list(SAMPLED_CURVATURE)}}  # fmt: skip

@@ -143,13 +143,18 @@ def _force(normal: float, mu: float, theta_c: float) -> tuple[float, float]:
 # ----------------------------------------------------------------------------------------
 
 
-def _bvp_rhs(t: NDArray[np.float64], y: NDArray[np.float64], p: NDArray[np.float64]):  # type: ignore[no-untyped-def]
+def _bvp_rhs(
+    t: NDArray[np.float64], y: NDArray[np.float64], p: NDArray[np.float64]
+) -> NDArray[np.float64]:
     fx, fy, sc = p
     c, s = np.cos(y[2]), np.sin(y[2])
-    return sc * np.vstack([c, s, y[3], fx * s - fy * c])
+    rates: NDArray[np.float64] = sc * np.vstack([c, s, y[3], fx * s - fy * c])
+    return rates
 
 
-def _bvp_rhs_jac(t: NDArray[np.float64], y: NDArray[np.float64], p: NDArray[np.float64]):  # type: ignore[no-untyped-def]
+def _bvp_rhs_jac(
+    t: NDArray[np.float64], y: NDArray[np.float64], p: NDArray[np.float64]
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     fx, fy, sc = p
     c, s = np.cos(y[2]), np.sin(y[2])
     n = y.shape[1]
@@ -171,7 +176,9 @@ class _BvpConditions:
     def __init__(self, base: tuple[float, float, float], radius: float, mu: float) -> None:
         self.base, self.radius, self.mu = base, radius, mu
 
-    def __call__(self, ya, yb, p):  # type: ignore[no-untyped-def]
+    def __call__(
+        self, ya: NDArray[np.float64], yb: NDArray[np.float64], p: NDArray[np.float64]
+    ) -> NDArray[np.float64]:
         fx, fy, _ = p
         r = self.radius
         c, s = math.cos(yb[2]), math.sin(yb[2])
@@ -189,7 +196,9 @@ class _BvpConditions:
             ]
         )
 
-    def jac(self, ya, yb, p):  # type: ignore[no-untyped-def]
+    def jac(
+        self, ya: NDArray[np.float64], yb: NDArray[np.float64], p: NDArray[np.float64]
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
         fx, fy, _ = p
         r, mu = self.radius, self.mu
         c, s = math.cos(yb[2]), math.sin(yb[2])
@@ -268,7 +277,9 @@ def bvp_slide_state(
     bc = _BvpConditions(base, case.radius, case.mu)
     count = [0]
 
-    def rhs(t: NDArray[np.float64], y: NDArray[np.float64], p: NDArray[np.float64]):  # type: ignore[no-untyped-def]
+    def rhs(
+        t: NDArray[np.float64], y: NDArray[np.float64], p: NDArray[np.float64]
+    ) -> NDArray[np.float64]:
         count[0] += 1
         return _bvp_rhs(t, y, p)
 

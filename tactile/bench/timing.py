@@ -34,8 +34,9 @@ def clear_caches() -> None:
     gc.collect()
 
 
-def timed(fn: Callable[[], Any], repeats: int) -> tuple[float, Any]:
-    """Median wall time (s) of ``repeats`` cold calls, and the last result."""
+def timed(fn: Callable[..., Any], repeats: int) -> tuple[float, Any]:
+    """Median wall time (s) of ``repeats`` cold calls ``fn()``, and the last result (a
+    lambda may bind what it times as defaults)."""
     times, out = [], None
     for _ in range(max(1, repeats)):
         clear_caches()

@@ -234,7 +234,8 @@ def predict(
 ) -> Array:  # fmt: skip
     """Predicted loads of all frames of ``observations`` for one obstacle, shape (n, 3)."""
     c = np.asarray(centre, dtype=float).reshape(1, 2)
-    return predict_batch(model, observations, c, np.array([radius]), np.array([mu]))[0]
+    loads: Array = predict_batch(model, observations, c, np.array([radius]), np.array([mu]))[0]
+    return loads
 
 
 class Residuals:

@@ -462,7 +462,7 @@ class Table:
         the grid without the ``mu`` axis, fields (F, 1 or 2) flattened; memoised for a
         few ``mu`` (a known friction: the filter's sigma points, whose other stencils
         vary)."""
-        memo = self.__dict__.setdefault("_slice_memo", {})
+        memo: dict[tuple[float, int, bool], Array] = self.__dict__.setdefault("_slice_memo", {})
         key = (t, j, derivative)
         hit = memo.get(key)
         if hit is None:
@@ -555,7 +555,8 @@ def _weights(t: Array, inv_step: Array | None = None) -> Array:
         powers[..., 1, 1] = inv_step
         powers[..., 1, 2] = 2.0 * inv_step * t
         powers[..., 1, 3] = 3.0 * inv_step * powers[..., 0, 2]
-    return (powers.reshape(-1, 4) @ _LAGRANGE).reshape(powers.shape)
+    weights: Array = (powers.reshape(-1, 4) @ _LAGRANGE).reshape(powers.shape)
+    return weights
 
 
 def _shifts(d: int) -> NDArray[np.int64]:
@@ -603,7 +604,9 @@ def _contract_at(
         product = np.einsum("ia,jb->ijab", product, wa).reshape(len(product) * len(wa), -1)
     kept = [g for g in range(grid.ndim - 1) if g not in at]
     moved = grid.transpose(*kept, grid.ndim - 1, *at)  # (..., fields, 4, ...)
-    return (moved.reshape(-1, 4 ** len(at)) @ product.T).reshape(*moved.shape[: len(kept)], -1)
+    flat = moved.reshape(-1, 4 ** len(at)) @ product.T
+    out: Array = flat.reshape(*moved.shape[: len(kept)], -1)
+    return out
 
 
 def _contract(block: Array, w: Array) -> Array:

@@ -303,10 +303,12 @@ class Anchor:
         """A covariance of ``u`` mapped to ``(x, y, R[, mu])``, SI (first order)."""
         J = self.jacobian(u)
         with np.errstate(all="ignore"):
-            return J @ np.asarray(covariance, dtype=float) @ J.T
+            world: Array = J @ np.asarray(covariance, dtype=float) @ J.T
+            return world
 
     def covariance_from_world(self, u: ArrayLike, covariance: ArrayLike) -> Array:
         """A covariance of ``(x, y, R[, mu])`` (SI) mapped to ``u`` (first order)."""
         Jinv = np.linalg.inv(self.jacobian(u))
         with np.errstate(all="ignore"):
-            return Jinv @ np.asarray(covariance, dtype=float) @ Jinv.T
+            onset: Array = Jinv @ np.asarray(covariance, dtype=float) @ Jinv.T
+            return onset

@@ -201,7 +201,8 @@ def spd_sqrt(P: Array) -> Array:
     except np.linalg.LinAlgError:
         w, V = np.linalg.eigh(S)
         w = np.maximum(w, 1e-15 * max(float(w.max()), 1e-300))
-        return np.sqrt(w)[:, None] * V.T
+        root: Array = np.sqrt(w)[:, None] * V.T
+        return root
 
 
 class ObstacleFilter:
@@ -275,13 +276,15 @@ class ObstacleFilter:
     @property
     def u(self) -> Array:
         """Current state, shape (n,)."""
-        return self._kf.x.copy()
+        x: Array = self._kf.x.copy()
+        return x
 
     @property
     def covariance(self) -> Array:
         """Current state covariance (symmetrised copy), shape (n, n)."""
         P = self._kf.P
-        return 0.5 * (P + P.T)
+        symmetric: Array = 0.5 * (P + P.T)
+        return symmetric
 
     def world(self) -> tuple[Array, float, float | None, Array]:
         """The estimate in SI: centre (2,), radius, ``mu`` (``None`` if known) and the
@@ -303,10 +306,12 @@ class ObstacleFilter:
         def with_noise(
             sigmas: Array, Wm: Array, Wc: Array, Q: Array, *args: Any
         ) -> tuple[Array, Array]:
-            return unscented_transform(sigmas, Wm, Wc, Q * frames, *args)
+            mean_cov: tuple[Array, Array] = unscented_transform(sigmas, Wm, Wc, Q * frames, *args)
+            return mean_cov
 
         self._kf.predict(UT=with_noise)
-        return self._kf.sigmas_f
+        sigmas: Array = self._kf.sigmas_f
+        return sigmas
 
     def _update(self, z: Array, h: Array, R: Array) -> None:
         """filterpy's update with the sigma points' predictions ``h`` (rows)."""
@@ -458,14 +463,15 @@ def _simplex_points() -> type:
     """
     from filterpy.kalman import SimplexSigmaPoints
 
-    class Simplex(SimplexSigmaPoints):
+    class Simplex(SimplexSigmaPoints):  # type: ignore[misc]  # filterpy is untyped
         def __init__(self, n: int, sqrt_method: Callable[[Array], Array]) -> None:
             super().__init__(n, sqrt_method=sqrt_method)
             unit = SimplexSigmaPoints(n, sqrt_method=lambda P: P)
             self._unit = unit.sigma_points(np.zeros(n), np.eye(n))  # (n + 1, n)
 
         def sigma_points(self, x: Array, P: Array) -> Array:
-            return np.asarray(x, dtype=float).reshape(1, -1) + self._unit @ self.sqrt(P)
+            points: Array = np.asarray(x, dtype=float).reshape(1, -1) + self._unit @ self.sqrt(P)
+            return points
 
     return Simplex
 

@@ -19,7 +19,7 @@ import importlib
 import sys
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:  # pragma: no cover
     import numpy as np
@@ -80,11 +80,14 @@ class Figure:
 
     name: str  # "fig04" ...
     title: str
-    cases: tuple  # picklable case descriptors, computed in parallel
-    compute: Callable[[object], dict]  # case -> dict of 1-D numpy arrays / floats
-    tables: Callable[[list], dict[str, np.ndarray | dict]]  # results -> {csv_name: columns}
-    plot: Callable[[list, object], None]  # (results, figures adapter: Canvas) -> draws & saves
-    claims: Callable[[list], list[Claim]]  # rows for REPRODUCTION.md from COMPUTED values
+    # A figure's cases are its own type (any picklable value), and so are its results'
+    # values: both are dynamic here.
+    cases: tuple[Any, ...]  # picklable case descriptors, computed in parallel
+    compute: Callable[[Any], dict[str, Any]]  # case -> dict of 1-D numpy arrays / floats
+    # results -> {csv_name: columns}
+    tables: Callable[[list[dict[str, Any]]], dict[str, np.ndarray | dict[str, Any]]]
+    plot: Callable[[list[dict[str, Any]], Any], None]  # (results, Canvas) -> draws & saves
+    claims: Callable[[list[dict[str, Any]]], list[Claim]]  # rows for REPRODUCTION.md
 
 
 #: Figure modules, in the order their figures appear in the paper.

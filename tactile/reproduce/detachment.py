@@ -31,11 +31,14 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
-from typing import Any, NamedTuple
+from typing import TYPE_CHECKING, Any, NamedTuple, cast
 
 import numpy as np
 
 from tactile.reproduce import Claim, Figure
+
+if TYPE_CHECKING:
+    from tactile.mechanics.continuation import Residual, Vector
 
 __all__ = [
     "Branch",
@@ -46,6 +49,9 @@ __all__ = [
     "buckling_load",
     "slipoff_forces",
 ]
+
+#: A figure's claims function: per-case results to REPRODUCTION.md rows.
+_Claims = Callable[[list[dict[str, Any]]], list[Claim]]
 
 MODES = ("translation", "rotation")
 #: The paper's obstacle sizes and friction coefficients.
@@ -225,7 +231,7 @@ def _at_contact_arc_length(traced: _Traced, s_target: float) -> tuple[float, Any
 # -- the scale-invariant continuation (translation, very long whiskers) ----------------------
 
 
-def _scaled_residual(phase: Any, drive: Any) -> Callable[[np.ndarray], tuple[Any, Any]]:
+def _scaled_residual(phase: Any, drive: Any) -> Residual:
     """The slide residual in ``y = (ln P, ln s_c, ln d)``, divided by ``s_c``.
 
     With ``x = (asinh P, s_c, d)``: ``r_y = r_x / s_c`` and, by the chain rule,
@@ -233,7 +239,7 @@ def _scaled_residual(phase: Any, drive: Any) -> Callable[[np.ndarray], tuple[Any
     ``s_c`` where the unscaled columns differ by a factor ``~ s_c^2``.
     """
 
-    def fun(y: np.ndarray) -> tuple[Any, Any]:
+    def fun(y: Vector) -> tuple[Sequence[float], Sequence[Sequence[float]]]:
         P, s, d = (math.exp(v) for v in y)
         r, jac = phase.residual(np.array([math.asinh(P), s, d]), drive)
         r, jac = np.asarray(r, dtype=float), np.asarray(jac, dtype=float)
@@ -409,7 +415,8 @@ def buckling_load(length: float | np.ndarray) -> float | np.ndarray:
     >>> round(buckling_load(1.0), 6)
     2.467401
     """
-    return math.pi**2 / (4.0 * np.asarray(length, dtype=float) ** 2) * 1.0
+    load: float | np.ndarray = math.pi**2 / (4.0 * np.asarray(length, dtype=float) ** 2) * 1.0
+    return load
 
 
 def slipoff_forces(
@@ -547,9 +554,9 @@ def compute_transition(case: Transition) -> dict[str, Any]:
             from tactile.mechanics.reference import reference_fold
 
             fold = reference_fold(mode, m, mu, BISECT_BRACKET[1])
-            if fold.success and fold.folds:
-                out["reference_transition"] = float(fold.fold_contact_arc_length)
-                out["reference_control"] = float(fold.fold_control)
+            if fold.success and fold.folds:  # with its fold's control and arc length
+                out["reference_transition"] = float(cast(float, fold.fold_contact_arc_length))
+                out["reference_control"] = float(cast(float, fold.fold_control))
         return out
     start = _trace(mode, m, mu, 1e9, until=SCALE_FREE_START)
     sf = _scale_free(start, SCALE_FREE_END)
@@ -580,10 +587,10 @@ def _pick(results: list[dict[str, Any]], mode: str, radius: float, mu: float) ->
     return found[0]
 
 
-def _guard(section: str, quote: str):  # type: ignore[no-untyped-def]
+def _guard(section: str, quote: str) -> Callable[[_Claims], _Claims]:
     """A claims function of a reduced run that lacks a case returns one n/a row."""
 
-    def wrap(fn):  # type: ignore[no-untyped-def]
+    def wrap(fn: _Claims) -> _Claims:
         def claims(results: list[dict[str, Any]]) -> list[Claim]:
             try:
                 return fn(results)
@@ -691,7 +698,7 @@ def _fig10_tables(results: list[dict[str, Any]]) -> dict[str, Any]:
 
 
 def _fig10_plot(results: list[dict[str, Any]], figs: Any) -> None:
-    panels = []
+    panels: list[dict[str, Any]] = []
     letters = iter("abcd")
     for mu in FRICTIONS:
         for mode in MODES:
@@ -848,7 +855,9 @@ def _fig11_tables(results: list[dict[str, Any]]) -> dict[str, Any]:
     return {"fig11_transition": _rows(results, "", _FIG11_KEYS)}
 
 
-def _series_vs_m(results: list[dict[str, Any]], mode: str, key: str, **style: Any) -> list[dict]:
+def _series_vs_m(
+    results: list[dict[str, Any]], mode: str, key: str, **style: Any
+) -> list[dict[str, Any]]:
     """One series per friction: ``key`` against ``m`` (NaN points dropped)."""
     out = []
     for k, mu in enumerate(FRICTIONS):
@@ -1064,7 +1073,9 @@ def _fig13_tables(results: list[dict[str, Any]]) -> dict[str, Any]:
     return tables
 
 
-def _by_mu(results: list[dict[str, Any]], mode: str) -> list[tuple[float, np.ndarray, list]]:
+def _by_mu(
+    results: list[dict[str, Any]], mode: str
+) -> list[tuple[float, np.ndarray, list[dict[str, Any]]]]:
     """``(mu, m, cases)`` per friction, cases sorted by ``m``."""
     out = []
     for mu in FRICTIONS:
@@ -1077,7 +1088,7 @@ def _by_mu(results: list[dict[str, Any]], mode: str) -> list[tuple[float, np.nda
 
 def _fig13_plot(results: list[dict[str, Any]], figs: Any) -> None:
     forces: list[dict[str, Any]] = []
-    panels = [
+    panels: list[dict[str, Any]] = [
         {
             "series": forces,
             "xlabel": "obstacle size m",
@@ -1088,7 +1099,7 @@ def _fig13_plot(results: list[dict[str, Any]], figs: Any) -> None:
     for k, (mu, m, rs) in enumerate(_by_mu(results, "rotation")):
         color = f"C{k}"
 
-        def col(key: str, rs: list = rs) -> np.ndarray:
+        def col(key: str, rs: list[dict[str, Any]] = rs) -> np.ndarray:
             return np.array([r["state_" + key] for r in rs])
 
         forces += [

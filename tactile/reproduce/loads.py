@@ -28,6 +28,9 @@ from tactile.reproduce import Claim, Figure
 
 __all__ = ["HistoryCase", "FIGURES", "compute_history", "compute_reference", "compute_shapes"]
 
+#: A figure's claims function: per-case results to REPRODUCTION.md rows.
+_Claims = Callable[[list[dict[str, Any]]], list[Claim]]
+
 #: Whisker length of the paper's Secs. 2-3.2, ``L_w / L``.
 LENGTH = 3.0
 #: The paper's obstacle sizes and friction coefficients (Secs. 2.1, 3.2).
@@ -231,10 +234,10 @@ def _find(results: list[dict[str, Any]], mode: str, radius: float, mu: float) ->
     raise _MissingCase(f"{mode} m={radius:g} mu={mu:g}")
 
 
-def _claims(section: str):  # type: ignore[no-untyped-def]
+def _claims(section: str) -> Callable[[_Claims], _Claims]:
     """Decorate a claims function: a reduced run missing a case gets one n/a row."""
 
-    def wrap(fn):  # type: ignore[no-untyped-def]
+    def wrap(fn: _Claims) -> _Claims:
         @functools.wraps(fn)
         def claims(results: list[dict[str, Any]]) -> list[Claim]:
             try:
@@ -322,7 +325,7 @@ def _fig04_tables(results: list[dict[str, Any]]) -> dict[str, Any]:
 
 
 def _fig04_plot(results: list[dict[str, Any]], figs: Any) -> None:
-    panels = []
+    panels: list[dict[str, Any]] = []
     for key, mode, title in (
         ("Fx", "translation", "(a) Fx, translation"),
         ("Fy", "translation", "(b) Fy, translation"),
@@ -385,7 +388,7 @@ def _fig05_tables(results: list[dict[str, Any]]) -> dict[str, Any]:
 
 
 def _fig05_plot(results: list[dict[str, Any]], figs: Any) -> None:
-    panels = []
+    panels: list[dict[str, Any]] = []
     for letter, r in zip("abcd", results, strict=False):
         unit = "d" if r["mode"] == "translation" else "theta_0"
         series = [{"x": [0.0, r["length"]], "y": [0.0, 0.0], "fmt": "k:", "label": "first contact"}]
@@ -420,7 +423,9 @@ def _fig05_claims(results: list[dict[str, Any]]) -> list[Claim]:
 # -- Figs. 6-8: energies -----------------------------------------------------------------
 
 
-def _energy_tables(name: str, columns: tuple[str, ...]):  # type: ignore[no-untyped-def]
+def _energy_tables(
+    name: str, columns: tuple[str, ...]
+) -> Callable[[list[dict[str, Any]]], dict[str, Any]]:
     """A ``tables`` function: the energy ``columns`` against the control, all cases.
 
     The dissipation ratio is tabulated only where work has been done (``W > 0``).
@@ -440,9 +445,9 @@ def _energy_tables(name: str, columns: tuple[str, ...]):  # type: ignore[no-unty
     return tables
 
 
-def _energy_plot(key: str, name: str, title: str):  # type: ignore[no-untyped-def]
+def _energy_plot(key: str, name: str, title: str) -> Callable[[list[dict[str, Any]], Any], None]:
     def plot(results: list[dict[str, Any]], figs: Any) -> None:
-        panels = []
+        panels: list[dict[str, Any]] = []
         for letter, mode in zip("ab", MODES, strict=True):
             series = []
             for r in results:

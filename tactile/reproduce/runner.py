@@ -143,7 +143,7 @@ def _compute_all(
     figures: Sequence[Figure], jobs: int, progress: Progress
 ) -> tuple[dict[tuple[Any, ...], Any], dict[tuple[Any, ...], str]]:
     """Run every distinct task; returns results and error messages by task key."""
-    tasks: dict[tuple[Any, ...], tuple[Callable[[object], dict], object, str]] = {}
+    tasks: dict[tuple[Any, ...], tuple[Callable[[Any], dict[str, Any]], object, str]] = {}
     for fig in figures:
         for case in fig.cases:
             tasks.setdefault(_key(fig, case), (fig.compute, case, fig.name))
@@ -189,7 +189,7 @@ def _start_worker(filters: list[Any]) -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
     warnings.resetwarnings()
-    warnings.filters.extend(filters)
+    warnings.filters.extend(filters)  # type: ignore[attr-defined]  # a list, typed a Sequence
 
 
 def _stop_workers(pool: ProcessPoolExecutor) -> None:

@@ -23,6 +23,7 @@ import argparse
 import math
 import pathlib
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -93,7 +94,7 @@ def _core(fraction: float) -> tuple[str, float]:
     return res.detachment.kind, float(res.detachment.control or math.nan)
 
 
-def _transition(rows: list[dict]) -> str:
+def _transition(rows: list[dict[str, Any]]) -> str:
     """Where one whisker's detachment turns from slip-off to pull-off, as text."""
     pulls = [r["fraction"] for r in rows if r["kind"] == "pull-off"]
     if not pulls:
@@ -102,14 +103,16 @@ def _transition(rows: list[dict]) -> str:
     return f"d/L_w in ({max(below, default=0.0):g}, {min(pulls):g}]"
 
 
-def run_taper_study(out: str | pathlib.Path = "docs/figures", *, step: float = 0.02) -> list[dict]:
+def run_taper_study(
+    out: str | pathlib.Path = "docs/figures", *, step: float = 0.02
+) -> list[dict[str, Any]]:
     """Run the study and write its CSV, figure and markdown table into ``out``."""
     from tactile.figures import line_plot
     from tactile.fileio import write_csv, write_text
 
     out = pathlib.Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    rows = []
+    rows: list[dict[str, Any]] = []
     for name, profile in WHISKERS.items():
         for f in FRACTIONS:
             d = detach(profile, f, step=step)
@@ -128,9 +131,9 @@ def run_taper_study(out: str | pathlib.Path = "docs/figures", *, step: float = 0
     lines = ["| whisker | d/L_w | detachment | angle (rad) | core (uniform) |",
              "|---|---|---|---|---|"]  # fmt: skip
     for r in rows:
-        core = f"{r['core_kind']} at {r['core_angle']:.4f}" if r["core_kind"] else "-"
+        core_text = f"{r['core_kind']} at {r['core_angle']:.4f}" if r["core_kind"] else "-"
         lines.append(f"| {r['whisker']} | {r['fraction']:g} | {r['kind']} | "
-                     f"({r['angle'] - step:.2f}, {r['angle']:.2f}] | {core} |")  # fmt: skip
+                     f"({r['angle'] - step:.2f}, {r['angle']:.2f}] | {core_text} |")  # fmt: skip
     lines += ["", "| whisker | transition length (first pull-off) |", "|---|---|"]
     lines += [f"| {name} | {_transition([r for r in rows if r['whisker'] == name])} |"
               for name in WHISKERS]  # fmt: skip

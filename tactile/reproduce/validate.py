@@ -146,12 +146,13 @@ def _elastica() -> Any:
 @functools.lru_cache(maxsize=1)
 def _classes() -> Any:
     """The simulator, driven clamp and recorder, built on PyElastica's base classes."""
-    ea = _elastica()
+    ea: Any = _elastica()  # a module: its classes are bases below
 
-    class Simulator(ea.BaseSystemCollection, ea.Constraints, ea.Contact, ea.Damping, ea.CallBacks):
+    # PyElastica's classes are dynamic here (imported on demand).
+    class Simulator(ea.BaseSystemCollection, ea.Constraints, ea.Contact, ea.Damping, ea.CallBacks):  # type: ignore[misc]
         pass
 
-    class DrivenClamp(ea.ConstraintBase):
+    class DrivenClamp(ea.ConstraintBase):  # type: ignore[misc]
         """Clamp node 0 and element 0 to the driven base pose.
 
         The base point is ``offset`` ahead of node 0 along the clamped tangent; it moves
@@ -183,10 +184,10 @@ def _classes() -> Any:
             )
             system.omega_collection[:, 0] = system.director_collection[:, 2, 0] * w
 
-    class Recorder(ea.CallBackBaseClass):
+    class Recorder(ea.CallBackBaseClass):  # type: ignore[misc]
         """Contact force on the rod's nodes and its moment about the base point."""
 
-        def __init__(self, offset: float, program: _Program, rows: list) -> None:
+        def __init__(self, offset: float, program: _Program, rows: list[Any]) -> None:
             super().__init__()
             self.offset, self.program, self.rows = offset, program, rows
 
@@ -222,7 +223,7 @@ def simulate(pose: Pose) -> dict[str, Any]:
     ModuleNotFoundError
         If PyElastica is not installed.
     """
-    ea = _elastica()
+    ea: Any = _elastica()  # a module: its classes are bases below
     Simulator, DrivenClamp, Recorder = _classes()
     n, r = pose.elements, ROD_RADIUS
     if not r < pose.radius:
@@ -401,7 +402,7 @@ def _tables(results: list[dict[str, Any]]) -> dict[str, Any]:
 def _plot(results: list[dict[str, Any]], figs: Any) -> None:
     if not results:
         return
-    panels = []
+    panels: list[dict[str, Any]] = []
     for key, mode in (
         ("M", "translation"),
         ("M", "rotation"),
