@@ -34,11 +34,14 @@ import os
 import pathlib
 import re
 import stat
-from collections.abc import Iterator, Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from typing import TYPE_CHECKING, Any, TextIO
 
 if TYPE_CHECKING:
     import numpy as np
+
+    #: Columns by name (sequences or arrays of equal length), or a structured array.
+    Table = Mapping[str, Sequence[Any] | np.ndarray] | np.ndarray
 
 __all__ = ["WriteError", "atomic_path", "temporary_name", "write_text", "write_csv", "write_table"]
 
@@ -216,16 +219,14 @@ def _cell(value: Any) -> Any:
     return value
 
 
-def write_csv(
-    path: str | os.PathLike[str], table: dict[str, Sequence[Any]] | np.ndarray
-) -> pathlib.Path:
+def write_csv(path: str | os.PathLike[str], table: Table) -> pathlib.Path:
     """Write a table of equal-length columns as CSV (:func:`write_table`), atomically.
 
     Parameters
     ----------
     path : str or path-like
         Destination.
-    table : dict of sequences, or structured ndarray
+    table : dict of sequences or arrays, or structured ndarray
         Columns by name.
 
     Returns
@@ -244,9 +245,7 @@ def write_csv(
 CSV_CHUNK = 65536
 
 
-def write_table(
-    f: TextIO, table: dict[str, Sequence[Any]] | np.ndarray, *, header: bool = True
-) -> None:
+def write_table(f: TextIO, table: Table, *, header: bool = True) -> None:
     """Write a table of equal-length columns as CSV text to an open file, in chunks of
     :data:`CSV_CHUNK` rows.
 
@@ -254,7 +253,7 @@ def write_table(
     ----------
     f : text file
         Open for writing.
-    table : dict of sequences, or structured ndarray
+    table : dict of sequences or arrays, or structured ndarray
         Columns by name. Floats are written with full precision (``repr``); NaN (no
         value) as an empty cell.
     header : bool

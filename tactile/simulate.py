@@ -26,8 +26,9 @@ import os
 import pathlib
 import time
 from bisect import bisect_left, bisect_right
-from collections.abc import Iterator, Sequence
+from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass, replace
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 from numpy.typing import NDArray
@@ -35,6 +36,19 @@ from scipy.optimize import brentq
 
 from tactile.errors import SolverStalled, TactileInputError
 from tactile.scene import motion, program
+
+if TYPE_CHECKING:
+    from tactile.mechanics.multicontact import Disk, MultiResult, MultiState
+    from tactile.mechanics.quasistatic import ContactProblem, StatePoint, SweepResult
+    from tactile.progress import Progress
+    from tactile.scene.schema import Scene
+    from tactile.scene.world import World
+    from tactile.sensing import Sensor
+
+#: A point or pose as a tuple or an array (m, and rad for a pose's angle).
+_Point = Sequence[float] | NDArray[np.float64]
+#: An exact first touch: ``(t, base pose, obstacle centre, arc length)`` (s, m, rad).
+_Onset = tuple[float, NDArray[np.float64], NDArray[np.float64], float]
 
 __all__ = [
     "Event", "Signals", "ContactTable", "sweep_scene", "sweep_chunks", "join", "measured",
@@ -193,8 +207,7 @@ class ContactTable:
         return f"ContactTable(contacts={len(self.row)}, rows={len(np.unique(self.row))})"
 
 
-def _gap(pose: NDArray[np.float64], centre: NDArray[np.float64], radius: float,
-         length: float) -> tuple[float, float]:  # fmt: skip
+def _gap(pose: _Point, centre: _Point, radius: float, length: float) -> tuple[float, float]:
     """Signed clearance of the undeformed whisker from a disk, and the nearest arc length.
 
     ``pose`` is ``(x_b, y_b, theta_b)``; the whisker is the segment from the base along
@@ -211,7 +224,7 @@ def _gap(pose: NDArray[np.float64], centre: NDArray[np.float64], radius: float,
 SHAPE_POINTS = 65
 
 
-def _clearance(points: NDArray[np.float64], centre, radius: float) -> float:  # type: ignore[no-untyped-def]
+def _clearance(points: NDArray[np.float64], centre: _Point, radius: float) -> float:
     """Signed clearance of a polyline ``points`` (k, 2) from a disk (exact per segment)."""
     a, b = points[:-1], points[1:]
     d = b - a
@@ -233,7 +246,8 @@ class _Whisker:
     unsolved (:attr:`status`), never stored as a plausible state.
     """
 
-    def __init__(self, scene, w: int, n: int, world, detail: bool, reach) -> None:  # type: ignore[no-untyped-def]
+    def __init__(self, scene: Scene, w: int, n: int, world: World, detail: bool,
+                 reach: tuple[float, float]) -> None:  # fmt: skip
         self.scene, self.w, self.n, self.world = scene, w, n, world
         self.rate = scene.sensor.rate
         self._pose_blocks: dict[int, NDArray[np.float64]] = {}
@@ -245,7 +259,7 @@ class _Whisker:
         self.program = program.whisker_program(scene, w)
         self.kinks = program.kinks(scene)
         self.reach = reach  # (largest base speed m/s, largest turn rate rad/s)
-        self._obstacle_programs: dict[int, object] = {}
+        self._obstacle_programs: dict[int, program.CentreProgram] = {}
         # The unloaded shape in the clamp's frame, m (straight unless curved).
         if self.rest_shape.straight:
             s = np.linspace(0.0, self.length, SHAPE_POINTS)
@@ -264,10 +278,10 @@ class _Whisker:
         self.status = np.zeros(0, dtype=np.int64)
         self.point = np.zeros((0, 2))
         self.shapes: NDArray[np.float64] | None = np.zeros((0, SHAPE_POINTS, 2)) if detail else None
-        self.touches: list[tuple[int, int, float, float, float, float]] = []
+        self.touches: list[tuple[float, ...]] = []  # (row, obstacle, x, y, fx, fy)
         self.events: list[Event] = []
         self._last_near: tuple[tuple[float, float], NDArray[np.intp]] | None = None
-        self._progress = None
+        self._progress: Progress | None = None
         self._span = (0, n)
 
     def _t(self, row: int) -> float:
@@ -288,7 +302,8 @@ class _Whisker:
                 self._pose_blocks.pop(next(iter(self._pose_blocks)))
             times = self._times(k * POSE_BLOCK, min(self.n, (k + 1) * POSE_BLOCK))
             block = self._pose_blocks[k] = motion.whisker_base_poses(self.scene, times)[:, self.w]
-        return block[at]
+        pose: NDArray[np.float64] = block[at]
+        return pose
 
     def _slot(self, row: int) -> int:
         """Index of frame ``row`` in the held output arrays, growing them to hold it
@@ -307,13 +322,13 @@ class _Whisker:
                 self.shapes = np.concatenate([self.shapes, self._rest_shapes(rows)])
         return k
 
-    def take(self, b: int) -> dict[str, object]:
+    def take(self, b: int) -> dict[str, Any]:
         """Release the output of frames up to ``b - 1`` (from the first held one), with
         the contacts and events found so far; the last frame taken stays held, since the
         next frame looks back at it."""
         self._slot(b - 1)
         k = b - self.lo
-        out: dict[str, object] = {"lo": self.lo} | {
+        out: dict[str, Any] = {"lo": self.lo} | {
             name: getattr(self, name)[:k].copy()
             for name in ("load", "contact", "obstacle", "status", "point")
         }
@@ -348,9 +363,9 @@ class _Whisker:
         prog = self._obstacle_programs.get(j)
         if prog is None:
             prog = self._obstacle_programs[j] = program.obstacle_program(self.scene.obstacles[j])
-        return prog(t)[0]  # type: ignore[operator]
+        return prog(t)[0]
 
-    def run(self, i: int, until: int, progress=None) -> int:  # type: ignore[no-untyped-def]
+    def run(self, i: int, until: int, progress: Progress | None = None) -> int:
         """Sweep from frame ``i`` (a frame the whisker meets free of any contact state)
         to at least frame ``until - 1``; return the next frame to look at, where the
         whisker again carries no contact state (``until`` or later, or the end)."""
@@ -405,7 +420,7 @@ class _Whisker:
         self._last_near = (point, found)
         return found
 
-    def _rest_gap(self, pose, centre, radius: float) -> float:  # type: ignore[no-untyped-def]
+    def _rest_gap(self, pose: _Point, centre: _Point, radius: float) -> float:
         """Signed clearance of the undeformed whisker at base ``pose`` from a disk, m (a
         curved whisker's rest shape exactly: :meth:`tactile.mechanics.touch.RestArc.gap`
         or :meth:`tactile.mechanics.touch.RestCurve.gap`; its sampled shape's chords would
@@ -416,7 +431,7 @@ class _Whisker:
         dx, dy = centre[0] - pose[0], centre[1] - pose[1]
         return float(self.rest_shape.gap(c * dx + s * dy, -s * dx + c * dy, radius, self.length))
 
-    def _touching(self, i: int, near) -> list[tuple[int, float]]:  # type: ignore[no-untyped-def]
+    def _touching(self, i: int, near: NDArray[np.intp]) -> list[tuple[int, float]]:
         """Obstacles of ``near`` the undeformed whisker meets at frame ``i``, deepest first,
         each with the frame's time."""
         found = []
@@ -434,7 +449,8 @@ class _Whisker:
         cx, cy = self._centre_at(j, t)
         return -math.sin(a) * (cx - x) + math.cos(a) * (cy - y)
 
-    def _crossings(self, ta: float, tb: float, ids) -> list[tuple[float, int]]:  # type: ignore[no-untyped-def]
+    def _crossings(self, ta: float, tb: float, ids: Iterable[int] | NDArray[np.intp]
+                   ) -> list[tuple[float, int]]:  # fmt: skip
         """Obstacles of ``ids`` that the undeformed straight whisker sweeps across between
         times ``ta`` and ``tb`` (a fast whisk past a thin post), as ``(t, obstacle)`` with
         a time at which it meets each, earliest first.
@@ -453,7 +469,7 @@ class _Whisker:
                 found.append((t, j))
         return sorted(found)
 
-    def _crossed(self, i: int, near) -> list[tuple[int, float]]:  # type: ignore[no-untyped-def]
+    def _crossed(self, i: int, near: NDArray[np.intp]) -> list[tuple[int, float]]:
         """:meth:`_crossings` between frames ``i - 1`` and ``i`` of a straight whisker
         free at both, as ``(obstacle, t)``."""
         before = self._slot(i - 1) if i > 0 else 0
@@ -462,7 +478,7 @@ class _Whisker:
         found = self._crossings(self._t(i - 1), self._t(i), near)
         return [(j, t) for t, j in found]
 
-    def _first_touch(self, i: int, hits: list[tuple[int, float]]):  # type: ignore[no-untyped-def]
+    def _first_touch(self, i: int, hits: list[tuple[int, float]]) -> tuple[int, _Onset] | None:
         """The earliest first touch between frames ``i - 1`` and ``i`` among ``hits``
         (``(obstacle, t)``: the undeformed whisker meets the obstacle at ``t``), as
         ``(obstacle, onset)`` with :meth:`_onset`'s tuple; ``None`` at the first frame or
@@ -476,7 +492,7 @@ class _Whisker:
         meet: dict[int, float] = {}
         for j, t in hits:
             meet[j] = min(t, meet.get(j, t))
-        first = None
+        first: tuple[int, _Onset] | None = None
         for j, t in meet.items():
             onset = self._onset(j, self._t(i - 1), t)
             if onset is None:
@@ -485,13 +501,15 @@ class _Whisker:
                 first = (j, onset)
         return first
 
-    def _onset(self, j: int, ta: float, tb: float):  # type: ignore[no-untyped-def]
+    def _onset(self, j: int, ta: float, tb: float) -> _Onset | None:
         """Exact first touch of obstacle ``j`` in ``[ta, tb]`` along the motion program,
         given that the undeformed whisker meets it at ``tb``: ``(t, pose, centre, s)``, or
         ``None`` if it met it at ``ta`` already (no first touch to start from)."""
         radius = self.scene.obstacles[j].radius
 
-        def at(t: float):  # type: ignore[no-untyped-def]
+        def at(
+            t: float,
+        ) -> tuple[tuple[float, float, float], tuple[float, float], tuple[float, float]]:
             pose = self.program(t)[0]
             centre = self._centre_at(j, t)
             return pose, centre, _gap(pose, centre, radius, self.length)
@@ -518,7 +536,7 @@ class _Whisker:
             mover = float(np.max(np.hypot(*np.diff(p, axis=0).T) / np.diff(obstacle.path.times)))
         return max((base + mover) / scale_l + turn, 1e-9)
 
-    def _episode(self, i: int, j: int, onset) -> int:  # type: ignore[no-untyped-def]
+    def _episode(self, i: int, j: int, onset: _Onset) -> int:
         """Trace one single-contact episode that starts before frame ``i`` along the
         motion program; return the next frame to look at (always past ``i``). Hands over
         to :meth:`_multi` where the deformed whisker meets another obstacle, and where the
@@ -557,7 +575,7 @@ class _Whisker:
             shape = None
             if self.shapes is not None or others:
                 shape = self._episode_shape(problem, p, centres[k], scale_l)
-            if others and self._hit(others, shape):
+            if others and self._hit(others, cast(NDArray[np.float64], shape)):  # computed
                 start = None
                 if k > 0:
                     start = self._handover(
@@ -593,19 +611,24 @@ class _Whisker:
                 return True
         return False
 
-    def _episode_shape(self, problem, p, centre, scale_l: float) -> NDArray[np.float64]:  # type: ignore[no-untyped-def]
+    def _episode_shape(self, problem: ContactProblem, p: StatePoint, centre: _Point,
+                       scale_l: float) -> NDArray[np.float64]:  # fmt: skip
         from tactile.mechanics.quasistatic import shape
 
         n = SHAPE_POINTS - 1 if p.unknowns[1] < problem.length else SHAPE_POINTS
-        return np.asarray(centre) + shape(problem, p, n) * scale_l
+        points: NDArray[np.float64] = np.asarray(centre) + shape(problem, p, n) * scale_l
+        return points
 
-    def _store_single(self, row: int, j: int, p, scale_l: float, shape) -> None:  # type: ignore[no-untyped-def]
+    def _store_single(self, row: int, j: int, p: StatePoint, scale_l: float,
+                      shape: NDArray[np.float64] | None) -> None:  # fmt: skip
         force, moment = self.EI / scale_l**2, self.EI / scale_l
         fx, fy = p.loads.Fx * force, p.loads.Fy * force
         point = self._pose(row)[:2] + np.asarray(p.loads.chord) * scale_l
         self._store(row, (fx, fy), p.loads.M * moment, [(j, point, (fx, fy))], shape)
 
-    def _store(self, row: int, force, moment: float, touches, shape) -> None:  # type: ignore[no-untyped-def]
+    def _store(self, row: int, force: tuple[float, float], moment: float,
+               touches: list[tuple[int, NDArray[np.float64], tuple[float, float]]],
+               shape: NDArray[np.float64] | None) -> None:  # fmt: skip
         """Frame ``row``: world force on the base, moment, and ``(obstacle, point, force)``
         per contact (innermost first)."""
         angle = self._pose(row)[2]
@@ -631,7 +654,8 @@ class _Whisker:
         if self.shapes is not None:
             self.shapes[k] = np.nan
 
-    def _handover(self, p, problem, centre, scale_l: float, j: int, row: int):  # type: ignore[no-untyped-def]
+    def _handover(self, p: StatePoint, problem: ContactProblem, centre: _Point, scale_l: float,
+                  j: int, row: int) -> MultiState:  # fmt: skip
         """The single-contact state ``p`` (frame ``row``) as a multi-contact state."""
         from tactile.mechanics import multicontact as mc
 
@@ -646,8 +670,8 @@ class _Whisker:
         mode = "stick" if p.phase == "stick" else slide
         ratio = lw / scale_l
         force = (loads.Fx * ratio**2, loads.Fy * ratio**2)
-        p = self._pose(row)
-        base = (p[0] / lw, p[1] / lw, float(p[2]))
+        pose = self._pose(row)
+        base = (pose[0] / lw, pose[1] / lw, float(pose[2]))
         contact = mc.Contact(j, kind, side, mode, arc, force)
         state = mc.MultiState(base, loads.M * ratio, (contact,))
         x, y, th, _ = mc.shape_at(state, np.array([arc]))[0]
@@ -658,19 +682,19 @@ class _Whisker:
             slip = arc - side * radius * th
         return mc.MultiState(base, state.base_moment, (replace(contact, slip=slip),))
 
-    def _disk(self, k: int, centre) -> object:  # type: ignore[no-untyped-def]
+    def _disk(self, k: int, centre: _Point) -> Disk:
         from tactile.mechanics.multicontact import Disk
 
         lw = self.length
         return Disk((centre[0] / lw, centre[1] / lw), self.scene.obstacles[k].radius / lw,
                     self.scene.contact_mu(self.w, k))  # fmt: skip
 
-    def _disks(self, row: int, keep) -> dict:  # type: ignore[no-untyped-def]
+    def _disks(self, row: int, keep: Iterable[int]) -> dict[int, Disk]:
         """Disks in reach at frame ``row`` (plus ``keep``), nondimensional by ``L_w``."""
         ids = {int(k) for k in self._near(row)} | set(keep)
         return {k: self._disk(k, self.world.obstacle_state(k).centre) for k in sorted(ids)}
 
-    def _stations(self, ta: float, tb: float, state, ids) -> list[float]:  # type: ignore[no-untyped-def]
+    def _stations(self, ta: float, tb: float, state: MultiState, ids: Iterable[int]) -> list[float]:
         """Times strictly between frames ``ta`` and ``tb`` that the frame-wise solver
         visits on the motion program: its kinks (waypoints), the turning points of the
         whisker's angle (a whisk's peak: where a sliding contact comes to rest and sticks)
@@ -680,14 +704,18 @@ class _Whisker:
             path = self.scene.obstacles[k].path
             if path is not None:
                 times.update(_within(path.times, ta, tb))
-        rate = lambda t: self.program(t)[1][2]  # noqa: E731
+
+        def rate(t: float) -> float:
+            return self.program(t)[1][2]
+
         if rate(ta) * rate(tb) < 0.0:
             times.add(brentq(rate, ta, tb, xtol=1e-15, rtol=1e-15, disp=False))
         if not state.contacts and self.rest_shape.straight:
             times.update(t for t, _ in self._crossings(ta, tb, ids))
         return sorted(times)
 
-    def _advance(self, state, row: int, disks, before):  # type: ignore[no-untyped-def]
+    def _advance(self, state: MultiState, row: int, disks: dict[int, Disk],
+                 before: dict[int, Disk]) -> MultiResult:  # fmt: skip
         """Frame-wise solve from ``state`` (at frame ``row - 1``, with disks ``before``) to
         frame ``row`` (``disks``), through the program's :meth:`_stations` between them."""
         from tactile.mechanics import multicontact as mc
@@ -712,7 +740,7 @@ class _Whisker:
         res = mc.advance(state, pose, disks, start_disks=before)
         return replace(res, events=(*events, *res.events), nfev=nfev + res.nfev)
 
-    def _multi(self, row: int, state) -> int:  # type: ignore[no-untyped-def]
+    def _multi(self, row: int, state: MultiState | None) -> int:
         """Solve frames one by one from ``row`` until the whisker is free; return the next
         frame (always past ``row``, or the end). ``state`` is the equilibrium at
         ``row - 1`` (``None``: the free whisker).
@@ -768,7 +796,7 @@ class _Whisker:
     def _touching_now(self, row: int) -> bool:
         return bool(self._touching(row, self._near(row)))
 
-    def _multi_events(self, row: int, old, res, snapped: bool) -> None:  # type: ignore[no-untyped-def]
+    def _multi_events(self, row: int, old: MultiState, res: MultiResult, snapped: bool) -> None:
         t = self._t(row)
         kinds = {"add": "snap" if snapped else "onset", "release": "release",
                  "tip": "pull-off", "wrap": "tip-wrap", "slip-off": "slip-off"}  # fmt: skip
@@ -780,7 +808,7 @@ class _Whisker:
         if len(now) > 1 and len(old.contacts) <= 1:
             self._event(t, now[0], "multi-contact", f"obstacles {now} touch the whisker at once")
 
-    def _store_multi(self, row: int, state) -> None:  # type: ignore[no-untyped-def]
+    def _store_multi(self, row: int, state: MultiState) -> None:
         lw, force, moment = self.length, self.EI / self.length**2, self.EI / self.length
         touches = [(c.disk, np.asarray(c.point) * lw, (c.force[0] * force, c.force[1] * force))
                    for c in state.contacts]  # fmt: skip
@@ -789,7 +817,7 @@ class _Whisker:
         self._store(row, (total[0] * force, total[1] * force), state.moment * moment, touches,
                     shape)  # fmt: skip
 
-    def _report_end(self, res, j: int, t0: float) -> None:  # type: ignore[no-untyped-def]
+    def _report_end(self, res: SweepResult, j: int, t0: float) -> None:
         """Events for how the episode that began at ``t0`` ended (controls are the time
         since ``t0``)."""
 
@@ -804,8 +832,9 @@ class _Whisker:
 
 
 def sweep_scene(
-    scene, *, frames: int | None = None, detail: bool = False, progress=None
-) -> Signals:  # type: ignore[no-untyped-def]
+    scene: Scene, *, frames: int | None = None, detail: bool = False,
+    progress: Progress | None = None,
+) -> Signals:  # fmt: skip
     """Sweep every whisker of a scene through its frames and return the clean signals.
 
     Parameters
@@ -830,9 +859,9 @@ def sweep_scene(
 
 
 def sweep_chunks(
-    scene, *, frames: int | None = None, detail: bool = False, progress=None,
-    chunk: int | None = None,
-) -> Iterator[Signals]:  # type: ignore[no-untyped-def]
+    scene: Scene, *, frames: int | None = None, detail: bool = False,
+    progress: Progress | None = None, chunk: int | None = None,
+) -> Iterator[Signals]:  # fmt: skip
     """:func:`sweep_scene` in chunks of consecutive frames, so that memory is bounded by
     a chunk (plus the longest contact), not by the frame count.
 
@@ -879,13 +908,13 @@ def sweep_chunks(
         progress.close()
 
 
-def _rows(scene, sims, a: int, b: int, detail: bool) -> Signals:  # type: ignore[no-untyped-def]
+def _rows(scene: Scene, sims: list[_Whisker], a: int, b: int, detail: bool) -> Signals:
     """The signals of frames ``a`` to ``b - 1``, released from each whisker's sweep."""
     parts = [sim.take(b) for sim in sims]
     nw, n = len(sims), b - a
     skip = [a - p["lo"] for p in parts]
 
-    def interleave(name: str) -> NDArray[np.generic]:
+    def interleave(name: str) -> NDArray[Any]:  # the column's dtype
         cols = [p[name][k:] for p, k in zip(parts, skip, strict=True)]
         return np.stack(cols, axis=1).reshape(n * nw, *cols[0].shape[1:])
 
@@ -918,13 +947,13 @@ def join(chunks: Sequence[Signals]) -> Signals:
     if len(chunks) == 1:
         return first
 
-    def cat(name: str) -> NDArray[np.generic]:
+    def cat(name: str) -> NDArray[Any]:  # the column's dtype
         return np.concatenate([getattr(c, name) for c in chunks])
 
     events = sorted((e for c in chunks for e in c.events), key=lambda e: e.whisker)
     contacts = None
     if first.contacts is not None:
-        tables = [c.contacts for c in chunks]
+        tables = [cast(ContactTable, c.contacts) for c in chunks]  # all or none have them
         offsets = np.cumsum([0, *(len(c.t) for c in chunks[:-1])])
         rows = np.concatenate([t.row + k for t, k in zip(tables, offsets, strict=True)])
         contacts = ContactTable(rows, *(np.concatenate([getattr(t, f) for t in tables])
@@ -947,7 +976,7 @@ def _within(times: tuple[float, ...], ta: float, tb: float) -> tuple[float, ...]
 _REACH_SAMPLES = 4097
 
 
-def _reach(scene, end: float) -> list[tuple[float, float]]:  # type: ignore[no-untyped-def]
+def _reach(scene: Scene, end: float) -> list[tuple[float, float]]:
     """Per whisker, the largest speed of its base (m/s) and turn rate (rad/s) over
     ``[0, end]``, from the program on a fixed grid: the continuation's step scale."""
     grid = np.linspace(0.0, max(end, 0.0), _REACH_SAMPLES)
@@ -957,7 +986,7 @@ def _reach(scene, end: float) -> list[tuple[float, float]]:  # type: ignore[no-u
     return [(float(v), float(r)) for v, r in zip(speed, turn, strict=True)]
 
 
-def _contact_table(rows) -> ContactTable:  # type: ignore[no-untyped-def]
+def _contact_table(rows: list[tuple[float, ...]]) -> ContactTable:
     """Contacts ``(row, obstacle, x, y, fx, fy)`` as a table in row order."""
     rows = sorted(rows, key=lambda e: e[0])
     a = np.array(rows, dtype=float).reshape(-1, 6)
@@ -965,7 +994,7 @@ def _contact_table(rows) -> ContactTable:  # type: ignore[no-untyped-def]
                         a[:, 4], a[:, 5])  # fmt: skip
 
 
-def measured(signals: Signals, sensor, rng: np.random.Generator | None = None) -> Signals:  # type: ignore[no-untyped-def]
+def measured(signals: Signals, sensor: Sensor, rng: np.random.Generator | None = None) -> Signals:
     """The sensor's reading of clean signals (bias, noise, quantisation; see
     :func:`tactile.sensing.measure`), reproducible from ``sensor.seed`` by default."""
     from tactile.sensing import measure

@@ -26,7 +26,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, NamedTuple, cast
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import brentq
 
 from tactile.errors import (
@@ -245,7 +245,7 @@ def sweep(
     problem: ContactProblem,
     *,
     until: float | None = None,
-    at: NDArray[np.float64] | None = None,
+    at: ArrayLike | None = None,
     options: Options = DEFAULT_OPTIONS,
     energies: bool = True,
 ) -> SweepResult:
