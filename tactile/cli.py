@@ -42,7 +42,7 @@ def _number(name: str, kind: type = float):  # type: ignore[no-untyped-def]
 
     def parse(text: str) -> float:
         try:
-            x = kind(text)
+            x: float = kind(text)
         except ValueError:
             word = "a number" if kind is float else "an integer"
             raise argparse.ArgumentTypeError(f"{name}: not {word}: {text!r}") from None
@@ -257,6 +257,7 @@ def contact_json(args: argparse.Namespace) -> dict[str, Any]:
         place = {i: k for k, i in enumerate(order)}
         rows = [place[i] for i in range(len(order)) if place[i] < len(res.points)]
     pts = [res.points[k] for k in rows]
+    assert res.work is not None and res.dissipated is not None  # a sweep with energies
     work, strain, dissipated = (res.work[rows], res.strain_energy[rows], res.dissipated[rows])
     hist: dict[str, Any] = {
         "control": [p.control for p in pts],
