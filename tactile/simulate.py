@@ -575,7 +575,7 @@ class _Whisker:
             shape = None
             if self.shapes is not None or others:
                 shape = self._episode_shape(problem, p, centres[k], scale_l)
-            if others and self._hit(others, cast(NDArray[np.float64], shape)):  # computed
+            if others and self._hit(others, cast("NDArray[np.float64]", shape)):  # set if others
                 start = None
                 if k > 0:
                     start = self._handover(

@@ -184,8 +184,8 @@ def _samples(name: str, values: Sequence[object] | NDArray[Any]) -> tuple[float,
 @lru_cache(maxsize=64)
 def _rest_shape(whisker: Whisker, side: int) -> RestArc | RestCurve:
     """:meth:`Whisker.rest_shape` (a sampled shape builds its quadrature table once)."""
-    if not isinstance(whisker.rest_curvature, tuple):  # not sampled: in 1/m as given,
-        return RestArc(side * float(whisker.rest_curvature))  # not through 1/L_w
+    if not isinstance(whisker.rest_curvature, tuple):  # constant: in 1/m as given, not 1/L_w
+        return RestArc(side * float(whisker.rest_curvature))
     return Profile.conical(1.0, whisker.relative_curvature(side)).rest_shape(whisker.length)
 
 

@@ -179,7 +179,7 @@ def check_integer(path: str, value: Any, *, minimum: int, maximum: int) -> int:
     integer, not a bool) in the closed range."""
     if isinstance(value, bool) or not isinstance(value, numbers.Integral):
         raise SceneError(f"{path}: must be an integer, got {value!r}")
-    if not minimum <= cast(int, value) <= maximum:  # an Integral, compared as it is
+    if not minimum <= cast(int, value) <= maximum:  # typeshed's Integral has no >=
         raise SceneError(f"{path}: must be in [{minimum}, {maximum}], got {value!r}")
     return int(value)
 
