@@ -15,7 +15,7 @@ import signal
 import sys
 import threading
 import warnings
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from typing import Any, NoReturn
 
 from tactile import __version__
@@ -37,7 +37,7 @@ class _Parser(argparse.ArgumentParser):
         raise TactileInputError(message)
 
 
-def _number(name: str, kind: type = float):  # type: ignore[no-untyped-def]
+def _number(name: str, kind: Callable[[str], float] = float) -> Callable[[str], float]:
     """An argparse type that parses ``kind`` and rejects non-finite values, naming ``name``."""
 
     def parse(text: str) -> float:
