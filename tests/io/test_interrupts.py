@@ -80,11 +80,18 @@ def _wait_for(condition, proc: subprocess.Popen, what: str, timeout: float = 60.
         time.sleep(0.05)
 
 
+def _default_sigint() -> None:
+    """In the child: SIGINT as an interactive shell's job has it, whatever the test run
+    inherited (a run started in the background, or under ``nohup``, ignores it)."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def _start(argv: list[str]) -> subprocess.Popen:
     """``python -m tactile.cli ARGV`` in its own process group (as a shell job is)."""
     return subprocess.Popen(
         [sys.executable, "-m", "tactile.cli", *argv], cwd=ROOT, stdout=subprocess.PIPE,
         stderr=subprocess.PIPE, text=True, start_new_session=True,
+        preexec_fn=_default_sigint,
     )  # fmt: skip
 
 
