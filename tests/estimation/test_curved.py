@@ -328,6 +328,7 @@ def test_the_polished_table_is_the_simulator(model, post, mode, side, mu):
     assert np.max(err) <= 1e-9
 
 
+@pytest.mark.extended
 @pytest.mark.parametrize("mode", ["rotation", "translation"])
 def test_the_concave_table_ends_where_the_simulator_stops_sliding_toward_the_base(
     model, post, mode
