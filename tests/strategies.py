@@ -489,8 +489,9 @@ RUN = os.environ.get("PYTEST_XDIST_TESTRUNUID") or uuid.uuid4().hex
 def add_to_report(path: str, module: str, counts: dict[str, int]) -> None:
     """Add a test module's ``counts`` to the JSON report at ``path``: ``{"run", "settings",
     "modules": {module: counts}, "total"}`` (``settings``: the run's ``TACTILE_*``
-    environment variables). The modules of one run (under xdist, in several
-    processes) add to one document; a document left by an earlier run is replaced."""
+    environment variables but the report's path and cache folders). The modules of one
+    run (under xdist, in several processes) add to one document; a document left by an
+    earlier run is replaced."""
     with open(path, "a+", encoding="utf-8") as f:
         fcntl.flock(f, fcntl.LOCK_EX)
         f.seek(0)
@@ -500,8 +501,10 @@ def add_to_report(path: str, module: str, counts: dict[str, int]) -> None:
             doc = {}
         if not isinstance(doc, dict) or doc.get("run") != RUN:
             doc = {"run": RUN, "modules": {}}
-        doc["settings"] = {k: v for k, v in sorted(os.environ.items())
-                           if k.startswith("TACTILE_") and not k.endswith("_REPORT")}  # fmt: skip
+        doc["settings"] = {
+            k: v for k, v in sorted(os.environ.items())
+            if k.startswith("TACTILE_") and not k.endswith(("_REPORT", "_DIR"))
+        }  # fmt: skip
         doc["modules"][module] = counts
         total: Counter[str] = Counter()
         for each in doc["modules"].values():
