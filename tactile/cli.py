@@ -332,26 +332,31 @@ def _check_output(name: str, path: str, inputs: Sequence[str] = ()) -> None:
 #: its CSV holds one chunk of rows (:data:`tactile.simulate.CHUNK`): measured 70-78 MB
 #: above the imports for 2e5 to 1e7 frames of one whisker (158 MB peak in all at 1e7).
 SWEEP_BYTES_PER_ROW = 1200
-#: The same with ``--rrd``, which holds every row with its shape (65 points) and
-#: contacts until the recording is written.
+#: The same with ``--rrd``: each row held also has its shape (65 points) and contacts.
 RECORDING_BYTES_PER_ROW = 2000
+#: Disk per row of a recording (float32 shapes and contacts, the signals; measured: 606
+#: bytes a row for the single-post whisk).
+RRD_BYTES_PER_ROW = 700
+#: Disk per row of the recording's spool (:class:`tactile.recording.SignalsSpool`: the
+#: row's columns, shape and contacts, float64).
+SPOOL_BYTES_PER_ROW = 1200
 #: Largest CSV row, bytes (13 columns at full precision).
 CSV_BYTES_PER_ROW = 260
 
 
-def _check_room(scene: Any, frames: int | None, out: str, *, whole: bool) -> None:
-    """Refuse a sweep whose rows would not fit in the memory available or whose CSV
-    might not fit on the output's file system, before any work, naming the sizes. A
-    sweep streamed to its CSV holds a chunk of rows; one with a recording (``whole``)
-    holds every row."""
+def _check_room(scene: Any, frames: int | None, out: str, rrd: str | None) -> None:
+    """Refuse a sweep whose chunk would not fit in the memory available, or whose CSV,
+    recording or recording's spool might not fit on its file system, before any work,
+    naming the sizes."""
     import os
     import shutil
+    import tempfile
 
     from tactile.simulate import CHUNK
 
     rows = min(scene.sensor.frames, frames or scene.sensor.frames) * len(scene.whiskers)
-    held = rows if whole else min(rows, CHUNK * len(scene.whiskers))
-    need = held * (RECORDING_BYTES_PER_ROW if whole else SWEEP_BYTES_PER_ROW)
+    held = min(rows, CHUNK * len(scene.whiskers))
+    need = held * (SWEEP_BYTES_PER_ROW if rrd is None else RECORDING_BYTES_PER_ROW)
     available = _available_memory()
     if available is not None and need > available:
         raise TactileInputError(
@@ -359,13 +364,18 @@ def _check_room(scene: Any, frames: int | None, out: str, *, whole: bool) -> Non
             f"memory, {available / 1e9:.3g} GB available; shorten the scene's duration or "
             f"sweep the first frames with --frames"
         )
-    size = rows * CSV_BYTES_PER_ROW
-    free = shutil.disk_usage(os.path.dirname(os.path.abspath(out))).free
-    if size > free:
-        raise TactileInputError(
-            f"--out: the CSV of {rows} rows may take up to {size / 1e9:.3g} GB, "
-            f"{free / 1e9:.3g} GB free on its file system"
-        )
+    files = [("--out", f"the CSV of {rows} rows", out, CSV_BYTES_PER_ROW)]
+    if rrd is not None:
+        files += [("--rrd", f"the recording of {rows} rows", rrd, RRD_BYTES_PER_ROW),
+                  ("--rrd", f"the {rows} rows kept for the recording in "
+                   f"{tempfile.gettempdir()}", os.path.join(tempfile.gettempdir(), "x"),
+                   SPOOL_BYTES_PER_ROW)]  # fmt: skip
+    for flag, what, path, per_row in files:
+        size = rows * per_row
+        free = shutil.disk_usage(os.path.dirname(os.path.abspath(path))).free
+        if size > free:
+            raise TactileInputError(f"{flag}: {what} may take up to {size / 1e9:.3g} GB, "
+                                    f"{free / 1e9:.3g} GB free on its file system")  # fmt: skip
 
 
 def _available_memory() -> int | None:
@@ -384,15 +394,16 @@ def _sweep(args: argparse.Namespace) -> int:
     """``tactile sweep``: load, simulate, measure, write; a summary line on stdout.
 
     The sweep streams: its chunks (:func:`tactile.simulate.sweep_chunks`) are measured
-    and written to the CSV one by one, so memory is bounded by a chunk. The recording
-    (``--rrd``) needs the whole sweep in memory; it is written from the same signals as
-    the CSV, and the CSV moves into place after it: a sweep, CSV or recording that fails
+    and written to the CSV one by one, and kept for the recording (``--rrd``) in a
+    temporary folder (:class:`tactile.recording.SignalsSpool`), so memory is bounded by
+    a chunk. The recording is written from the same signals as the CSV once the sweep
+    ends, and the CSV moves into place after it: a sweep, CSV or recording that fails
     leaves both old files.
     """
     import os
 
     from tactile.scene import load_scene
-    from tactile.simulate import join, measured, sweep_chunks
+    from tactile.simulate import measured, sweep_chunks
 
     if args.frames is not None and args.frames < 1:
         raise TactileInputError(f"--frames: must be >= 1, got {args.frames!r}")
@@ -405,7 +416,7 @@ def _sweep(args: argparse.Namespace) -> int:
         if os.path.realpath(args.rrd) == os.path.realpath(args.out):
             raise TactileInputError(f"--rrd: the same file as --out, got {args.rrd!r}")
     scene = load_scene(args.scene)
-    _check_room(scene, args.frames, args.out, whole=args.rrd is not None)
+    _check_room(scene, args.frames, args.out, args.rrd)
     from tactile.fileio import atomic_path, write_table
     from tactile.progress import Progress
 
@@ -415,10 +426,14 @@ def _sweep(args: argparse.Namespace) -> int:
     kinds: dict[str, int] = {}
     rows = unsolved = 0
     failure = None
-    kept = []
+    spool: Any = contextlib.nullcontext()
+    if args.rrd is not None:
+        from tactile.recording import SignalsSpool, write_recording
+
+        spool = SignalsSpool(scene)
     # The CSV moves into place once the recording is written: a recording that fails
     # leaves the old CSV.
-    with atomic_path(args.out) as tmp:
+    with atomic_path(args.out) as tmp, spool:
         with open(tmp, "w", encoding="utf-8", newline="") as f:
             for signals in chunks:
                 if not args.no_noise:
@@ -431,11 +446,9 @@ def _sweep(args: argparse.Namespace) -> int:
                     if e.kind == "solver-failure" and (failure is None or e.t < failure.t):
                         failure = e
                 if args.rrd is not None:
-                    kept.append(signals)
+                    spool.add(signals)
         if args.rrd is not None:
-            from tactile.recording import write_recording
-
-            write_recording(args.rrd, scene, join(kept))
+            write_recording(args.rrd, scene, spool)
     summary = {"out": args.out, "rrd": args.rrd, "rows": rows, "unsolved": unsolved,
                "events": dict(sorted(kinds.items()))}  # fmt: skip
     sys.stdout.write(json.dumps(summary) + "\n")

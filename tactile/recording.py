@@ -43,8 +43,9 @@ rerun stores positions and arrows as float32 (scalars stay float64). Its 2D view
 ``y`` downward (the image convention), so the scene appears mirrored top to bottom.
 
 Everything per frame is sent with rerun's columnar API (``send_columns``), one call per
-entity for the whole sweep; the file is written to a temporary path, the stream is flushed
-and disconnected, and only then is the file moved into place (:mod:`tactile.fileio`).
+entity for the whole sweep, or per chunk of a streamed one (:class:`SignalsSpool`); the
+file is written to a temporary path, the stream is flushed and disconnected, and only
+then is the file moved into place (:mod:`tactile.fileio`).
 """
 
 from __future__ import annotations
@@ -74,6 +75,7 @@ __all__ = [
     "view",
     "write_recording",
     "write_beliefs",
+    "SignalsSpool",
 ]
 
 #: Name of the timeline (simulation time, s).
@@ -271,8 +273,12 @@ def default_force_scale(
     float
         m/N: ``0.25 * max L_w / max |F|`` (``0.25 * max L_w`` per newton without forces).
     """
+    return _force_scale(scene, float(np.max(np.hypot(contact_fx, contact_fy), initial=0.0)))
+
+
+def _force_scale(scene: Any, largest: float) -> float:
+    """:func:`default_force_scale` for a largest contact force of ``largest`` N."""
     longest = max(w.length for w in scene.whiskers)
-    largest = float(np.max(np.hypot(contact_fx, contact_fy), initial=0.0))
     scale: float = _ARROW_FRACTION * longest / (largest if largest > 0.0 else 1.0)
     return scale
 
@@ -309,13 +315,9 @@ def _time_column(times: NDArray[np.float64]) -> Any:
     return rr.TimeColumn(TIMELINE, duration=nanoseconds.astype("timedelta64[ns]"))
 
 
-def _send_scene(
-    stream: Any, scene: Any, frame_times: NDArray[np.float64], force_scale: float
-) -> None:
-    """The info document, the fixed obstacles (static) and the moving ones (per frame)."""
+def _send_scene(stream: Any, scene: Any, force_scale: float) -> None:
+    """The info document, the fixed obstacles and the moving ones' style (static)."""
     import rerun as rr
-
-    from tactile.scene import motion
 
     names = ", ".join(f"{w}: {m.name}" for w, m in enumerate(scene.whiskers))
     info = (
@@ -343,6 +345,21 @@ def _send_scene(
             static=True,
         )
     if moving:
+        stream.log(
+            "world/obstacles/moving",
+            rr.Ellipses2D.from_fields(colors=_OBSTACLE_COLOUR, show_labels=False),
+            static=True,
+        )
+
+
+def _send_moving(stream: Any, scene: Any, frame_times: NDArray[np.float64]) -> None:
+    """The kinematic obstacles at each of ``frame_times``."""
+    import rerun as rr
+
+    from tactile.scene import motion
+
+    moving = [k for k, o in enumerate(scene.obstacles) if o.kinematic]
+    if moving:
         n, k = len(frame_times), len(moving)
         centres = motion.obstacle_centres([scene.obstacles[j] for j in moving], frame_times)
         radii = np.tile([scene.obstacles[j].radius for j in moving], n)
@@ -354,11 +371,23 @@ def _send_scene(
         stream.send_columns(
             "world/obstacles/moving", indexes=[_time_column(frame_times)], columns=columns
         )
-        stream.log(
-            "world/obstacles/moving",
-            rr.Ellipses2D.from_fields(colors=_OBSTACLE_COLOUR, show_labels=False),
-            static=True,
-        )
+
+
+def _send_whisker_style(stream: Any, scene: Any, w: int) -> None:
+    """The static style of whisker ``w``'s entities: its label, the colours."""
+    import rerun as rr
+
+    base = f"world/whiskers/{w}"
+    stream.log(
+        f"{base}/shape",
+        rr.LineStrips2D.from_fields(labels=scene.whiskers[w].name, show_labels=False),
+        static=True,
+    )
+    stream.log(f"{base}/contacts", rr.Points2D.from_fields(colors=_CONTACT_COLOUR), static=True)
+    stream.log(f"{base}/forces", rr.Arrows2D.from_fields(colors=_FORCE_COLOUR), static=True)
+    for channel, unit in _SIGNALS:
+        line = rr.SeriesLines(names=f"{channel} ({unit}), whisker {w}")
+        stream.log(f"signals/{w}/{channel}", line, static=True)
 
 
 def _send_whisker(
@@ -369,17 +398,13 @@ def _send_whisker(
     frame_times: NDArray[np.float64],
     force_scale: float,
 ) -> None:
-    """Shape, contacts, force arrows and base signals of whisker ``w``."""
+    """Shape, contacts, force arrows and base signals of whisker ``w`` at ``frame_times``
+    (the frames of ``signals``)."""
     import rerun as rr
 
     nw, n = len(scene.whiskers), len(frame_times)
     index = [_time_column(frame_times)]
     base = f"world/whiskers/{w}"
-    stream.log(
-        f"{base}/shape",
-        rr.LineStrips2D.from_fields(labels=scene.whiskers[w].name, show_labels=False),
-        static=True,
-    )
     stream.send_columns(
         f"{base}/shape",
         indexes=index,
@@ -392,18 +417,15 @@ def _send_whisker(
         lengths = np.bincount(np.asarray(c.row)[mine] // nw, minlength=n)
         points = np.stack([np.asarray(c.x)[mine], np.asarray(c.y)[mine]], axis=1)
         forces = np.stack([np.asarray(c.fx)[mine], np.asarray(c.fy)[mine]], axis=1)
-        stream.log(f"{base}/contacts", rr.Points2D.from_fields(colors=_CONTACT_COLOUR), static=True)
         stream.send_columns(
             f"{base}/contacts",
             indexes=index,
             columns=rr.Points2D.columns(positions=points).partition(lengths),
         )
-        stream.log(f"{base}/forces", rr.Arrows2D.from_fields(colors=_FORCE_COLOUR), static=True)
         arrows = rr.Arrows2D.columns(origins=points, vectors=force_scale * forces)
         stream.send_columns(f"{base}/forces", indexes=index, columns=arrows.partition(lengths))
-    for channel, unit in _SIGNALS:
+    for channel, _ in _SIGNALS:
         path = f"signals/{w}/{channel}"
-        stream.log(path, rr.SeriesLines(names=f"{channel} ({unit}), whisker {w}"), static=True)
         values = np.asarray(getattr(signals, channel), dtype=float)[w::nw]
         stream.send_columns(path, indexes=index, columns=rr.Scalars.columns(scalars=values))
 
@@ -433,6 +455,64 @@ def _send_events(stream: Any, events: Any, frame_times: NDArray[np.float64]) -> 
     )
 
 
+class SignalsSpool:
+    """The chunks of a detailed sweep, kept in a temporary folder until its recording is
+    written (:func:`write_recording`), so that a streamed sweep holds one chunk in
+    memory, not every row. A context manager: the folder is removed on the way out.
+
+    Attributes
+    ----------
+    rows : int
+        Rows added (frames x whiskers).
+    largest_force : float
+        The largest contact force added, N (for the default arrow scale).
+    events : list of tactile.simulate.Event
+        Every chunk's events, in the order added.
+    """
+
+    def __init__(self, scene: Any) -> None:
+        import tempfile
+
+        self._scene = scene
+        self._folder = tempfile.TemporaryDirectory(prefix="tactile-spool-")
+        self._files: list[str] = []
+        self.rows = 0
+        self.largest_force = 0.0
+        self.events: list[Any] = []
+
+    def __enter__(self) -> SignalsSpool:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self._folder.cleanup()
+
+    def add(self, signals: Any) -> None:
+        """Keep a chunk (``detail=True`` signals, rows by frame then whisker)."""
+        _layout(self._scene, signals)
+        c = signals.contacts
+        path = os.path.join(self._folder.name, f"{len(self._files)}.npz")
+        fields = {f"table_{name}": getattr(c, name) for name in _CONTACT_FIELDS}
+        np.savez(path, **signals.columns(), shapes=signals.shapes, **fields)
+        self._files.append(path)
+        self.rows += len(signals.t)
+        force = np.hypot(np.asarray(c.fx), np.asarray(c.fy))
+        self.largest_force = max(self.largest_force, float(np.max(force, initial=0.0)))
+        self.events.extend(signals.events)
+
+    def __iter__(self) -> Iterator[Any]:
+        from tactile.simulate import COLUMNS, ContactTable, Signals
+
+        for path in self._files:
+            with np.load(path) as f:
+                contacts = ContactTable(*(f[f"table_{name}"] for name in _CONTACT_FIELDS))
+                yield Signals(**{name: f[name] for name in COLUMNS}, events=(),
+                              shapes=f["shapes"], contacts=contacts)  # fmt: skip
+
+
+#: The fields of a contact table, in its order.
+_CONTACT_FIELDS = ("row", "obstacle", "x", "y", "fx", "fy")
+
+
 def write_recording(
     path: str | os.PathLike[str],
     scene: Any,
@@ -448,10 +528,11 @@ def write_recording(
         Destination, ending in ``.rrd`` (:func:`check_recording_path`).
     scene : tactile.scene.Scene
         The scene that was swept.
-    signals : tactile.simulate.Signals
+    signals : tactile.simulate.Signals or SignalsSpool
         From ``sweep_scene(scene, detail=True)`` (``shapes`` and ``contacts`` are
-        needed), optionally with the sensor applied (:func:`tactile.simulate.measured`).
-        Rows by frame, then whisker.
+        needed), optionally with the sensor applied (:func:`tactile.simulate.measured`),
+        rows by frame, then whisker; or the chunks of a streamed sweep in a
+        :class:`SignalsSpool`, sent one at a time.
     force_scale : float, optional
         Arrow length per unit force, m/N; default :func:`default_force_scale`.
 
@@ -472,11 +553,20 @@ def write_recording(
     from tactile.fileio import atomic_path
 
     final = check_recording_path(path, name="path")
-    _, nw, frame_times = _layout(scene, signals)
-    c = signals.contacts
+    if isinstance(signals, SignalsSpool):
+        if not signals.rows:
+            raise TactileInputError("signals: the spool holds no rows")
+        chunks: Any = signals
+        events, largest = signals.events, signals.largest_force
+    else:
+        _layout(scene, signals)
+        chunks, events = [signals], signals.events
+        c = signals.contacts
+        largest = float(np.max(np.hypot(np.asarray(c.fx), np.asarray(c.fy)), initial=0.0))
     if force_scale is None:
-        force_scale = default_force_scale(scene, np.asarray(c.fx), np.asarray(c.fy))
+        force_scale = _force_scale(scene, largest)
     force_scale = check_positive("force_scale", force_scale)
+    nw = len(scene.whiskers)
     with atomic_path(final) as tmp, _sink_errors(path):
         stream = rr.RecordingStream("tactile")
         stream.save(tmp)
@@ -485,10 +575,15 @@ def write_recording(
             with catch_and_log_exceptions(context="tactile recording", strict=True):
                 if scene.name:
                     stream.send_recording_name(scene.name)
-                _send_scene(stream, scene, frame_times, force_scale)
+                _send_scene(stream, scene, force_scale)
                 for w in range(nw):
-                    _send_whisker(stream, scene, signals, w, frame_times, force_scale)
-                _send_events(stream, signals.events, frame_times)
+                    _send_whisker_style(stream, scene, w)
+                for chunk in chunks:
+                    frame_times = np.asarray(chunk.t, dtype=float)[::nw]
+                    _send_moving(stream, scene, frame_times)
+                    for w in range(nw):
+                        _send_whisker(stream, scene, chunk, w, frame_times, force_scale)
+                _send_events(stream, events, frame_times)
             stream.flush()
         finally:
             stream.disconnect()  # writes the footer and closes the file before the rename

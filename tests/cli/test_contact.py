@@ -185,30 +185,34 @@ frames = {frames}
 
 
 def test_a_sweep_too_large_for_memory_or_disk_is_refused_up_front(tmp_path, capsys, monkeypatch):
-    """A sweep streamed to its CSV holds one chunk, so only the disk bounds it; one with a
-    recording holds every row, so memory does too."""
+    """A sweep streams and holds one chunk, so the disk bounds it: its CSV, and with
+    ``--rrd`` the recording and the rows kept for it until the sweep ends."""
     import shutil
 
     import tactile.cli as cli
 
     scene = tmp_path / "long.toml"
     scene.write_text(_LONG_SCENE.format(frames=999_999_999))
-    out = tmp_path / "s.csv"
+    out, rrd = tmp_path / "s.csv", tmp_path / "s.rrd"
     status, _, err = _run(capsys, ["sweep", str(scene), "--out", str(out)])
     assert status == 2 and err.count("\n") == 1
-    assert "999999999 rows" in err and "GB free" in err and not out.exists()
-    status, _, err = _run(capsys, ["sweep", str(scene), "--out", str(out), "--rrd",
-                                   str(tmp_path / "s.rrd")])  # fmt: skip
-    assert status == 2 and err.count("\n") == 1
-    assert "999999999 rows" in err and "GB of memory" in err and not out.exists()
+    assert "--out: the CSV of 999999999 rows" in err and "GB free" in err and not out.exists()
     scene.write_text(_LONG_SCENE.format(frames=1000))
-    usage = shutil.disk_usage(tmp_path)
-    monkeypatch.setattr(shutil, "disk_usage", lambda p: usage._replace(free=1000))
+    real = shutil.disk_usage(tmp_path)
+    here = str(tmp_path)
+    monkeypatch.setattr(shutil, "disk_usage", lambda p: real._replace(
+        free=10**12 if str(p).startswith(here) else 1000))  # fmt: skip
+    status, _, err = _run(capsys, ["sweep", str(scene), "--out", str(out), "--rrd", str(rrd)])
+    assert status == 2 and err.count("\n") == 1 and not out.exists() and not rrd.exists()
+    assert "--rrd: the 1000 rows kept for the recording in" in err and "GB free" in err
+    monkeypatch.setattr(shutil, "disk_usage", lambda p: real._replace(free=1000))
     status, _, err = _run(capsys, ["sweep", str(scene), "--out", str(out)])
     assert status == 2 and "--out: the CSV of 1000 rows" in err and "GB free" in err
+    monkeypatch.setattr(shutil, "disk_usage", lambda p: real._replace(free=10**12))
     monkeypatch.setattr(cli, "_available_memory", lambda: 10_000)
-    status, _, err = _run(capsys, ["sweep", str(scene), "--out", str(out)])
-    assert status == 2 and "1000 rows" in err and "memory" in err and not out.exists()
+    for extra in ([], ["--rrd", str(rrd)]):
+        status, _, err = _run(capsys, ["sweep", str(scene), "--out", str(out), *extra])
+        assert status == 2 and "1000 rows" in err and "memory" in err and not out.exists()
 
 
 def test_a_long_sweeps_peak_memory_is_bounded_by_its_chunk(tmp_path):

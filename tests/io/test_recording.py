@@ -7,6 +7,7 @@ directories point into ``tmp_path``, so nothing is written to the home directory
 
 from __future__ import annotations
 
+import os
 import pathlib
 import subprocess
 import sys
@@ -335,3 +336,38 @@ def test_importing_tactile_recording_does_not_import_rerun():
     code = "import sys, tactile.recording; print('rerun' in sys.modules)"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"
+
+
+def test_a_streamed_recording_holds_what_the_whole_one_does(tmp_path):
+    """The chunks of a streamed sweep, spooled (:class:`SignalsSpool`) and sent one at a
+    time, make the recording the whole sweep makes: every entity, time and value, the
+    arrow scale of the largest force of them all; the spool's folder is gone after."""
+    from tactile.recording import SignalsSpool, write_recording
+    from tactile.simulate import sweep_chunks
+
+    scene = load_scene(SCENES / "moving_obstacle.toml")
+    whole = sweep_scene(scene, frames=300, detail=True)
+    write_recording(tmp_path / "whole.rrd", scene, whole)
+    with SignalsSpool(scene) as spool:
+        for chunk in sweep_chunks(scene, frames=300, detail=True, chunk=40):
+            spool.add(chunk)
+        folder = spool._folder.name
+        assert spool.rows == len(whole.t) and len(spool._files) >= 7
+        write_recording(tmp_path / "streamed.rrd", scene, spool)
+    assert not os.path.exists(folder)
+    a, b = _read(tmp_path / "whole.rrd"), _read(tmp_path / "streamed.rrd")
+    assert sorted(a) == sorted(b) and "/world/obstacles/moving" in a
+    for entity, components in a.items():
+        assert sorted(components) == sorted(b[entity]), entity
+        if entity == "/__properties":  # the recording's own start time
+            continue
+        for name, value in components.items():
+            if name == "static":
+                assert {k: v.to_pylist() for k, v in value.items()} == {
+                    k: v.to_pylist() for k, v in b[entity]["static"].items()}, entity
+            else:
+                np.testing.assert_array_equal(value[0], b[entity][name][0])
+                assert value[1].to_pylist() == b[entity][name][1].to_pylist(), (entity, name)
+    with pytest.raises(TactileInputError, match="the spool holds no rows"), \
+            SignalsSpool(scene) as empty:  # fmt: skip
+        write_recording(tmp_path / "empty.rrd", scene, empty)
