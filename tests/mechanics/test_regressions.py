@@ -221,12 +221,10 @@ def test_stick_begun_at_a_reversal_sees_the_retraction():
 
 
 def test_a_control_requested_again_after_the_reversal_is_solved_on_the_way_back():
-    """Found by the 2000-configuration stress run: with the peak of a reversal requested,
-    the next control (on the way back) was searched for from the traced interval that
-    ends at the peak, and when it fell in that interval it was matched there: the state
-    returned was the outward one, an equilibrium too, so only the friction history (and
-    the SI front end, whose rounding went the other way) showed it wrong. It is now found
-    on the way back, at path parameter ``2 x - c``."""
+    """With the peak of a reversal requested, the next control is found on the way back,
+    at path parameter ``2 x - c``, not in the traced interval that ends at the peak,
+    where the outward state (an equilibrium too) would be matched and only the friction
+    history would show it wrong (a case of the 2000-configuration stress run)."""
     x, c = 0.6, 0.595  # the last traced interval before the peak is (0.591, 0.6)
     problem = ContactProblem(Translation(0.3, reverse_at=x), 3.0, 0.4)
     out, peak, back = sweep(problem, at=[c, x, c]).points

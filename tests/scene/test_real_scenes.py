@@ -419,11 +419,10 @@ frames = 5
 
 
 def test_a_reversed_slip_that_comes_to_rest_unloaded_releases_every_cycle():
-    """The opt-in property run's crash: the reversed slip of a whisk's retraction came to
-    rest at a load of 4e-11 EI/L^2, below the solver's accuracy; a stick started there
-    jumped off the branch (an ``OverflowError`` at one frame count, an unbalanced state
-    and a release 20 s past the program's end at another). It is a release, and each
-    whisk cycle releases one period after the last."""
+    """A reversed slip of a whisk's retraction that comes to rest at a load below the
+    solver's accuracy (4e-11 EI/L^2; a scene of the opt-in property run) releases there,
+    and each whisk cycle releases one period after the last, at either frame count; a
+    stick from such a load has no friction cone to stay in and leaves the branch."""
     for frames in (26, 27):
         scene = loads_scene(UNLOADED_AT_REST.format(frames=frames))
         s = sweep_scene(scene, detail=True)
