@@ -61,6 +61,21 @@ _PREAMBLE = (
 )
 
 
+_COUNTS_INTRO = (
+    "Written by the test suite's runs (`TACTILE_SCENE_REPORT=FILE`, "
+    '`TACTILE_FUZZ_REPORT=FILE`) and given here with `--counts FILE`. The scene '
+    'property test asserts on every scene that the sweep ends within its frame budget '
+    'or stops with the typed `SolverStalled` (counted), that every row is solved or '
+    'marked unsolved, that no shape point is inside an obstacle by more than 1e-9 '
+    'L_w, that the base loads balance the contact forces, and that rows solved by the '
+    'contact core alone agree to 1e-6 of full scale at three times the rate; rows of '
+    'scenes with frame-wise frames are counted against that goal, not asserted. A '
+    'scene that fails is counted as `scenes that failed an invariant`: a report '
+    'without that count is of a run in which none did. The fuzz harness asserts that '
+    'every case is a valid result or one typed line with the right exit status.'
+)
+
+
 def read_counts(path: str | os.PathLike[str]) -> dict[str, Any]:
     """A JSON report of test counts (:func:`tests.strategies.add_to_report`'s layout:
     ``{"run", "settings", "modules", "total"}``).
@@ -135,9 +150,7 @@ def markdown_page(
         title, text = EXPLAINED[target]
         lines += [f"## {title}", "", text, "", "```text", report.rstrip(), "```", ""]
     if counts:
-        lines += ["## Test counts", "", "Written by the test suite's runs "
-                  "(`TACTILE_SCENE_REPORT=FILE`, `TACTILE_FUZZ_REPORT=FILE`) and given here "
-                  "with `--counts FILE`.", ""]  # fmt: skip
+        lines += ["## Test counts", "", _COUNTS_INTRO, ""]
         for name, doc in counts:
             lines += _counts_section(name, doc)
     return "\n".join(lines).rstrip() + "\n"

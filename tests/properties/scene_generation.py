@@ -139,6 +139,9 @@ def check_generated(drawn, module: str) -> None:  # type: ignore[no-untyped-def]
     counts under ``module``."""
     try:
         _check(*drawn)
+    except Exception:
+        COUNTS["scenes that failed an invariant"] += 1
+        raise
     finally:
         report(module)
 
