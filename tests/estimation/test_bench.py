@@ -319,6 +319,7 @@ def test_a_run_that_overruns_is_stopped_between_frames_or_inside_one(tiny):
         assert "0.2 s budget" in out.message and math.isnan(out.seconds)
 
 
+@pytest.mark.extended
 def test_failing_estimators_are_reported_and_the_other_rows_stay_intact(tiny):
     _, folder = tiny
     toy = _example().LeverArm
@@ -388,6 +389,7 @@ def test_a_one_time_cost_longer_than_a_run_is_paid_in_the_warm_up(tiny):
 CHEAP_KNOBS = {"ukf": ("table_resolution", (0.25,)), "inverse": ("inverse_steps", (25,))}
 
 
+@pytest.mark.extended
 def test_knobs_sweep_the_built_ins_into_rows_beside_their_defaults(tiny):
     """Each knob value gives rows of its own, per family and noise level, beside the
     default's (added even when not listed); the default rows, the goals and the

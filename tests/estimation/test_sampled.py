@@ -120,6 +120,7 @@ def test_the_polished_sampled_table_is_the_simulator(directory, post, mode, side
     assert np.max(err) <= 1e-9
 
 
+@pytest.mark.extended
 @pytest.mark.parametrize("method", ["ukf", "lookup"])
 def test_noise_free_sampled_frames_recover_the_post(directory, post, method):
     """Whisking into a post on the concave side (30 contact frames, noise 1e-9 of full

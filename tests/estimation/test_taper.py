@@ -160,6 +160,7 @@ def _cone_table(mode):
                                  **SMALL))  # fmt: skip
 
 
+@pytest.mark.extended
 @pytest.mark.parametrize(
     ("mode", "taper"),
     [("rotation", RAT.taper), ("translation", RAT.taper), ("rotation", math.inf),

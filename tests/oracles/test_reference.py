@@ -196,6 +196,7 @@ def test_rotation_slips_off_and_translation_pulls_off(mode, detachment, control_
         assert s.contact_arc_length == 3.0
 
 
+@pytest.mark.extended
 def test_fold_is_where_the_control_march_stalls():
     f = reference_fold("rotation", 0.1, 0.0, 3.0)
     b = reference_branch("rotation", 0.1, 0.0, 3.0, [0.5, 1.0, 1.5, 1.9])
@@ -292,6 +293,7 @@ def test_stick_law_reproduces_the_slide_state_at_its_slip_coordinate():
     assert stuck.friction_force == pytest.approx(mu * stuck.normal_force, abs=1e-10)
 
 
+@pytest.mark.extended
 def test_pulloff_beyond_a_fold_is_never_reported_as_plain_success():
     # rotation, L_w = 3 folds first: any s_c = L_w state lies on the unstable branch
     po = reference_pulloff("rotation", 0.1, 0.0, 3.0)
