@@ -54,6 +54,7 @@ def doc() -> dict:  # type: ignore[type-arg]
     return json.loads(text)
 
 
+@pytest.mark.extended
 def test_top_level_keys(doc: dict) -> None:  # type: ignore[type-arg]
     assert set(doc) == {
         "benchmark", "version", "quick", "date", "machine", "config",
@@ -64,6 +65,7 @@ def test_top_level_keys(doc: dict) -> None:  # type: ignore[type-arg]
     assert doc["config"]["controls"] == QUICK.controls
 
 
+@pytest.mark.extended
 def test_sections_have_documented_rows(doc: dict) -> None:  # type: ignore[type-arg]
     assert set(doc["fast_steps"]) == {"cases", "us_per_state", "pc_us"}
     assert set(doc["pareto"]) == {"truth", "rows"}
@@ -84,6 +86,7 @@ def test_sections_have_documented_rows(doc: dict) -> None:  # type: ignore[type-
     assert all(r["ratio"] > 0 and r["with_skip_ms"] > 0 for r in rows["skips"])
 
 
+@pytest.mark.extended
 def test_pareto_has_every_method_and_knob(doc: dict) -> None:  # type: ignore[type-arg]
     rows = doc["pareto"]["rows"]
     knobs = {(r["method"], tuple(sorted(r["knob"].items()))) for r in rows}
@@ -101,6 +104,7 @@ def test_pareto_has_every_method_and_knob(doc: dict) -> None:  # type: ignore[ty
     assert truth["max_error"] == 0.0 and truth["x_reference"] == 1.0
 
 
+@pytest.mark.extended
 def test_goals_are_listed_with_verdicts(doc: dict) -> None:  # type: ignore[type-arg]
     goals = doc["goals"]
     assert [g["key"] for g in goals] == [g[0] for g in GOALS]
