@@ -583,6 +583,7 @@ def write_recording(
                     _send_moving(stream, scene, frame_times)
                     for w in range(nw):
                         _send_whisker(stream, scene, chunk, w, frame_times, force_scale)
+                    stream.flush()  # to the file: rerun holds no more than a chunk
                 _send_events(stream, events, frame_times)
             stream.flush()
         finally:
