@@ -16,9 +16,13 @@ import sys
 import threading
 import warnings
 from collections.abc import Callable, Iterator, Sequence
-from typing import Any, NoReturn
+from typing import TYPE_CHECKING, Any, NoReturn, cast
 
 from tactile import __version__
+
+if TYPE_CHECKING:
+    import numpy as np
+    from numpy.typing import NDArray
 from tactile.errors import SolverStalled, TactileInputError
 
 __all__ = ["main", "contact_json"]
@@ -257,8 +261,10 @@ def contact_json(args: argparse.Namespace) -> dict[str, Any]:
         place = {i: k for k, i in enumerate(order)}
         rows = [place[i] for i in range(len(order)) if place[i] < len(res.points)]
     pts = [res.points[k] for k in rows]
-    assert res.work is not None and res.dissipated is not None  # a sweep with energies
-    work, strain, dissipated = (res.work[rows], res.strain_energy[rows], res.dissipated[rows])
+    # A sweep with energies (the default) has its work and dissipation.
+    total = cast("NDArray[np.float64]", res.work)
+    lost = cast("NDArray[np.float64]", res.dissipated)
+    work, strain, dissipated = (total[rows], res.strain_energy[rows], lost[rows])
     hist: dict[str, Any] = {
         "control": [p.control for p in pts],
         "path": [p.path for p in pts],
