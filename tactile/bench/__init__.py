@@ -89,7 +89,7 @@ def run_bench(
         blocked or a reported failure, 2 for an unknown target.
     """
     if target == "all":
-        from tactile.bench.page import markdown_page, read_counts
+        from tactile.bench.page import markdown_page, page_report, read_counts
 
         clock = time.perf_counter()
         counted = [(os.path.splitext(os.path.basename(p))[0], read_counts(p)) for p in counts]
@@ -101,7 +101,8 @@ def run_bench(
             flags = [*(["--quick"] if quick else []), "--markdown", markdown,
                      *(f"--counts {p}" for p in counts)]  # fmt: skip
             command = " ".join(["tactile bench all", *flags])
-            reports = [(name, d, report(d)) for name, (d, report) in docs.items()]
+            reports = [(name, d, page_report(name, d, report(d)))
+                       for name, (d, report) in docs.items()]  # fmt: skip
             write_text(markdown, markdown_page(reports, counted, command=command,
                                                seconds=time.perf_counter() - clock))  # fmt: skip
             return 0 if ok else 1

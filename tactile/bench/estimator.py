@@ -126,7 +126,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from tactile.bench.report import clean, column, document, finished, heading, table
+from tactile.bench.report import cell, clean, column, document, finished, heading, table
 from tactile.bench.suite import (
     FAMILIES,
     SUITE_VERSION,
@@ -148,6 +148,7 @@ __all__ = [
     "BELIEF_SAMPLES",
     "KNOBS",
     "EstimatorConfig",
+    "format_estimator_summary",
     "Variant",
     "RunOutcome",
     "builtin_estimators",
@@ -807,12 +808,25 @@ def _knob(r: dict[str, Any]) -> str:
     return (label + " *" if r["default"] else label) if label else "-"
 
 
-def format_estimator_report(doc: dict[str, Any]) -> str:
-    """The document as plain-text tables: one per family, then goals and failures."""
+#: Each family's table title.
+TITLES = {
+    "whisk": "Whisked single posts (rotation about the base)",
+    "translate": "Translation passes (single posts)",
+    "field": "Post fields (several posts, two whisks)",
+    "taper": "Tapered whisker (rat preset), whisked single posts",
+    "curve": "Curved tapered whisker (rat preset, kappa0 L_w = 1), whisked single posts",
+}
 
+#: Where each goal family's goals are read, for the goal tables' titles.
+_GOAL_PLACES = {"whisk": "the whisked posts", "taper": "the tapered whisker's whisked posts",
+                "curve": "the curved whisker's whisked posts"}  # fmt: skip
+
+
+def _preamble(doc: dict[str, Any]) -> list[str]:
+    """The heading, the suite and the estimators of a report."""
     s = doc["suite"]
     names = ", ".join(f"{n} ({src})" for n, src in doc["config"]["estimators"])
-    parts = [
+    return [
         *heading(doc),
         f"suite {s['name']} v{s['version']} ({s['sweeps']} sweeps, key {s['key']}, "
         f"{'from the cache' if s['cached'] else 'generated'} in {s['seconds']:.1f} s); "
@@ -820,6 +834,15 @@ def format_estimator_report(doc: dict[str, Any]) -> str:
         f"estimators: {names}",
         "",
     ]
+
+
+def _target_cell(g: dict[str, Any]) -> str:
+    return ("<= " if g["key"] != "versus_classic" else ">= ") + f"{g['target']:g}"
+
+
+def format_estimator_report(doc: dict[str, Any]) -> str:
+    """The document as plain-text tables: one per family, then goals and failures."""
+    parts = _preamble(doc)
     columns = [
         ("noise", lambda r: f"{100 * r['noise']:g}%", ""),
         column("method", "method"),
@@ -834,16 +857,10 @@ def format_estimator_report(doc: dict[str, Any]) -> str:
         column("spurious", "spurious"),
         ("failed", lambda r: f"{r['failed']}/{r['runs']}", ""),
     ]
-    titles = {"whisk": "Whisked single posts (rotation about the base)",
-              "translate": "Translation passes (single posts)",
-              "field": "Post fields (several posts, two whisks)",
-              "taper": "Tapered whisker (rat preset), whisked single posts",
-              "curve": "Curved tapered whisker (rat preset, kappa0 L_w = 1), whisked single "
-                       "posts"}  # fmt: skip
     for family in FAMILIES:
         rows = [r for r in doc["rows"] if r["family"] == family]
         if rows:
-            parts.append(table(titles[family], columns, rows, [], text=3))
+            parts.append(table(TITLES[family], columns, rows, [], text=3))
     notes = [
         "knob: the accuracy setting swept (MethodConfig; * its default, the row the goals "
         "read): table_resolution, the lookup tables' nodes per axis relative to the standard "
@@ -862,16 +879,13 @@ def format_estimator_report(doc: dict[str, Any]) -> str:
                      "included): " + ", ".join(f"{w['method']} {w['label']} "
                                                f"{w['seconds']:.1f} s" for w in warm))  # fmt: skip
     parts.append("\n".join(notes) + "\n")
-    where = {"whisk": "the whisked posts", "taper": "the tapered whisker's whisked posts",
-             "curve": "the curved whisker's whisked posts"}  # fmt: skip
     for family in GOAL_FAMILIES:
         goals = [g for g in doc["goals"] if g["measured"] is not None and g["family"] == family]
         if not goals:
             continue
-        parts.append(table(f"Goals, ukf on {where[family]}", [
+        parts.append(table(f"Goals, ukf on {_GOAL_PLACES[family]}", [
             column("goal", "goal"),
-            ("target", lambda g: ("<= " if g["key"] != "versus_classic" else ">= ")
-             + f"{g['target']:g}", ""),
+            ("target", _target_cell, ""),
             column("measured", "measured"),
             column("met", "met"),
         ], goals, []))  # fmt: skip
@@ -885,3 +899,73 @@ def format_estimator_report(doc: dict[str, Any]) -> str:
             lines.append(f"  ... and {len(failed) - 20} more (see --json)")
         parts.append("\n".join(lines) + "\n")
     return "\n".join(parts)
+
+
+def _summary_rows(doc: dict[str, Any]) -> list[dict[str, Any]]:
+    """One row per family and method from its default rows (one per noise level)."""
+    out = []
+    for family in FAMILIES:
+        rows = [r for r in doc["rows"] if r["family"] == family and r["default"]]
+        for method in dict.fromkeys(r["method"] for r in rows):
+            mine = [r for r in rows if r["method"] == method]
+            at = {f"{100 * r['noise']:g}": r for r in mine}
+            times = [r["us_per_frame"] for r in mine if r["us_per_frame"] is not None]
+            ratios = [r["rms_over_crlb"] for r in mine if r["rms_over_crlb"] is not None]
+            out.append({
+                "family": family, "method": method,
+                "us_per_frame": max(times) if times else None,
+                **{f"centre_{k}": r["centre_median_pct"] for k, r in at.items()},
+                "radius_1": at["1"]["radius_median_pct"] if "1" in at else None,
+                "rms_over_crlb": max(ratios) if ratios else None,
+                "missed": sum(r["missed"] for r in mine),
+                "obstacles": sum(r["obstacles"] for r in mine),
+                "spurious": sum(r["spurious"] for r in mine),
+                "failed": sum(r["failed"] for r in mine), "runs": sum(r["runs"] for r in mine),
+            })  # fmt: skip
+    return out
+
+
+def format_estimator_summary(doc: dict[str, Any]) -> str:
+    """The document in two tables, for BENCHMARKS.md: each family's methods at their
+    defaults over the noise levels, and the goals by family (the knob sweep, the 95th
+    percentiles and the failures are in :func:`format_estimator_report`)."""
+    rows = _summary_rows(doc)
+    levels = sorted({f"{100 * r['noise']:g}" for r in doc["rows"]}, key=float)
+    columns = [
+        column("family", "family"),
+        column("method", "method"),
+        column("us/frame", "us_per_frame"),
+        *((f"centre %L @{k}%", (lambda r, k=k: r.get(f"centre_{k}")), ".3g") for k in levels),
+        column("radius % @1%", "radius_1"),
+        column("RMS/CRLB", "rms_over_crlb"),
+        ("missed", lambda r: f"{r['missed']}/{r['obstacles']}", ""),
+        column("spurious", "spurious"),
+        ("failed", lambda r: f"{r['failed']}/{r['runs']}", ""),
+    ]
+    notes = [
+        "Methods at their defaults. us/frame and RMS/CRLB: the largest over the noise "
+        "levels; centre %L: median centre error, % of the obstacle's L, at each noise "
+        "level; radius % @1%: median radius error at 1% noise (R >= 0.05 L); missed, "
+        "spurious and failed: summed over the noise levels.",
+    ]
+    families = [f for f in GOAL_FAMILIES if any(g["family"] == f and g["measured"] is not None
+                                                for g in doc["goals"])]  # fmt: skip
+    by_key = {(g["family"], g["key"]): g for g in doc["goals"]}
+
+    def measured(family: str) -> Any:
+        def get(g: dict[str, Any]) -> str:
+            mine = by_key.get((family, g["key"]))
+            if mine is None or mine["measured"] is None:
+                return "-"
+            return f"{cell(mine['measured'])} {'yes' if mine['met'] else 'NO'}"
+        return get
+
+    goals = [g for g in doc["goals"] if g["family"] == GOAL_FAMILIES[0]]
+    goal_columns = [column("goal (ukf)", "goal"), ("target", _target_cell, ""),
+                    *((f, measured(f), "") for f in families)]  # fmt: skip
+    return "\n".join([
+        *_preamble(doc),
+        table("Each family's methods at their defaults", columns, rows, notes, text=2),
+        table("Goals, ukf on the whisked posts of each whisker (measured, met)", goal_columns,
+              goals, []),
+    ])

@@ -1,23 +1,24 @@
 """BENCHMARKS.md: the current figures as one Markdown page (``tactile bench all --markdown``).
 
 The page states the command, the date, the machine and the run's wall time, and then
-each benchmark's report (its plain-text tables, as printed by ``tactile bench TARGET``)
-under a short explanation of what it measures and how to read it. Counts that the test
-suite writes as JSON (the scene property test's ``TACTILE_SCENE_REPORT``, the fuzz
-harness's ``TACTILE_FUZZ_REPORT``) are given with ``--counts FILE`` and appear as tables
-of their totals, with the settings of the run that wrote them.
+each benchmark's report (its plain-text tables, as printed by ``tactile bench TARGET``,
+or their summary where the report is long: :func:`page_report`) under a short
+explanation of what it measures and how to read it. Counts that the test suite writes
+as JSON (the scene property test's ``TACTILE_SCENE_REPORT``, the fuzz harness's
+``TACTILE_FUZZ_REPORT``) are given with ``--counts FILE`` and appear as tables of their
+totals, a column per report, with the settings of the run that wrote each.
 """
 
 from __future__ import annotations
 
 import json
 import os
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 from tactile.errors import TactileInputError
 
-__all__ = ["markdown_page", "read_counts"]
+__all__ = ["markdown_page", "page_report", "read_counts"]
 
 #: What each benchmark measures and how to read its tables, by target.
 EXPLAINED = {
@@ -41,16 +42,19 @@ EXPLAINED = {
     ),
     "estimator": (
         "Estimators (`tactile bench estimator`)",
-        "Every built-in estimator on the seeded, versioned standard suite (whisked posts, "
-        "post fields, moving robots; docs/estimators.md), at each value of its accuracy "
-        "knob: centre and radius errors against the truth, detection, and time per frame. "
-        "Each family's rows read as a run-time-versus-error front; `*` marks the defaults.",
+        "Every built-in estimator at its defaults on the seeded, versioned standard suite "
+        "(whisked posts, translation passes, post fields, tapered and curved whiskers; "
+        "docs/estimators.md): centre and radius errors against the truth, RMS error over "
+        "the Cramer-Rao bound, detection, and time per frame, then the goals. "
+        "`tactile bench estimator` prints the whole report: each family's run-time-versus-"
+        "error front over the accuracy knobs, the 95th percentiles and any failed runs.",
     ),
     "stress": (
         "Stress suite (`tactile bench stress`)",
         "Seeded random contact configurations and named hard cases through the contact "
         "core: every outcome must be a converged history, a located blocking or a "
-        "reported failure, never a silent one.",
+        "reported failure, never a silent one. The table counts the outcomes; "
+        "`tactile bench stress` also lists each case that did not converge.",
     ),
 }
 
@@ -98,16 +102,55 @@ def read_counts(path: str | os.PathLike[str]) -> dict[str, Any]:
     return doc
 
 
-def _counts_section(name: str, doc: Mapping[str, Any]) -> list[str]:
+def _settings(doc: Mapping[str, Any]) -> str:
     settings = doc.get("settings") or {}
-    modules = ", ".join(f"`{m}`" for m in doc.get("modules", {}))
-    lines = [f"### {name}", ""]
-    lines.append(f"Modules: {modules or '-'}. Settings: "
-                 + (", ".join(f"`{k}={v}`" for k, v in sorted(settings.items())) or "defaults")
-                 + ".")  # fmt: skip
-    lines += ["", "| count | value |", "|---|---:|"]
-    lines += [f"| {key} | {value} |" for key, value in doc["total"].items()]
+    return ", ".join(f"`{k}={v}`" for k, v in sorted(settings.items())) or "defaults"
+
+
+def _counts_groups(
+    counts: Sequence[tuple[str, dict[str, Any]]],
+) -> list[list[tuple[str, dict[str, Any]]]]:
+    """The reports grouped by what they count: a report joins the first group with which
+    it shares a count's name."""
+    groups: list[list[tuple[str, dict[str, Any]]]] = []
+    for name, doc in counts:
+        for group in groups:
+            if any(set(doc["total"]) & set(d["total"]) for _, d in group):
+                group.append((name, doc))
+                break
+        else:
+            groups.append([(name, doc)])
+    return groups
+
+
+def _counts_table(group: Sequence[tuple[str, dict[str, Any]]]) -> list[str]:
+    """One Markdown table of a group's totals, a column per report, with each report's
+    modules and settings below it."""
+    keys = sorted({k for _, doc in group for k in doc["total"]})
+    lines = ["| count | " + " | ".join(name for name, _ in group) + " |",
+             "|---|" + "---:|" * len(group)]  # fmt: skip
+    lines += [f"| {k} | " + " | ".join(str(doc["total"].get(k, "-")) for _, doc in group)
+              + " |" for k in keys]  # fmt: skip
+    lines.append("")
+    lines += [f"- {name}: modules " + ", ".join(f"`{m}`" for m in doc.get("modules", {}))
+              + f"; settings: {_settings(doc)}." for name, doc in group]  # fmt: skip
     return [*lines, ""]
+
+
+def _summaries() -> dict[str, Callable[[dict[str, Any]], str]]:
+    """The summaries the page shows instead of a long report, by target: functions of
+    the JSON document."""
+    from tactile.bench.estimator import format_estimator_summary
+    from tactile.bench.stress import format_summary
+
+    return {"estimator": format_estimator_summary, "stress": format_summary}
+
+
+def page_report(target: str, doc: dict[str, Any], report: str) -> str:
+    """What the page shows of ``target``'s run: its summary where it has one (the
+    estimator's defaults and goals, the stress suite's counts), else its whole report."""
+    summary = _summaries().get(target)
+    return report if summary is None else summary(doc)
 
 
 def markdown_page(
@@ -151,6 +194,6 @@ def markdown_page(
         lines += [f"## {title}", "", text, "", "```text", report.rstrip(), "```", ""]
     if counts:
         lines += ["## Test counts", "", _COUNTS_INTRO, ""]
-        for name, doc in counts:
-            lines += _counts_section(name, doc)
+        for group in _counts_groups(counts):
+            lines += _counts_table(group)
     return "\n".join(lines).rstrip() + "\n"

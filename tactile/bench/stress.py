@@ -1108,16 +1108,26 @@ def format_report(doc: dict[str, Any]) -> str:
     table (:meth:`Summary.table`)."""
     from tactile.bench.report import heading
 
+    lines = [
+        f"{f['category']:16s} {f['case']:45s} {f['elapsed']:6.2f}s  {f['message']}"
+        for f in doc["failures"]
+    ]
+    return "\n".join([*heading(doc), *lines, "", _summary(doc).table(), ""])
+
+
+def format_summary(doc: dict[str, Any]) -> str:
+    """The document's counts table alone (:meth:`Summary.table`), for BENCHMARKS.md."""
+    from tactile.bench.report import heading
+
+    return "\n".join([*heading(doc), _summary(doc).table(), ""])
+
+
+def _summary(doc: dict[str, Any]) -> Summary:
     s = doc["summary"]
-    summary = Summary(
+    return Summary(
         s["total"],
         tuple((c, s["counts"].get(c, 0)) for c in CATEGORIES),
         tuple((c, why, k) for c, why, k in s["reasons"]),
         s["elapsed"],
         s["crossing"],
     )
-    lines = [
-        f"{f['category']:16s} {f['case']:45s} {f['elapsed']:6.2f}s  {f['message']}"
-        for f in doc["failures"]
-    ]
-    return "\n".join([*heading(doc), *lines, "", summary.table(), ""])

@@ -162,3 +162,6 @@ def test_bench_stress_runs_the_harness_and_prints_its_counts(monkeypatch):
         .rstrip()
         .endswith(f"configurations in {doc['summary']['elapsed']:.1f} s")
     )
+    summary = stress.format_summary(doc)
+    assert summary.endswith(stress.format_report(doc).split("\n\n", 2)[-1].lstrip("\n"))
+    assert all(f["case"] not in summary for f in doc["failures"])

@@ -7,6 +7,7 @@ import json
 import pytest
 
 import tactile.bench as bench
+import tactile.bench.page as page_module
 from tactile.bench.page import EXPLAINED, markdown_page, read_counts
 from tactile.cli import main
 from tactile.errors import TactileInputError
@@ -35,14 +36,68 @@ def test_the_page_states_the_run_and_explains_every_report():
         at = lines.index(f"## {title}")
         assert lines[at + 2] == text
         assert lines[at + 4 : at + 8] == ["```text", f"table of {target}", "row 1", "```"]
-    at = lines.index("### scene-counts")
-    assert "`tests.a`" in lines[at + 2] and "`TACTILE_X=5`" in lines[at + 2]
-    assert lines[at + 4 :] == ["| count | value |", "|---|---:|", "| scenes | 12 |",
-                               "| rows | 300 |"]  # fmt: skip
+    at = lines.index("| count | scene-counts |")
+    assert lines[at + 1 :] == ["|---|---:|", "| rows | 300 |", "| scenes | 12 |", "",
+                               "- scene-counts: modules `tests.a`; settings: `TACTILE_X=5`."]
+
+
+def test_counts_of_the_same_kind_share_a_table_a_column_each():
+    a = {"modules": {"tests.p": {}}, "total": {"scenes": 2, "rows": 30}}
+    b = {"modules": {"tests.q": {}}, "settings": {"SEED": "1"}, "total": {"scenes": 5, "stops": 1}}
+    fuzz = {"modules": {"tests.f": {}}, "total": {"cli exit 2": 7}}
+    page = markdown_page([("sweep", _doc("sweep"), "t\n")], [("a", a), ("fuzz", fuzz), ("b", b)],
+                         command="c", seconds=1.0)  # fmt: skip
+    lines = page.splitlines()
+    at = lines.index("| count | a | b |")
+    assert lines[at + 1 : at + 5] == ["|---|---:|---:|", "| rows | 30 | - |", "| scenes | 2 | 5 |",
+                                      "| stops | - | 1 |"]  # fmt: skip
+    assert "- b: modules `tests.q`; settings: `SEED=1`." in lines
+    at = lines.index("| count | fuzz |")
+    assert lines[at + 2] == "| cli exit 2 | 7 |"
+
+
+def _row(noise, method, default=True, **values):  # type: ignore[no-untyped-def]
+    row = {"family": "whisk", "noise": noise, "method": method, "default": default,
+           "us_per_frame": 50.0, "centre_median_pct": 1.0, "radius_median_pct": 4.0,
+           "rms_over_crlb": 0.8, "missed": 0, "obstacles": 10, "spurious": 0, "failed": 0,
+           "runs": 10}  # fmt: skip
+    return {**row, **values}
+
+
+def test_the_estimator_summary_is_each_methods_defaults_over_the_noise_levels():
+    """The page's estimator table: a row per family and method from its default rows
+    (the knob's other values left out), the goals a column per family."""
+    from tactile.bench.estimator import format_estimator_summary
+
+    rows = [_row(0.001, "ukf", us_per_frame=40.0, centre_median_pct=0.1),
+            _row(0.01, "ukf", us_per_frame=60.0, centre_median_pct=1.2, missed=2,
+                 rms_over_crlb=1.3),
+            _row(0.01, "ukf", default=False, us_per_frame=999.0, centre_median_pct=9.0),
+            _row(0.01, "classic", radius_median_pct=None, spurious=3)]  # fmt: skip
+    goals = [{"family": "whisk", "key": "centre_1pct", "goal": "median centre error at 1%",
+              "target": 1.0, "measured": 1.2, "met": False}]  # fmt: skip
+    doc = {**_doc("estimator"), "quick": False, "rows": rows, "goals": goals,
+           "machine": {**MACHINE, "load_average": [1.0], "load_average_end": [1.0]},
+           "suite": {"name": "standard", "version": 3, "sweeps": 2, "key": "k", "cached": True,
+                     "seconds": 1.0},
+           "config": {"estimators": [["ukf", "m:U"]], "timeout": 20.0}}  # fmt: skip
+    text = format_estimator_summary(doc).splitlines()
+    head = text.index(next(t for t in text if t.startswith("family")))
+    assert text[head].split() == ["family", "method", "us/frame", "centre", "%L", "@0.1%",
+                                  "centre", "%L", "@1%", "radius", "%", "@1%", "RMS/CRLB",
+                                  "missed", "spurious", "failed"]  # fmt: skip
+    assert text[head + 2].split() == ["whisk", "ukf", "60", "0.1", "1.2", "4", "1.3", "2/20",
+                                      "0", "0/20"]  # fmt: skip
+    assert text[head + 3].split() == ["whisk", "classic", "50", "-", "1", "-", "0.8", "0/10",
+                                      "3", "0/10"]  # fmt: skip
+    assert "999" not in "\n".join(text)
+    goal = next(t for t in text if t.startswith("median centre error at 1%"))
+    assert goal.endswith("1.2 NO")
 
 
 def test_bench_all_writes_the_page_atomically_with_the_counts(tmp_path, monkeypatch):
     monkeypatch.setattr(bench, "_target", lambda t, quick: (_doc(t), lambda d: f"{t} table\n"))
+    monkeypatch.setattr(page_module, "_summaries", dict)  # the fake documents have no tables
     counts = tmp_path / "c.json"
     counts.write_text(json.dumps({"run": "x", "modules": {}, "total": {"scenes": 3}}))
     out = tmp_path / "B.md"
@@ -50,7 +105,7 @@ def test_bench_all_writes_the_page_atomically_with_the_counts(tmp_path, monkeypa
     assert main(["bench", "all", "--markdown", str(out), "--counts", str(counts)]) == 0
     page = out.read_text()
     assert f"--counts {counts}" in page and "| scenes | 3 |" in page
-    assert "```text\nstress table\n```" in page
+    assert "```text\ncontact table\n```" in page
     assert sorted(p.name for p in tmp_path.iterdir()) == ["B.md", "c.json"]
 
 
