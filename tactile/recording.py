@@ -17,6 +17,17 @@ label.
 ``info`` (static)
     A markdown document: the scene's name and description, the whiskers, the units, and
     the force scale of the arrows.
+``world`` (static)
+    ``Transform3D`` with scale ``(1, -1, 1)``: the world frame drawn y up (below).
+``world/body`` (every frame)
+    ``Transform3D``: the pose of the base body (:func:`tactile.scene.motion.body_pose`),
+    a translation ``(x, y, 0)`` and a rotation by the heading about ``z``; its child
+    ``world/body/axes`` (static) draws the body's ``x`` (red) and ``y`` (green) axes as
+    ``Arrows2D`` a tenth of the longest whisker long.
+``world/whiskers/{w}/base`` (every frame)
+    ``Transform3D``: the whisker's base frame (the ``base_x, base_y, base_angle`` of the
+    signals: ``x`` along the clamped whisker), with ``world/whiskers/{w}/base/axes`` the
+    same axes.
 ``world/obstacles/fixed`` (static)
     ``Ellipses2D``: every fixed obstacle (centre, radius); labels are obstacle indices.
 ``world/obstacles/moving`` (every frame)
@@ -30,17 +41,40 @@ label.
     ``Arrows2D`` from each contact point: the force the obstacle exerts on the whisker
     there, drawn as ``force_scale * (fx, fy)`` (m). The default scale draws the largest
     contact force of the recording as a quarter of the longest whisker's length.
+``world/estimates/{e}/centres``, ``.../circles``, ``.../covariance`` (at sampled times)
+    With ``beliefs`` (``tactile demo``, ``tactile estimate --rrd``): estimator ``{e}``'s
+    tracks over time: ``Points2D`` centres, ``Ellipses2D`` circles of the estimated
+    radius (labelled ``R`` in mm) and ``LineStrips2D`` 2-sigma ellipses of the centre
+    covariance (:func:`write_beliefs` has the same layout under each sweep's root).
 ``signals/{w}/fx``, ``signals/{w}/fy``, ``signals/{w}/m`` (every frame)
     ``Scalars``: the base signals exactly as given (clean, or the sensor's reading):
     force on the base in the base frame (N) and moment about the base point (N·m).
+``contact/{w}`` (at each change)
+    ``StateChange``: ``free``, ``obstacle j`` (the first obstacle touched) or
+    ``unsolved``, logged where the whisker's state changes: its contact episodes.
 ``events``
     ``TextLog`` at each event's time: ``"<kind>: whisker w, obstacle j: message"``; level
     ``ERROR`` for solver failures, ``WARN`` for situations not modelled (multi-contact,
     tip-touch, base-touch, snap), ``INFO`` otherwise. An event without a time (NaN) is
     logged at the last frame, its text starting with ``(time unknown)``.
 
-rerun stores positions and arrows as float32 (scalars stay float64). Its 2D view draws
-``y`` downward (the image convention), so the scene appears mirrored top to bottom.
+rerun stores positions and arrows as float32 (scalars stay float64).
+
+Blueprint
+---------
+Every recording carries its layout (:func:`sweep_blueprint`, made active when the file
+is opened): on the left the scene, a ``Spatial2DView`` of ``world``, above the events
+log and the info document; on the right each whisker's ``fx``, ``fy`` and ``m``
+(``TimeSeriesView``) above its contact episodes (``StateTimelineView``), one tab per
+whisker when there are several.
+
+The right way up: rerun's 2D view draws ``y`` downward (the image convention) and has no
+setting to turn it (rerun-io/rerun#1387, open in 0.41); a 3D view looking down would
+need 3D points, half as large again on disk. So the entity ``world`` carries the mirror
+``scale = (1, -1, 1)`` and the view's origin is the root ``/``: everything under
+``world`` keeps its world coordinates in the file and is drawn with ``+y`` up and
+counter-clockwise angles counter-clockwise. Read back, apply the mirror to get the
+view's (downward) screen ``y``.
 
 Everything per frame is sent with rerun's columnar API (``send_columns``), one call per
 entity for the whole sweep, or per chunk of a streamed one (:class:`SignalsSpool`); the
@@ -57,7 +91,7 @@ import pathlib
 import re
 import subprocess
 import sys
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from typing import Any
 
 import numpy as np
@@ -75,6 +109,8 @@ __all__ = [
     "view",
     "write_recording",
     "write_beliefs",
+    "write_estimates",
+    "sweep_blueprint",
     "SignalsSpool",
 ]
 
@@ -88,6 +124,12 @@ _SIGNALS = (("fx", "N"), ("fy", "N"), ("m", "N m"))
 _WARN_KINDS = frozenset({"multi-contact", "tip-touch", "base-touch", "snap"})
 #: Largest contact force drawn as this fraction of the longest whisker (default scale).
 _ARROW_FRACTION = 0.25
+#: Length of the drawn axes of the body and base frames, as a fraction of the longest
+#: whisker.
+_AXES_FRACTION = 0.1
+_AXES_COLOURS = ((220, 40, 40, 255), (40, 170, 40, 255))
+#: The scale of the entity ``world``: its ``y`` drawn upward (module docstring).
+Y_UP = (1.0, -1.0, 1.0)
 
 
 def check_recording_path(path: str | os.PathLike[str], *, name: str = "--rrd") -> pathlib.Path:
@@ -332,18 +374,9 @@ def _send_scene(stream: Any, scene: Any, force_scale: float) -> None:
     fixed = [k for k, o in enumerate(scene.obstacles) if not o.kinematic]
     moving = [k for k, o in enumerate(scene.obstacles) if o.kinematic]
     if fixed:
-        radii = np.array([scene.obstacles[k].radius for k in fixed])
-        stream.log(
-            "world/obstacles/fixed",
-            rr.Ellipses2D(
-                centers=np.array([scene.obstacles[k].centre for k in fixed]),
-                half_sizes=np.stack([radii, radii], axis=1),
-                labels=[str(k) for k in fixed],
-                colors=_OBSTACLE_COLOUR,
-                show_labels=False,
-            ),
-            static=True,
-        )
+        circles = np.array([(*scene.obstacles[k].centre, scene.obstacles[k].radius)
+                            for k in fixed], dtype=float)  # fmt: skip
+        _send_obstacles(stream, "world/obstacles/fixed", circles, [str(k) for k in fixed])
     if moving:
         stream.log(
             "world/obstacles/moving",
@@ -385,9 +418,120 @@ def _send_whisker_style(stream: Any, scene: Any, w: int) -> None:
     )
     stream.log(f"{base}/contacts", rr.Points2D.from_fields(colors=_CONTACT_COLOUR), static=True)
     stream.log(f"{base}/forces", rr.Arrows2D.from_fields(colors=_FORCE_COLOUR), static=True)
+    _send_signal_styles(stream, w)
+
+
+def _send_world(stream: Any, root: str, axes: float, frames: tuple[str, ...]) -> None:
+    """The mirror that draws ``root`` y up, and the static axes of each of its ``frames``
+    (entity paths below ``root``), ``axes`` m long."""
+    import rerun as rr
+
+    stream.log(root, rr.Transform3D(scale=Y_UP), static=True)
+    for frame in frames:
+        stream.log(f"{root}/{frame}/axes", rr.Arrows2D(
+            origins=np.zeros((2, 2)), vectors=axes * np.eye(2), colors=_AXES_COLOURS,
+        ), static=True)  # fmt: skip
+
+
+def _send_poses(stream: Any, path: str, times: NDArray[np.float64],
+                poses: NDArray[np.float64]) -> None:  # fmt: skip
+    """Poses ``(x, y, angle)`` of shape (n, 3) (m, m, rad) at ``times`` as the
+    ``Transform3D`` of ``path``: a translation and a rotation about ``z``."""
+    import rerun as rr
+
+    half = 0.5 * poses[:, 2]
+    zero = np.zeros_like(half)
+    columns = rr.Transform3D.columns(
+        translation=np.stack([poses[:, 0], poses[:, 1], zero], axis=1),
+        quaternion=np.stack([zero, zero, np.sin(half), np.cos(half)], axis=1),
+    )
+    stream.send_columns(path, indexes=[_time_column(times)], columns=columns)
+
+
+#: The contact state code of a free frame and of an unsolved one (else the obstacle).
+_FREE, _UNSOLVED = -1, -2
+
+
+def _send_contact_states(stream: Any, w: int, times: NDArray[np.float64],
+                         codes: NDArray[np.int64], previous: int | None) -> int:  # fmt: skip
+    """Whisker ``w``'s contact state at each change of ``codes`` (per frame at
+    ``times``: :data:`_FREE`, :data:`_UNSOLVED` or the obstacle) after ``previous`` (the
+    state at the end of the chunk before, or ``None``); returns the last state."""
+    import rerun as rr
+
+    before = codes[0] + 1 if previous is None else previous  # the first frame a change
+    changed = np.flatnonzero(np.diff(codes, prepend=before) != 0)
+    if changed.size:
+        names = {_FREE: "free", _UNSOLVED: "unsolved"}
+        states = [names.get(int(c), f"obstacle {int(c)}") for c in codes[changed]]
+        stream.send_columns(f"contact/{w}", indexes=[_time_column(times[changed])],
+                            columns=rr.StateChange.columns(state=states))  # fmt: skip
+    return int(codes[-1])
+
+
+def _contact_codes(signals: Any, w: int, nw: int) -> NDArray[np.int64]:
+    """Per frame of whisker ``w``: its contact state code (:data:`_FREE`, ...)."""
+    contact = np.asarray(signals.contact)[w::nw]
+    status = np.asarray(signals.status)[w::nw]
+    codes = np.where(status != 0, _UNSOLVED, np.asarray(signals.obstacle)[w::nw])
+    return np.where((contact == 0) & (status == 0), _FREE, codes).astype(np.int64)
+
+
+def _send_signal_columns(stream: Any, w: int, times: NDArray[np.float64],
+                         loads: NDArray[np.float64]) -> None:  # fmt: skip
+    """The base signals ``(fx, fy, m)`` of whisker ``w``, shape (n, 3), at ``times``."""
+    import rerun as rr
+
+    index = [_time_column(times)]
+    for k, (channel, _) in enumerate(_SIGNALS):
+        stream.send_columns(f"signals/{w}/{channel}", indexes=index,
+                            columns=rr.Scalars.columns(scalars=loads[:, k]))  # fmt: skip
+
+
+def _send_signal_styles(stream: Any, w: int) -> None:
+    """The series names of whisker ``w``'s base signals (static)."""
+    import rerun as rr
+
     for channel, unit in _SIGNALS:
         line = rr.SeriesLines(names=f"{channel} ({unit}), whisker {w}")
         stream.log(f"signals/{w}/{channel}", line, static=True)
+
+
+def sweep_blueprint(whiskers: Any, *, contact: bool = True, world: str = "world") -> Any:
+    """The layout of a recording (module docstring, "Blueprint").
+
+    Parameters
+    ----------
+    whiskers : sequence of str
+        The whiskers' names, in index order.
+    contact : bool
+        Whether the recording has the contact states ``contact/{w}`` (a sweep's has; a
+        recording of estimates from a signals CSV has not).
+    world : str
+        The entity drawn as the scene.
+
+    Returns
+    -------
+    rerun.blueprint.Blueprint
+    """
+    import rerun.blueprint as rrb
+
+    tabs = []
+    for w, name in enumerate(whiskers):
+        views: list[Any] = [rrb.TimeSeriesView(origin=f"/signals/{w}/{channel}",
+                                               name=f"{channel} ({unit}), {name}")
+                            for channel, unit in _SIGNALS]  # fmt: skip
+        if contact:
+            views.append(rrb.StateTimelineView(origin=f"/contact/{w}", name=f"contact, {name}"))
+        tabs.append(rrb.Vertical(*views, row_shares=[3] * len(_SIGNALS) + [1] * contact,
+                                 name=str(name)))  # fmt: skip
+    signals = tabs[0] if len(tabs) == 1 else rrb.Tabs(*tabs, name="signals")
+    scene = rrb.Spatial2DView(origin="/", contents=f"/{world}/**",
+                              name="scene (world frame, y up)")  # fmt: skip
+    logs = rrb.Horizontal(rrb.TextLogView(origin="/events", name="events"),
+                          rrb.TextDocumentView(origin="/info", name="info"))  # fmt: skip
+    return rrb.Blueprint(rrb.Horizontal(rrb.Vertical(scene, logs, row_shares=[3, 1]), signals,
+                                        column_shares=[3, 2]))  # fmt: skip
 
 
 def _send_whisker(
@@ -424,10 +568,12 @@ def _send_whisker(
         )
         arrows = rr.Arrows2D.columns(origins=points, vectors=force_scale * forces)
         stream.send_columns(f"{base}/forces", indexes=index, columns=arrows.partition(lengths))
-    for channel, _ in _SIGNALS:
-        path = f"signals/{w}/{channel}"
-        values = np.asarray(getattr(signals, channel), dtype=float)[w::nw]
-        stream.send_columns(path, indexes=index, columns=rr.Scalars.columns(scalars=values))
+    loads = np.stack([np.asarray(getattr(signals, c), dtype=float)[w::nw] for c, _ in _SIGNALS],
+                     axis=1)  # fmt: skip
+    _send_signal_columns(stream, w, frame_times, loads)
+    pose = np.stack([np.asarray(getattr(signals, c), dtype=float)[w::nw]
+                     for c in ("base_x", "base_y", "base_angle")], axis=1)  # fmt: skip
+    _send_poses(stream, f"{base}/base", frame_times, pose)
 
 
 def _send_events(stream: Any, events: Any, frame_times: NDArray[np.float64]) -> None:
@@ -519,8 +665,10 @@ def write_recording(
     signals: Any,
     *,
     force_scale: float | None = None,
+    beliefs: Sequence[tuple[float, str, Sequence[Any]]] = (),
+    sigmas: float = 2.0,
 ) -> pathlib.Path:
-    """Write a rerun recording (``.rrd``) of a scene sweep, atomically.
+    """Write a rerun recording (``.rrd``) of a scene sweep, atomically, with its blueprint.
 
     Parameters
     ----------
@@ -535,22 +683,24 @@ def write_recording(
         :class:`SignalsSpool`, sent one at a time.
     force_scale : float, optional
         Arrow length per unit force, m/N; default :func:`default_force_scale`.
+    beliefs : sequence of (float, str, sequence)
+        Estimators' tracks over time, drawn under ``world/estimates``: ``(t, method,
+        estimates)`` as in :func:`write_beliefs`.
+    sigmas : float
+        Size of the drawn covariance ellipses of ``beliefs``, standard deviations.
 
     Returns
     -------
     pathlib.Path
-        The destination. Entity paths and units are in the module docstring.
+        The destination. Entity paths, units and the layout are in the module docstring.
 
     Raises
     ------
     TactileInputError
-        For a bad path, signals without detail, or an invalid ``force_scale``.
+        For a bad path, signals without detail, or an invalid ``force_scale`` or
+        ``sigmas``.
     """
-    import rerun as rr
-    from rerun.error_utils import catch_and_log_exceptions
-
     from tactile.errors import check_positive
-    from tactile.fileio import atomic_path
 
     final = check_recording_path(path, name="path")
     if isinstance(signals, SignalsSpool):
@@ -566,29 +716,61 @@ def write_recording(
     if force_scale is None:
         force_scale = _force_scale(scene, largest)
     force_scale = check_positive("force_scale", force_scale)
+    sigmas = check_positive("sigmas", sigmas)
+    from tactile.scene.motion import body_pose
+
     nw = len(scene.whiskers)
+    frames = ("body", *(f"whiskers/{w}/base" for w in range(nw)))
+    blueprint = sweep_blueprint([m.name for m in scene.whiskers])
+    with _stream(final, path, blueprint) as stream:
+        if scene.name:
+            stream.send_recording_name(scene.name)
+        _send_scene(stream, scene, force_scale)
+        _send_world(stream, "world", _axes_length(scene), frames)
+        for w in range(nw):
+            _send_whisker_style(stream, scene, w)
+        states: list[int | None] = [None] * nw
+        for chunk in chunks:
+            frame_times = np.asarray(chunk.t, dtype=float)[::nw]
+            _send_moving(stream, scene, frame_times)
+            _send_poses(stream, "world/body", frame_times, body_pose(scene.base, frame_times))
+            for w in range(nw):
+                _send_whisker(stream, scene, chunk, w, frame_times, force_scale)
+                codes = _contact_codes(chunk, w, nw)
+                states[w] = _send_contact_states(stream, w, frame_times, codes, states[w])
+            stream.flush()  # to the file: rerun holds no more than a chunk
+        _send_events(stream, events, frame_times)
+        _send_estimates(stream, "world", beliefs, sigmas)
+    return final
+
+
+def _axes_length(scene: Any) -> float:
+    """Length of the drawn frame axes, m (:data:`_AXES_FRACTION`)."""
+    return float(_AXES_FRACTION * max(w.length for w in scene.whiskers))
+
+
+@contextlib.contextmanager
+def _stream(final: pathlib.Path, path: str | os.PathLike[str], blueprint: Any) -> Iterator[Any]:
+    """Within: a rerun stream to a temporary file beside ``final`` that carries
+    ``blueprint`` (made active when opened), moved into place once flushed and closed.
+
+    Inside, a value rerun cannot log raises instead of becoming a warning; a failed write
+    of the file sink is a :class:`tactile.fileio.WriteError` naming ``path``."""
+    import rerun as rr
+    from rerun.error_utils import catch_and_log_exceptions
+
+    from tactile.fileio import atomic_path
+
     with atomic_path(final) as tmp, _sink_errors(path):
         stream = rr.RecordingStream("tactile")
         stream.save(tmp)
         try:
-            # Strict: a value rerun cannot log raises here instead of becoming a warning.
+            stream.send_blueprint(blueprint, make_active=True, make_default=True)
             with catch_and_log_exceptions(context="tactile recording", strict=True):
-                if scene.name:
-                    stream.send_recording_name(scene.name)
-                _send_scene(stream, scene, force_scale)
-                for w in range(nw):
-                    _send_whisker_style(stream, scene, w)
-                for chunk in chunks:
-                    frame_times = np.asarray(chunk.t, dtype=float)[::nw]
-                    _send_moving(stream, scene, frame_times)
-                    for w in range(nw):
-                        _send_whisker(stream, scene, chunk, w, frame_times, force_scale)
-                    stream.flush()  # to the file: rerun holds no more than a chunk
-                _send_events(stream, events, frame_times)
+                yield stream
             stream.flush()
         finally:
             stream.disconnect()  # writes the footer and closes the file before the rename
-    return final
 
 
 @contextlib.contextmanager
@@ -635,9 +817,10 @@ def _covariance_outline(centre: NDArray[np.float64], covariance: Any,
     return ellipse
 
 
-def _send_beliefs(stream: Any, root: str, samples: list[tuple[float, list[Any]]],
-                  colour: tuple[int, ...], sigmas: float) -> None:  # fmt: skip
-    """One estimator's samples ``(t, estimates)`` under ``root`` (see write_beliefs)."""
+def _send_method(stream: Any, root: str, samples: list[tuple[float, list[Any]]],
+                 colour: tuple[int, ...], sigmas: float) -> None:  # fmt: skip
+    """One estimator's samples ``(t, estimates)`` under ``root`` (module docstring,
+    ``world/estimates/{e}``)."""
     import rerun as rr
 
     times = np.array([t for t, _ in samples], dtype=float)
@@ -661,9 +844,11 @@ def _send_beliefs(stream: Any, root: str, samples: list[tuple[float, list[Any]]]
         positions=np.array(centres).reshape(-1, 2)).partition(n_centres))  # fmt: skip
     if circles:
         r = np.array(radii)
-        stream.log(f"{root}/circles", rr.Ellipses2D.from_fields(colors=colour), static=True)
+        stream.log(f"{root}/circles", rr.Ellipses2D.from_fields(colors=colour, show_labels=True),
+                   static=True)  # fmt: skip
         stream.send_columns(f"{root}/circles", indexes=index, columns=rr.Ellipses2D.columns(
-            centers=np.array(circles), half_sizes=np.stack([r, r], axis=1)
+            centers=np.array(circles), half_sizes=np.stack([r, r], axis=1),
+            labels=[f"R = {1e3 * v:.3g} mm" for v in radii],
         ).partition(n_circles))  # fmt: skip
     if outlines:
         stream.log(f"{root}/covariance", rr.LineStrips2D.from_fields(colors=colour), static=True)
@@ -671,11 +856,40 @@ def _send_beliefs(stream: Any, root: str, samples: list[tuple[float, list[Any]]]
             strips=np.array(outlines)).partition(n_outlines))  # fmt: skip
 
 
+def _methods(beliefs: Sequence[tuple[float, str, Sequence[Any]]]) -> dict[str, tuple[int, ...]]:
+    """The estimators of ``beliefs`` in order of appearance, with their colours."""
+    names = list(dict.fromkeys(m for _, m, _ in beliefs))
+    return {m: _METHOD_COLOURS[i % len(_METHOD_COLOURS)] for i, m in enumerate(names)}
+
+
+def _send_estimates(stream: Any, world: str,
+                    beliefs: Sequence[tuple[float, str, Sequence[Any]]], sigmas: float,
+                    colours: dict[str, tuple[int, ...]] | None = None) -> None:  # fmt: skip
+    """Each estimator's ``beliefs`` ``(t, method, estimates)`` under
+    ``{world}/estimates/{e}``, in time order."""
+    import rerun as rr
+
+    for m, colour in (colours or _methods(beliefs)).items():
+        samples = sorted(((t, list(e)) for t, name, e in beliefs if name == m),
+                         key=lambda sample: sample[0])  # fmt: skip
+        if samples:
+            root = f"{world}/estimates/{rr.escape_entity_path_part(m)}"
+            _send_method(stream, root, samples, colour, sigmas)
+
+
+def _legend(methods: dict[str, tuple[int, ...]], sigmas: float) -> str:
+    """The info document's lines on the estimates drawn."""
+    return "".join(f"* `{m}`: colour {c[:3]}\n" for m, c in methods.items()) + (
+        f"* grey: the true obstacles; dots: estimated centres; circles: estimated radii; "
+        f"ellipses: {sigmas:g}-sigma centre covariance\n"
+    )
+
+
 def write_beliefs(
     path: str | os.PathLike[str],
     sweeps: Any,
     *,
-    sigmas: float = 3.0,
+    sigmas: float = 2.0,
     title: str = "estimator beliefs",
 ) -> pathlib.Path:
     """Write estimators' beliefs beside the truth, per sweep, to a recording (atomically).
@@ -703,20 +917,19 @@ def write_beliefs(
 
     Notes
     -----
-    Entity paths, ``{s}`` the sweep's name and ``{e}`` the estimator's (both escaped as
-    rerun entity path parts), on the timeline :data:`TIMELINE` (each sweep's own time):
+    Each sweep ``{s}`` (its name escaped as a rerun entity path part) has the layout of
+    a recording's ``world`` (module docstring) under ``beliefs/{s}/world``, on the
+    timeline :data:`TIMELINE` (each sweep's own time):
 
-    ``info`` (static)
-        A markdown document: ``title``, the sweeps, the estimators and their colours.
-    ``beliefs/{s}/truth`` (static)
+    ``beliefs/{s}/world`` (static)
+        The mirror that draws it y up.
+    ``beliefs/{s}/world/obstacles/fixed`` (static)
         ``Ellipses2D``: the true obstacles.
-    ``beliefs/{s}/{e}/centres``
-        ``Points2D``: every estimate's centre at each sampled time.
-    ``beliefs/{s}/{e}/circles``
-        ``Ellipses2D``: the estimated circles (estimates with a radius).
-    ``beliefs/{s}/{e}/covariance``
-        ``LineStrips2D``: the ``sigmas``-sigma ellipse of each centre covariance (those
-        finite and positive definite).
+    ``beliefs/{s}/world/estimates/{e}/centres``, ``.../circles``, ``.../covariance``
+        Estimator ``{e}``'s estimates at each sampled time (module docstring).
+
+    ``info`` (static) is a markdown document: ``title``, the sweeps, the estimators and
+    their colours. The blueprint has one scene view per sweep, in tabs, beside it.
 
     Raises
     ------
@@ -724,10 +937,9 @@ def write_beliefs(
         For a bad path, a truth array not of shape (k, 3), or ``sigmas`` not > 0.
     """
     import rerun as rr
-    from rerun.error_utils import catch_and_log_exceptions
+    import rerun.blueprint as rrb
 
     from tactile.errors import check_positive
-    from tactile.fileio import atomic_path
 
     final = check_recording_path(path, name="path")
     sigmas = check_positive("sigmas", sigmas)
@@ -739,32 +951,112 @@ def write_beliefs(
                 f"truth: must have shape (k, 3) (x, y, R), got {t.shape} for {name!r}"
             )
         panels.append((str(name), t, list(beliefs)))
-    methods = list(dict.fromkeys(m for _, _, b in panels for _, m, _ in b))
-    colours = {m: _METHOD_COLOURS[i % len(_METHOD_COLOURS)] for i, m in enumerate(methods)}
-    info = f"# {title}\n\n" + "".join(
-        f"* `{m}`: colour {colours[m][:3]}\n" for m in methods
-    ) + (f"\n* grey: the truth; ellipses: {sigmas:g}-sigma centre covariance\n"
-         f"* timeline `{TIMELINE}`: each sweep's time, s; world frame, m\n"
-         f"* sweeps: {', '.join(n for n, _, _ in panels)}\n")  # fmt: skip
-    with atomic_path(final) as tmp:
-        stream = rr.RecordingStream("tactile")
-        stream.save(tmp)
-        try:
-            with catch_and_log_exceptions(context="tactile beliefs", strict=True):
-                stream.log("info", rr.TextDocument(info, media_type="text/markdown"),
-                           static=True)  # fmt: skip
-                for name, truth, beliefs in panels:
-                    root = f"beliefs/{rr.escape_entity_path_part(name)}"
-                    stream.log(f"{root}/truth", rr.Ellipses2D(
-                        centers=truth[:, :2], half_sizes=np.stack([truth[:, 2]] * 2, axis=1),
-                        colors=_OBSTACLE_COLOUR), static=True)  # fmt: skip
-                    for m in methods:
-                        samples = sorted(((t, list(e)) for t, mm, e in beliefs if mm == m),
-                                         key=lambda s: s[0])  # fmt: skip
-                        if samples:
-                            _send_beliefs(stream, f"{root}/{rr.escape_entity_path_part(m)}",
-                                          samples, colours[m], sigmas)  # fmt: skip
-            stream.flush()
-        finally:
-            stream.disconnect()
+    colours = _methods([b for _, _, beliefs in panels for b in beliefs])
+    info = f"# {title}\n\n" + _legend(colours, sigmas) + (
+        f"* timeline `{TIMELINE}`: each sweep's time, s; world frame, m\n"
+        f"* sweeps: {', '.join(n for n, _, _ in panels)}\n")  # fmt: skip
+    roots = [f"beliefs/{rr.escape_entity_path_part(name)}" for name, _, _ in panels]
+    views = [rrb.Spatial2DView(origin=f"/{root}", contents=f"/{root}/world/**", name=name)
+             for root, (name, _, _) in zip(roots, panels, strict=True)]  # fmt: skip
+    blueprint = rrb.Blueprint(rrb.Horizontal(
+        rrb.Tabs(*views, name="sweeps (world frame, y up)"),
+        rrb.TextDocumentView(origin="/info", name="info"), column_shares=[3, 1]))  # fmt: skip
+    with _stream(final, path, blueprint) as stream:
+        stream.log("info", rr.TextDocument(info, media_type="text/markdown"), static=True)
+        for root, (_, truth, beliefs) in zip(roots, panels, strict=True):
+            stream.log(f"{root}/world", rr.Transform3D(scale=Y_UP), static=True)
+            _send_obstacles(stream, f"{root}/world/obstacles/fixed", truth)
+            _send_estimates(stream, f"{root}/world", beliefs, sigmas, colours)
+    return final
+
+
+def _send_obstacles(stream: Any, path: str, circles: NDArray[np.float64],
+                    labels: Sequence[str] | None = None) -> None:  # fmt: skip
+    """Obstacles ``(x, y, R)`` of shape (k, 3), m, as static ``Ellipses2D`` at ``path``."""
+    import rerun as rr
+
+    stream.log(path, rr.Ellipses2D(
+        centers=circles[:, :2], half_sizes=np.stack([circles[:, 2]] * 2, axis=1),
+        labels=labels, colors=_OBSTACLE_COLOUR, show_labels=False,
+    ), static=True)  # fmt: skip
+
+
+def write_estimates(
+    path: str | os.PathLike[str],
+    frames: Any,
+    beliefs: Sequence[tuple[float, str, Sequence[Any]]],
+    *,
+    scene: Any = None,
+    sigmas: float = 2.0,
+    title: str = "tactile estimate",
+) -> pathlib.Path:
+    """Write estimators' tracks over time beside the signals they came from, atomically.
+
+    The recording of ``tactile estimate --rrd``: what a signals CSV holds, the base
+    signals and the base frames, with the estimates, and the true obstacles when the
+    scene is known; the entity paths of :func:`write_recording` (module docstring) that
+    these fill, and its blueprint without the contact states.
+
+    Parameters
+    ----------
+    path : str or path-like
+        Destination, ending in ``.rrd`` (:func:`check_recording_path`).
+    frames : tactile.estimation.signals.Frames
+        The signals read (base poses and loads per row).
+    beliefs : sequence of (float, str, sequence)
+        ``(t, method, estimates)`` as in :func:`write_beliefs`.
+    scene : tactile.scene.Scene, optional
+        The whiskers' names and the true obstacles (``world/obstacles/fixed``, where they
+        are at the first frame).
+    sigmas : float
+        Size of the drawn covariance ellipses, standard deviations.
+    title : str
+        Heading of the ``info`` document.
+
+    Returns
+    -------
+    pathlib.Path
+        The destination.
+
+    Raises
+    ------
+    TactileInputError
+        For a bad path, or ``sigmas`` not > 0.
+    """
+    import rerun as rr
+
+    from tactile.errors import check_positive
+
+    final = check_recording_path(path, name="path")
+    sigmas = check_positive("sigmas", sigmas)
+    whisker = np.asarray(frames.whisker)
+    ids = [int(w) for w in np.unique(whisker)]
+    names = [scene.whiskers[w].name if scene is not None else f"whisker {w}"
+             for w in range(max(ids, default=-1) + 1)]  # fmt: skip
+    colours = _methods(beliefs)
+    info = f"# {title}\n\n" + _legend(colours, sigmas) + (
+        f"* timeline `{TIMELINE}`: the signals' time, s; world frame, SI: m, N, N m\n"
+        "* signals: force on the base in the base frame, moment about the base point\n"
+    )  # fmt: skip
+    # Without a scene the whisker lengths are unknown: the base frames are not drawn.
+    axes = () if scene is None else tuple(f"whiskers/{w}/base" for w in ids)
+    with _stream(final, path, sweep_blueprint(names, contact=False)) as stream:
+        stream.log("info", rr.TextDocument(info, media_type="text/markdown"), static=True)
+        _send_world(stream, "world", 0.0 if scene is None else _axes_length(scene), axes)
+        if scene is not None and scene.obstacles:
+            from tactile.scene.motion import obstacle_centres
+
+            t0 = np.asarray(frames.t[:1], dtype=float)
+            centres = obstacle_centres(list(scene.obstacles), t0)[0]
+            radii = np.array([o.radius for o in scene.obstacles])
+            _send_obstacles(stream, "world/obstacles/fixed", np.column_stack([centres, radii]),
+                            [str(k) for k in range(len(radii))])  # fmt: skip
+        for w in ids:
+            rows = np.flatnonzero(whisker == w)
+            times = np.asarray(frames.t, dtype=float)[rows]
+            _send_signal_styles(stream, w)
+            _send_signal_columns(stream, w, times, np.asarray(frames.loads, dtype=float)[rows])
+            _send_poses(stream, f"world/whiskers/{w}/base", times,
+                        np.asarray(frames.base, dtype=float)[rows])  # fmt: skip
+        _send_estimates(stream, "world", beliefs, sigmas, colours)
     return final
