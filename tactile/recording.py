@@ -92,6 +92,7 @@ import re
 import subprocess
 import sys
 from collections.abc import Iterator, Sequence
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -112,6 +113,10 @@ __all__ = [
     "write_estimates",
     "sweep_blueprint",
     "SignalsSpool",
+    "Column",
+    "View",
+    "load_recording",
+    "load_views",
 ]
 
 #: Name of the timeline (simulation time, s).
@@ -1060,3 +1065,174 @@ def write_estimates(
                         np.asarray(frames.base, dtype=float)[rows])  # fmt: skip
         _send_estimates(stream, "world", beliefs, sigmas, colours)
     return final
+
+
+@dataclass(frozen=True)
+class Column:
+    """One component of one entity, read back from a recording (:func:`load_recording`).
+
+    Attributes
+    ----------
+    times : ndarray, shape (rows,)
+        s on :data:`TIMELINE`, increasing; empty for static data.
+    counts : ndarray of int, shape (rows,)
+        Instances per row (one row for static data).
+    values : ndarray, shape (sum(counts), ...)
+        Every row's instances, concatenated: float32 ``(n, 2)`` for 2D positions and
+        vectors, ``(n, K, 2)`` for strips of ``K`` points (an object array of ``(K_i, 2)``
+        arrays when they differ), float64 ``(n,)`` for scalars, ``(n, 3)`` and ``(n, 4)``
+        for translations and quaternions, ``str`` objects for text.
+    """
+
+    times: NDArray[np.float64]
+    counts: NDArray[np.int64]
+    values: NDArray[Any]
+
+    @property
+    def static(self) -> bool:
+        """Whether the component was logged once for all times."""
+        return self.times.size == 0 and self.counts.size == 1
+
+    def rows(self) -> list[NDArray[Any]]:
+        """The instances of each row, in time order."""
+        return np.split(self.values, np.cumsum(self.counts)[:-1])
+
+
+def _instances(array: Any) -> NDArray[Any]:
+    """A flat arrow array of instances as numpy (:class:`Column`, ``values``)."""
+    import pyarrow as pa  # type: ignore[import-untyped]  # rerun's dependency, no stubs
+
+    kind = array.type
+    if pa.types.is_fixed_size_list(kind):
+        inner = _instances(array.flatten())
+        return inner.reshape(len(array), kind.list_size, *inner.shape[1:])
+    if pa.types.is_list(kind) or pa.types.is_large_list(kind):
+        lengths = array.value_lengths().to_numpy(zero_copy_only=False)
+        inner = _instances(array.flatten())
+        if lengths.size and np.all(lengths == lengths[0]):
+            return inner.reshape(len(array), int(lengths[0]), *inner.shape[1:])
+        parts = np.empty(len(array), dtype=object)
+        parts[:] = np.split(inner, np.cumsum(lengths)[:-1]) if lengths.size else []
+        return parts
+    if pa.types.is_string(kind) or pa.types.is_large_string(kind) or pa.types.is_struct(kind):
+        return np.array(array.to_pylist(), dtype=object)
+    out: NDArray[Any] = array.to_numpy(zero_copy_only=False)
+    return out
+
+
+def load_recording(path: str | os.PathLike[str]) -> dict[str, dict[str, Column]]:
+    """Read a recording's data back as numpy arrays, per entity and component.
+
+    Parameters
+    ----------
+    path : str or path-like
+        A ``.rrd`` file (:func:`check_recording_file`); its first recording is read (not
+        the blueprint, :func:`load_views`).
+
+    Returns
+    -------
+    dict
+        ``{entity path: {component: Column}}``: entity paths with a leading ``/``
+        (``"/signals/0/m"``), components as rerun names them (``"Scalars:scalars"``,
+        ``"Points2D:positions"``); the temporal chunks of a component concatenated in time
+        order.
+
+    Raises
+    ------
+    TactileInputError
+        If ``path`` is not a readable recording.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> from tactile.scene import default_scene
+    >>> from tactile.simulate import sweep_scene
+    >>> scene = default_scene()
+    >>> out = pathlib.Path(tempfile.mkdtemp()) / "demo.rrd"
+    >>> got = load_recording(write_recording(out, scene, sweep_scene(scene, frames=20,
+    ...                                                                 detail=True)))
+    >>> moment = got["/signals/0/m"]["Scalars:scalars"]
+    >>> moment.times.shape, moment.values.shape
+    ((20,), (20,))
+    """
+    import pyarrow as pa
+    from rerun.chunk import RrdReader
+
+    final = check_recording_file(path, name="path")
+    parts: dict[str, dict[str, list[tuple[Any, Any]]]] = {}
+    static: dict[str, dict[str, Column]] = {}
+    for chunk in RrdReader(final).stream():
+        batch = chunk.to_record_batch()
+        names = [n for n in batch.schema.names if n not in ("rerun.controls.RowId", TIMELINE)]
+        if chunk.is_static:
+            for n in names:
+                column = batch.column(n)
+                last = column.slice(len(column) - 1)  # static data: the last write holds
+                static.setdefault(chunk.entity_path, {})[n] = Column(
+                    np.empty(0), last.value_lengths().to_numpy(zero_copy_only=False),
+                    _instances(last.flatten()))  # fmt: skip
+            continue
+        if TIMELINE not in batch.schema.names:
+            continue
+        ns = batch.column(TIMELINE).cast(pa.int64()).to_numpy(zero_copy_only=False)
+        pieces_of = parts.setdefault(chunk.entity_path, {})
+        for n in names:
+            pieces_of.setdefault(n, []).append((ns, batch.column(n)))
+    out = {entity: dict(columns) for entity, columns in static.items()}
+    for entity, components in parts.items():
+        for name, pieces in components.items():
+            ns = np.concatenate([t for t, _ in pieces])
+            order = np.argsort(ns, kind="stable")
+            lists = pa.concat_arrays([v for _, v in pieces]).take(pa.array(order))
+            counts = lists.value_lengths().fill_null(0).to_numpy(zero_copy_only=False)
+            out.setdefault(entity, {})[name] = Column(
+                ns[order] / 1e9, counts.astype(np.int64), _instances(lists.flatten()))
+    return out
+
+
+@dataclass(frozen=True)
+class View:
+    """One view of a recording's blueprint (:func:`load_views`).
+
+    Attributes
+    ----------
+    kind : str
+        rerun's view class: ``"2D"``, ``"TimeSeries"``, ``"StateTimeline"``,
+        ``"TextLog"``, ``"TextDocument"``, ...
+    origin : str
+        The view's space origin (entity path).
+    name : str
+        Its title.
+    """
+
+    kind: str
+    origin: str
+    name: str
+
+
+def load_views(path: str | os.PathLike[str]) -> list[View]:
+    """The views of the blueprint a recording carries, sorted by kind, origin and name.
+
+    Raises
+    ------
+    TactileInputError
+        If ``path`` is not a readable recording, or it carries no blueprint.
+    """
+    from rerun.chunk import RrdReader
+
+    final = check_recording_file(path, name="path")
+    reader = RrdReader(final)
+    blueprints = reader.blueprints()
+    if not blueprints:
+        raise TactileInputError(f"path: no blueprint in {os.fspath(path)!r}")
+    views = []
+    for chunk in reader.stream(store=blueprints[0]):
+        batch = chunk.to_record_batch()
+        if "ViewBlueprint:class_identifier" not in batch.schema.names:
+            continue
+        field = {n: batch.column(n).to_pylist()[-1] for n in batch.schema.names
+                 if n.startswith("ViewBlueprint:")}  # fmt: skip
+        name = field.get("ViewBlueprint:display_name") or [""]
+        views.append(View(field["ViewBlueprint:class_identifier"][0],
+                          field["ViewBlueprint:space_origin"][0], name[0]))  # fmt: skip
+    return sorted(views, key=lambda v: (v.kind, v.origin, v.name))
