@@ -799,34 +799,13 @@ _METHOD_COLOURS = (
     (31, 119, 180, 255), (214, 39, 40, 255), (44, 160, 44, 255), (148, 103, 189, 255),
     (255, 127, 14, 255), (23, 190, 207, 255), (227, 119, 194, 255), (188, 189, 34, 255),
 )  # fmt: skip
-#: Points on a drawn covariance ellipse.
-_ELLIPSE_POINTS = 33
-
-
-def _covariance_outline(centre: NDArray[np.float64], covariance: Any,
-                        sigmas: float) -> NDArray[np.float64] | None:  # fmt: skip
-    """Outline ``(_ELLIPSE_POINTS, 2)`` of the ``sigmas``-sigma ellipse of a centre
-    covariance (its leading 2 x 2 block), or ``None`` if it has none that is finite and
-    positive definite."""
-    if covariance is None:
-        return None
-    P = np.asarray(covariance, dtype=float)
-    if P.ndim != 2 or P.shape[0] < 2 or P.shape[1] < 2 or not np.all(np.isfinite(P[:2, :2])):
-        return None
-    values, vectors = np.linalg.eigh(0.5 * (P[:2, :2] + P[:2, :2].T))
-    if values[0] <= 0.0:
-        return None
-    phi = np.linspace(0.0, 2.0 * np.pi, _ELLIPSE_POINTS)
-    unit = np.stack([np.cos(phi), np.sin(phi)], axis=1)
-    ellipse: NDArray[np.float64] = centre + sigmas * (unit * np.sqrt(values)) @ vectors.T
-    return ellipse
-
-
 def _send_method(stream: Any, root: str, samples: list[tuple[float, list[Any]]],
                  colour: tuple[int, ...], sigmas: float) -> None:  # fmt: skip
     """One estimator's samples ``(t, estimates)`` under ``root`` (module docstring,
     ``world/estimates/{e}``)."""
     import rerun as rr
+
+    from tactile.beliefs import covariance_outline
 
     times = np.array([t for t, _ in samples], dtype=float)
     index = [_time_column(times)]
@@ -840,7 +819,7 @@ def _send_method(stream: Any, root: str, samples: list[tuple[float, list[Any]]],
         circles += [c for c, _ in with_radius]
         radii += [r for _, r in with_radius]
         n_circles.append(len(with_radius))
-        drawn = [_covariance_outline(c, e.covariance, sigmas) for c, e in got]
+        drawn = [covariance_outline(c, e.covariance, sigmas) for c, e in got]
         drawn = [d for d in drawn if d is not None]
         outlines += drawn
         n_outlines.append(len(drawn))

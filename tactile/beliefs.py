@@ -1,0 +1,156 @@
+"""Estimators' beliefs over time: sampled tracks and their covariance ellipses.
+
+What a recording (:mod:`tactile.recording`) and a figure (:mod:`tactile.figures`) draw
+of an estimate: the samples ``(t, method, estimates)`` of :func:`sample_beliefs`, each
+estimate with ``x``, ``y`` (m), ``radius`` (m or ``None``) and ``covariance`` (of ``(x,
+y, ...)``, m², or ``None``), like :class:`tactile.estimation.protocol.ObstacleEstimate`;
+and the outline of a centre's covariance (:func:`covariance_outline`). numpy only.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from tactile.errors import TactileInputError
+
+if TYPE_CHECKING:
+    from tactile.estimation.protocol import Estimator, ObstacleEstimate
+    from tactile.estimation.signals import Frames
+
+__all__ = ["BELIEF_SAMPLES", "covariance_outline", "sample_beliefs", "read_estimate_json"]
+
+#: About how many times :func:`sample_beliefs` asks for the estimates over a recording.
+BELIEF_SAMPLES = 200
+#: Points on a drawn covariance ellipse (the first and the last the same).
+ELLIPSE_POINTS = 33
+
+
+def covariance_outline(centre: Any, covariance: Any, sigmas: float) -> NDArray[np.float64] | None:
+    """The ``sigmas``-sigma ellipse of a centre covariance, as a closed outline.
+
+    Parameters
+    ----------
+    centre : array_like, shape (2,)
+        m.
+    covariance : array_like, shape (k, k), k >= 2, or None
+        Of ``(x, y, ...)``: its leading 2 x 2 block is the centre's, m².
+    sigmas : float
+        Standard deviations: the outline is ``{c + sigmas * L u : |u| = 1}`` with
+        ``L L^T`` the 2 x 2 block (through its eigen-decomposition).
+
+    Returns
+    -------
+    ndarray, shape (ELLIPSE_POINTS, 2), or None
+        m; ``None`` if there is no finite, positive-definite 2 x 2 block.
+    """
+    if covariance is None:
+        return None
+    P = np.asarray(covariance, dtype=float)
+    if P.ndim != 2 or P.shape[0] < 2 or P.shape[1] < 2 or not np.all(np.isfinite(P[:2, :2])):
+        return None
+    values, vectors = np.linalg.eigh(0.5 * (P[:2, :2] + P[:2, :2].T))
+    if values[0] <= 0.0:
+        return None
+    phi = np.linspace(0.0, 2.0 * np.pi, ELLIPSE_POINTS)
+    unit = np.stack([np.cos(phi), np.sin(phi)], axis=1)
+    outline: NDArray[np.float64] = (
+        np.asarray(centre, dtype=float) + sigmas * (unit * np.sqrt(values)) @ vectors.T
+    )
+    return outline
+
+
+def sample_beliefs(
+    estimator: Estimator, frames: Frames, *, samples: int = BELIEF_SAMPLES
+) -> list[tuple[float, str, list[ObstacleEstimate]]]:
+    """Feed every frame to a fresh estimator in time order, asking for its estimates on
+    the way: about ``samples`` times, evenly over the frames, and after the last.
+
+    Parameters
+    ----------
+    estimator : tactile.estimation.protocol.Estimator
+        Fresh (nothing observed yet).
+    frames : tactile.estimation.signals.Frames
+        The recording.
+    samples : int
+        About how many samples, ``>= 1``.
+
+    Returns
+    -------
+    list of (float, str, list of ObstacleEstimate)
+        ``(t, estimator.name, estimates)``: the time of the last frame fed (s) and the
+        valid estimates then (:meth:`~tactile.estimation.protocol.ObstacleEstimate.checked`).
+    """
+    if samples < 1:
+        raise TactileInputError(f"samples: must be >= 1, got {samples!r}")
+    ordered = frames.in_time_order()
+    n = len(ordered)
+    every = max(1, n // samples)
+    out: list[tuple[float, str, list[ObstacleEstimate]]] = []
+    for k in range(n):
+        frame = ordered.frame(k)
+        estimator.observe(frame)
+        if (k + 1) % every == 0 or k == n - 1:
+            valid = [e.checked() for e in estimator.estimates()]
+            out.append((frame.t, estimator.name, [e for e in valid if e.valid]))
+    return out
+
+
+def read_estimate_json(path: str | os.PathLike[str]) -> tuple[str, list[ObstacleEstimate]]:
+    """The method and the valid obstacles of a ``tactile estimate`` JSON document.
+
+    Parameters
+    ----------
+    path : str or path-like
+        The document (``{"method": ..., "obstacles": [{"valid", "x", "y", "radius",
+        "covariance", ...}, ...]}``).
+
+    Returns
+    -------
+    (str, list of ObstacleEstimate)
+        The obstacles with ``valid`` true, checked (:func:`estimate_problem`).
+
+    Raises
+    ------
+    TactileInputError
+        If the file is not such a document (the message names the field); an
+        :class:`OSError` if it cannot be read.
+    """
+    from tactile.estimation.protocol import ObstacleEstimate
+
+    name = os.fspath(path)
+    with open(path, encoding="utf-8") as f:
+        try:
+            doc = json.load(f)
+        except json.JSONDecodeError as err:
+            raise TactileInputError(f"--estimate: not JSON: {name}: {err.msg} at line "
+                                    f"{err.lineno}") from None  # fmt: skip
+    if not isinstance(doc, dict) or not isinstance(doc.get("obstacles"), list):
+        raise TactileInputError(f"--estimate: obstacles: expected the list of a 'tactile "
+                                f"estimate' document in {name}")  # fmt: skip
+    out = []
+    for k, o in enumerate(doc["obstacles"]):
+        if not isinstance(o, dict) or not o.get("valid", True):
+            continue
+        try:
+            estimate = ObstacleEstimate(
+                x=float(o["x"]), y=float(o["y"]),
+                radius=None if o.get("radius") is None else float(o["radius"]),
+                mu=None if o.get("mu") is None else float(o["mu"]),
+                covariance=None if o.get("covariance") is None
+                else np.asarray(o["covariance"], dtype=float),
+                frames=int(o.get("frames", 0)), t_first=float(o.get("t_first", 0.0)),
+                t_last=float(o.get("t_last", 0.0)), model=str(o.get("model", "")),
+            )  # fmt: skip
+        except (KeyError, TypeError, ValueError) as err:
+            raise TactileInputError(f"--estimate: obstacles[{k}]: not an obstacle estimate "
+                                    f"({type(err).__name__}: {err})") from None  # fmt: skip
+        problem = estimate.problem()
+        if problem is not None:
+            raise TactileInputError(f"--estimate: obstacles[{k}].{problem}")
+        out.append(estimate)
+    return str(doc.get("method", "estimate")), out
