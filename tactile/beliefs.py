@@ -24,8 +24,9 @@ if TYPE_CHECKING:
 
 __all__ = ["BELIEF_SAMPLES", "covariance_outline", "sample_beliefs", "read_estimate_json"]
 
-#: About how many times :func:`sample_beliefs` asks for the estimates over a recording.
-BELIEF_SAMPLES = 200
+#: About how many times :func:`sample_beliefs` asks for the estimates over a recording
+#: (an estimator may spend a fit on each).
+BELIEF_SAMPLES = 25
 #: Points on a drawn covariance ellipse (the first and the last the same).
 ELLIPSE_POINTS = 33
 

@@ -1,4 +1,5 @@
-"""Command-line interface: ``tactile contact``, ``sweep``, ``view``, ``bench`` and ``reproduce``.
+"""Command-line interface: ``tactile contact``, ``sweep``, ``view``, ``plot``, ``estimate``,
+``demo``, ``bench`` and ``reproduce``.
 
 The CLI is thin: it parses arguments, calls the library and prints JSON or a table. Bad
 input prints one line on stderr and exits with status 2. Heavy modules are imported only
@@ -124,10 +125,24 @@ def _parser() -> _Parser:
     v = sub.add_parser(
         "view",
         help="open a recording (.rrd) in the rerun viewer",
-        description="Check a recording written by 'tactile sweep --rrd' and open it in the "
-        "rerun viewer (waits until the viewer is closed).",
+        description="Check a recording (tactile sweep --rrd, demo, estimate --rrd, bench "
+        "estimator --rrd) and open it in the rerun viewer, or serve it to a browser with "
+        "--web (waits until the viewer is closed, or Ctrl-C).",
     )
     v.add_argument("file", help="recording (.rrd)")
+    v.add_argument("--web", action="store_true",
+                   help="serve rerun's web viewer on localhost only and print its URL")  # fmt: skip
+
+    p = sub.add_parser(
+        "plot",
+        help="draw a signals CSV (and an estimate, a scene) as a PNG",
+        description="Draw the base signals of a signals CSV with their contact episodes, "
+        "and the scene from above with the estimates, their radii and 2-sigma ellipses.",
+    )
+    p.add_argument("signals", help="signals CSV (see README, 'sweep CSV contract')")
+    p.add_argument("--estimate", help="JSON document of 'tactile estimate'")
+    p.add_argument("--scene", help="scene file: the true obstacles and the whiskers' names")
+    p.add_argument("--out", required=True, help="PNG to write")
 
     e = sub.add_parser(
         "estimate",
@@ -144,6 +159,8 @@ def _parser() -> _Parser:
     e.add_argument("--noise-force", type=_number("--noise-force"), help="force noise sd, N")
     e.add_argument("--noise-moment", type=_number("--noise-moment"), help="moment noise sd, N m")
     e.add_argument("--method", default="ukf", choices=["ukf", "lookup", "inverse", "classic"])
+    e.add_argument("--rrd", metavar="OUT",
+                   help="also record the estimate over time (.rrd)")  # fmt: skip
 
     d = sub.add_parser(
         "demo",
@@ -154,6 +171,8 @@ def _parser() -> _Parser:
     )
     d.add_argument("--out", default="demo.rrd", help="recording (default: %(default)s)")
     d.add_argument("--no-recording", action="store_true", help="do not write the recording")
+    d.add_argument("--figure", default="demo.png", help="figure (default: %(default)s)")
+    d.add_argument("--no-figure", action="store_true", help="do not write the figure")
     d.add_argument("--json", action="store_true", help="print JSON instead of the table")
 
     b = sub.add_parser(
@@ -467,6 +486,56 @@ def _sweep(args: argparse.Namespace) -> int:
     return 0
 
 
+def _announce(url: str) -> None:
+    """The web viewer's URL on stdout (alone on its line, for scripts), how to stop it on
+    stderr."""
+    sys.stdout.write(url + "\n")
+    sys.stdout.flush()
+    print("tactile: view: serving on this machine only; open the URL above in a browser, "
+          "Ctrl-C stops", file=sys.stderr)  # fmt: skip
+
+
+def _same_path(a: str, b: str) -> bool:
+    import os
+
+    return os.path.realpath(a) == os.path.realpath(b)
+
+
+def _estimate(args: argparse.Namespace) -> int:
+    """``tactile estimate``: the JSON document on stdout; with ``--rrd`` also a recording
+    of the same method's tracks over time (a second, sampled pass:
+    :func:`tactile.beliefs.sample_beliefs`), checked before any work."""
+    from tactile.estimation.command import estimate_file
+
+    options = dict(length=args.length, ei=args.ei, mu=args.mu, fit_mu=args.fit_mu,
+                   noise_force=args.noise_force, noise_moment=args.noise_moment)  # fmt: skip
+    if args.rrd is not None:
+        from tactile.recording import check_recording_path
+
+        inputs = [a for a in (args.signals, args.scene) if a is not None]
+        _check_output("--rrd", args.rrd, inputs)
+        check_recording_path(args.rrd)
+    doc = estimate_file(args.signals, method=args.method, scene_path=args.scene, **options)
+    if args.rrd is not None:
+        from tactile.beliefs import sample_beliefs
+        from tactile.estimation.command import setup_for
+        from tactile.estimation.methods import make
+        from tactile.estimation.signals import read_signals
+        from tactile.recording import write_estimates
+
+        scene = None
+        if args.scene is not None:
+            from tactile.scene import load_scene
+
+            scene = load_scene(args.scene)
+        setup, frames = setup_for(read_signals(args.signals), scene=scene, **options)
+        beliefs = sample_beliefs(make(args.method, setup), frames)
+        write_estimates(args.rrd, frames, beliefs, scene=scene,
+                        title=f"tactile estimate --method {args.method}")  # fmt: skip
+    sys.stdout.write(json.dumps(doc) + "\n")
+    return 0
+
+
 def _bench_estimator(args: argparse.Namespace) -> int:
     """``tactile bench estimator``: outputs checked first, then the suite; the table on
     stdout, or the JSON document there (``--json``) or in a file (``--json OUT``)."""
@@ -721,26 +790,32 @@ def _command(argv: Sequence[str] | None) -> int:
     if args.command == "sweep":
         return _sweep(args)
     if args.command == "view":
-        from tactile.recording import ViewerError, view
+        from tactile.recording import ViewerError, serve_web, view
 
         try:
+            if args.web:
+                return serve_web(args.file, ready=_announce)
             return view(args.file)
         except ViewerError as exc:  # not bad input: the file is fine, this machine is not
             return _fail(f"view: {exc}", 1)
-    if args.command == "estimate":
-        from tactile.estimation.command import estimate_file
+    if args.command == "plot":
+        from tactile.figures import plot_file
 
-        doc = estimate_file(
-            args.signals, method=args.method, scene_path=args.scene, length=args.length,
-            ei=args.ei, mu=args.mu, fit_mu=args.fit_mu, noise_force=args.noise_force,
-            noise_moment=args.noise_moment,
-        )  # fmt: skip
-        sys.stdout.write(json.dumps(doc) + "\n")
+        inputs = [a for a in (args.signals, args.estimate, args.scene) if a is not None]
+        _check_output("--out", args.out, inputs)
+        plot_file(args.signals, args.out, estimate=args.estimate, scene=args.scene)
         return 0
+    if args.command == "estimate":
+        return _estimate(args)
     if args.command == "demo":
         from tactile.demo import demo_json, format_table, run_demo
 
-        result = run_demo(None if args.no_recording else args.out)
+        figure = None if args.no_figure else args.figure
+        if figure is not None:
+            _check_output("--figure", figure)
+            if not args.no_recording and _same_path(figure, args.out):
+                raise TactileInputError(f"--figure: the same file as --out, got {figure!r}")
+        result = run_demo(None if args.no_recording else args.out, figure=figure)
         sys.stdout.write(json.dumps(demo_json(result)) + "\n" if args.json
                          else format_table(result) + "\n")  # fmt: skip
         return 0

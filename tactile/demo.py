@@ -9,7 +9,11 @@ quantisation) it
    ground-truth column is read);
 3. matches each method's obstacles to the true posts (minimum total centre distance,
    :func:`tactile.estimation.scoring.match` without a gate) and tabulates the errors;
-4. writes a rerun recording of the sweep (``demo.rrd``; :mod:`tactile.recording`).
+4. writes a rerun recording of the sweep (``demo.rrd``; :mod:`tactile.recording`) with
+   each method's tracks over time (:func:`tactile.beliefs.sample_beliefs`, a second pass
+   that is not timed) beside the true posts, and a figure (``demo.png``;
+   :func:`tactile.figures.estimate_figure`): the posts and the final estimates seen from
+   above, and the measured signals.
 
 Errors are reported in mm and as a percentage of the whisker length ``L_w`` (centre) or of
 the true radius (radius). Friction is fitted, not taken from the scene: the robot does
@@ -87,6 +91,8 @@ class DemoResult:
         Signal rows fed to each estimator.
     recording : str or None
         Path of the recording written.
+    figure : str or None
+        Path of the figure written.
     """
 
     rows: tuple[DemoRow, ...]
@@ -95,6 +101,7 @@ class DemoResult:
     seconds: dict[str, float]
     frames: int
     recording: str | None
+    figure: str | None = None
 
 
 def _rows(
@@ -129,13 +136,16 @@ def run_demo(
     *,
     scene: Any = None,
     methods: tuple[str, ...] = METHODS,
+    figure: str | os.PathLike[str] | None = None,
 ) -> DemoResult:
-    """Sweep, estimate with every method, compare, and record.
+    """Sweep, estimate with every method, compare, record and draw.
 
     Parameters
     ----------
     out : path-like or None
         Recording to write (``.rrd``); ``None`` for none.
+    figure : path-like or None
+        Figure to write (PNG, :func:`tactile.figures.estimate_figure`); ``None`` for none.
     scene : tactile.scene.Scene, optional
         Default :func:`tactile.scene.default_scene`.
     methods : tuple of str
@@ -166,17 +176,26 @@ def run_demo(
     truth = tuple((float(o.centre[0]), float(o.centre[1]), float(o.radius))
                   for o in scene.obstacles)  # fmt: skip
     rows: list[DemoRow] = []
+    final = {}
     for name in methods:
         res = run(make(name, setup), frames)
         seconds[name] = res.seconds
         rows.extend(_rows(name, truth, res.obstacles))
-    recording = None
+        final[name] = [e for e in res.obstacles if e.valid]
+    recording = drawn = None
     if out is not None:
+        from tactile.beliefs import sample_beliefs
         from tactile.recording import write_recording
 
-        recording = os.fspath(write_recording(out, scene, signals))
+        beliefs = [b for name in methods for b in sample_beliefs(make(name, setup), frames)]
+        recording = os.fspath(write_recording(out, scene, signals, beliefs=beliefs))
+    if figure is not None:
+        from tactile.figures import estimate_figure
+
+        drawn = os.fspath(estimate_figure(figure, frames, estimates=final, truth=truth,
+                                          names=[w.name for w in scene.whiskers]))  # fmt: skip
     return DemoResult(tuple(rows), truth, float(scene.whiskers[0].length), seconds,
-                      len(frames), recording)  # fmt: skip
+                      len(frames), recording, drawn)  # fmt: skip
 
 
 def format_table(result: DemoResult) -> str:
@@ -206,6 +225,8 @@ def format_table(result: DemoResult) -> str:
     foot = f"sweep {result.seconds['sweep']:.2f} s for {result.frames} frames"
     if result.recording:
         foot += f"; recording: {result.recording} (open with: tactile view {result.recording})"
+    if result.figure:
+        foot += f"; figure: {result.figure}"
     return "\n".join([*text, "", foot])
 
 
@@ -225,4 +246,5 @@ def demo_json(result: DemoResult) -> dict[str, Any]:
     return {
         "truth": truth, "estimates": rows, "whisker_length": result.length,
         "frames": result.frames, "seconds": result.seconds, "recording": result.recording,
+        "figure": result.figure,
     }  # fmt: skip

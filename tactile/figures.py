@@ -42,7 +42,7 @@ import numpy as np
 from tactile.errors import TactileInputError, TactileTypeError
 from tactile.fileio import atomic_path
 
-__all__ = ["Canvas", "line_plot", "panel_plot", "sweep_figure"]
+__all__ = ["Canvas", "line_plot", "panel_plot", "sweep_figure", "estimate_figure", "plot_file"]
 
 _SERIES_KEYS = {"x", "y", "label", "fmt", "color"}
 _PANEL_KEYS = {
@@ -417,3 +417,196 @@ def sweep_figure(
     finally:
         plt.close(fig)
     return pathlib.Path(path)
+
+
+def _draw_estimates(world: Any, frames: Any, estimates: Mapping[str, Sequence[Any]],
+                    truth: np.ndarray | None, sigmas: float) -> None:  # fmt: skip
+    """The top view (mm, y up): true obstacles filled grey, the whiskers' base paths,
+    each method's estimated centres (crosses), circles (dashed) and covariance ellipses."""
+    from matplotlib.collections import PatchCollection
+    from matplotlib.patches import Circle
+
+    from tactile.beliefs import covariance_outline
+
+    mm = 1e3
+    if truth is not None and len(truth):
+        world.add_collection(PatchCollection(
+            [Circle((x * mm, y * mm), r * mm) for x, y, r in truth], facecolor="0.75",
+            edgecolor="0.3", zorder=0, gid="truth"))  # fmt: skip
+    for w in np.unique(frames.whisker):
+        base = frames.base[frames.whisker == w]
+        world.plot(base[:, 0] * mm, base[:, 1] * mm, "-", color="k", lw=0.8, gid="base-path")
+        world.plot(base[0, 0] * mm, base[0, 1] * mm, "s", color="k", ms=3, gid="base")
+    for i, (method, found) in enumerate(estimates.items()):
+        colour = f"C{i}"
+        for k, e in enumerate(found):
+            world.plot(e.x * mm, e.y * mm, "x", color=colour, ms=6, gid="estimate",
+                       label=method if k == 0 else None)  # fmt: skip
+            if e.radius is not None:
+                ring = Circle((e.x * mm, e.y * mm), e.radius * mm, fill=False, ec=colour,
+                              ls="--", lw=1.0, gid="estimate-circle")  # fmt: skip
+                world.add_patch(ring)
+            outline = covariance_outline((e.x, e.y), e.covariance, sigmas)
+            if outline is not None:
+                world.plot(outline[:, 0] * mm, outline[:, 1] * mm, "-", color=colour, lw=0.8,
+                           gid="covariance")  # fmt: skip
+    world.set_aspect("equal", adjustable="datalim")
+    world.autoscale_view()
+    world.set_xlabel("x (mm)")
+    world.set_ylabel("y (mm)")
+    world.set_title(f"top view: truth (grey); estimates: centre x, radius dashed, "
+                    f"{sigmas:g}-sigma ellipse", fontsize=9)  # fmt: skip
+    world.grid(True, lw=0.3, alpha=0.5)
+    if estimates:
+        world.legend(fontsize=7, frameon=False)
+
+
+def _draw_signals(axes: Sequence[Any], frames: Any, names: Sequence[str] | None) -> None:
+    """``fx``, ``fy`` and ``m`` against time, one line style per whisker, contact
+    episodes (detected from the loads) shaded, their onsets marked."""
+    from tactile.estimation.signals import episodes, estimate_noise
+
+    styles = ("-", "--", ":", "-.")
+    whiskers = [int(w) for w in np.unique(frames.whisker)]
+    found = episodes(frames, estimate_noise(frames)) if len(frames) > 2 else []
+    spans = [(frames.t[e.rows[0]], frames.t[e.rows[-1]]) for e in found]
+    units = (("fx", "N"), ("fy", "N"), ("m", "N·m"))
+    for k, (ax, (channel, unit)) in enumerate(zip(axes, units, strict=True)):
+        scale, prefix = _prefixed(frames.loads[:, k])
+        for i, w in enumerate(whiskers):
+            rows = frames.whisker == w
+            label = names[w] if names is not None and w < len(names) else f"whisker {w}"
+            ax.plot(frames.t[rows], frames.loads[rows, k] / scale, styles[i % len(styles)],
+                    color=f"C{k}", lw=1.1, label=label if len(whiskers) > 1 else None,
+                    gid=channel)  # fmt: skip
+        for start, end in spans:
+            ax.axvspan(start, end, color="0.9", lw=0, zorder=0, gid="contact-span")
+            ax.axvline(start, color="0.4", lw=0.6, ls=":", gid="onset")
+        ax.axhline(0.0, color="0.5", lw=0.5)
+        ax.set_ylabel(f"{channel} ({prefix}{unit})")
+        ax.grid(True, lw=0.3, alpha=0.5)
+    count = f"{len(spans)} episode{'s' * (len(spans) != 1)}"
+    axes[0].set_title(f"base signals; grey: contact ({count} found in the loads)", fontsize=9)
+    if len(whiskers) > 1:
+        axes[0].legend(fontsize=7, frameon=False, loc="upper right")
+    for ax in axes[:-1]:
+        ax.tick_params(labelbottom=False)
+    axes[-1].set_xlabel("t (s)   (forces on the base, base frame; moment counter-clockwise +)")
+
+
+def estimate_figure(
+    path: str | os.PathLike[str],
+    frames: Any,
+    *,
+    estimates: Mapping[str, Sequence[Any]] | None = None,
+    truth: Any = None,
+    names: Sequence[str] | None = None,
+    sigmas: float = 2.0,
+) -> pathlib.Path:
+    """Draw signals and estimates: the scene from above, the base signals against time.
+
+    The left panel is the world frame (mm, ``y`` up): the true obstacles (grey), each
+    whisker's base path (its first pose a square), and each method's estimates: centres
+    (crosses), estimated radii (dashed circles) and ``sigmas``-sigma centre covariance
+    ellipses. The right panels are ``fx``, ``fy`` (the force on the base, base frame)
+    and ``m`` (counter-clockwise positive) against time, with an SI prefix for the
+    largest value; grey spans are the contact episodes that the estimators' segmenter
+    finds in the loads (:func:`tactile.estimation.signals.episodes`), dotted lines their
+    onsets.
+
+    Parameters
+    ----------
+    path : str or path-like
+        Destination PNG, written atomically.
+    frames : tactile.estimation.signals.Frames
+        The signals (base poses and loads).
+    estimates : mapping of str to sequence, optional
+        Per method, its estimates (``x``, ``y``, ``radius``, ``covariance``, as
+        :class:`tactile.estimation.protocol.ObstacleEstimate`).
+    truth : array_like, shape (k, 3), optional
+        True obstacles ``(x, y, R)``, m.
+    names : sequence of str, optional
+        Whisker names, by id.
+    sigmas : float
+        Size of the covariance ellipses, standard deviations.
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
+
+    Raises
+    ------
+    TactileInputError
+        If ``truth`` is not of shape (k, 3), ``sigmas`` not > 0 or ``frames`` empty.
+    """
+    from tactile.errors import check_positive
+
+    sigmas = check_positive("sigmas", sigmas)
+    if not len(frames):
+        raise TactileInputError("frames: no rows to draw")
+    circles = None if truth is None else np.asarray(truth, dtype=float)
+    if circles is not None and (circles.ndim != 2 or circles.shape[1] != 3):
+        raise TactileInputError(f"truth: must have shape (k, 3) (x, y, R), got {circles.shape}")
+    plt = _pyplot()
+    fig = plt.figure(figsize=(11.0, 5.2))
+    try:
+        grid = fig.add_gridspec(3, 2, width_ratios=(1.0, 1.25), wspace=0.25, hspace=0.12)
+        world = fig.add_subplot(grid[:, 0])
+        first = fig.add_subplot(grid[0, 1])
+        axes = [first, *(fig.add_subplot(grid[k, 1], sharex=first) for k in (1, 2))]
+        _draw_estimates(world, frames, dict(estimates or {}), circles, sigmas)
+        _draw_signals(axes, frames, names)
+        with atomic_path(path) as tmp:
+            fig.savefig(tmp, format="png", dpi=_DPI, bbox_inches="tight")
+    finally:
+        plt.close(fig)
+    return pathlib.Path(path)
+
+
+def plot_file(
+    signals: str | os.PathLike[str],
+    out: str | os.PathLike[str],
+    *,
+    estimate: str | os.PathLike[str] | None = None,
+    scene: str | os.PathLike[str] | None = None,
+) -> pathlib.Path:
+    """``tactile plot``: read a signals CSV (and an estimate, a scene) and draw
+    :func:`estimate_figure` to ``out``.
+
+    Parameters
+    ----------
+    signals : str or path-like
+        A signals CSV (:func:`tactile.estimation.signals.read_signals`).
+    out : str or path-like
+        Destination PNG.
+    estimate : str or path-like, optional
+        A ``tactile estimate`` JSON document (:func:`tactile.beliefs.read_estimate_json`).
+    scene : str or path-like, optional
+        The scene: the true obstacles (where they are at the first frame) and the
+        whiskers' names.
+
+    Returns
+    -------
+    pathlib.Path
+        ``out``.
+    """
+    from tactile.beliefs import read_estimate_json
+    from tactile.estimation.signals import read_signals
+
+    frames = read_signals(signals)
+    estimates = {}
+    if estimate is not None:
+        method, found = read_estimate_json(estimate)
+        estimates[method] = found
+    truth, names = None, None
+    if scene is not None:
+        from tactile.scene import load_scene
+        from tactile.scene.motion import obstacle_centres
+
+        loaded = load_scene(scene)
+        names = [w.name for w in loaded.whiskers]
+        if loaded.obstacles:
+            centres = obstacle_centres(list(loaded.obstacles), frames.t[:1])[0]
+            truth = np.column_stack([centres, [o.radius for o in loaded.obstacles]])
+    return estimate_figure(out, frames, estimates=estimates, truth=truth, names=names)

@@ -108,6 +108,8 @@ __all__ = [
     "default_force_scale",
     "launch_viewer",
     "view",
+    "serve_web",
+    "web_command",
     "write_recording",
     "write_beliefs",
     "write_estimates",
@@ -235,8 +237,9 @@ def _has_display() -> bool:
 def _no_viewer(path: pathlib.Path, reason: str) -> ViewerError:
     file = os.fspath(path)
     return ViewerError(
-        f"no viewer could open {file}: {reason}; open it in a web viewer with "
-        f"'rerun --web-viewer {file}', or with 'rerun {file}' on a machine with a display"
+        f"no viewer could open {file}: {reason}; serve it to a browser with "
+        f"'tactile view --web {file}' (or 'rerun --web-viewer {file}'), or open it with "
+        f"'rerun {file}' on a machine with a display"
     )
 
 
@@ -279,6 +282,104 @@ def launch_viewer(path: pathlib.Path) -> int:
     if done.returncode != 0:
         raise _no_viewer(path, _viewer_failure(done.stderr, done.returncode))
     return 0
+
+
+#: Host the web viewer and its data server listen on: this machine only.
+WEB_HOST = "127.0.0.1"
+#: Seconds the web viewer has to start listening.
+_WEB_START = 30.0
+
+
+def _free_port() -> int:
+    """A TCP port free on :data:`WEB_HOST` now (the OS's choice)."""
+    import socket
+
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+        s.bind((WEB_HOST, 0))
+        port: int = s.getsockname()[1]
+        return port
+
+
+def web_command(path: pathlib.Path, grpc_port: int, web_port: int) -> tuple[list[str], str]:
+    """The command that serves ``path`` to rerun's web viewer on :data:`WEB_HOST`, and
+    the viewer's URL.
+
+    The bundled ``rerun`` binary listens on every interface by default (``--bind
+    0.0.0.0``); here both its servers, the web viewer's (HTTP, ``web_port``) and the
+    recording's (gRPC, ``grpc_port``), bind :data:`WEB_HOST`, so only this machine can
+    connect (from elsewhere: an SSH tunnel of both ports).
+    """
+    from urllib.parse import quote
+
+    argv = [sys.executable, "-c", _VIEWER, "--web-viewer", "--bind", WEB_HOST, "--port",
+            str(grpc_port), "--web-viewer-port", str(web_port), os.fspath(path)]  # fmt: skip
+    data = quote(f"rerun+http://{WEB_HOST}:{grpc_port}/proxy", safe="")
+    return argv, f"http://{WEB_HOST}:{web_port}/?url={data}"
+
+
+def _listening(port: int) -> bool:
+    import socket
+
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+        s.settimeout(0.5)
+        return s.connect_ex((WEB_HOST, port)) == 0
+
+
+def serve_web(path: str | os.PathLike[str], *, ready: Any = print) -> int:
+    """``tactile view --web``: serve a recording to rerun's web viewer on this machine
+    only (:func:`web_command`), announce its URL, and wait until the server ends.
+
+    Parameters
+    ----------
+    path : str or path-like
+        A ``.rrd`` file (see :func:`check_recording_file`).
+    ready : callable
+        Called with the URL once the web viewer accepts connections.
+
+    Returns
+    -------
+    int
+        The server's exit status (it runs until it is stopped: Ctrl-C, which ends it too).
+
+    Raises
+    ------
+    TactileInputError
+        If ``path`` is not a readable recording.
+    ViewerError
+        If the server exits before it listens, or does not listen within 30 s.
+    """
+    import collections
+    import threading
+    import time
+
+    final = check_recording_file(path)
+    argv, url = web_command(final, _free_port(), _free_port())
+    web_port = int(argv[argv.index("--web-viewer-port") + 1])
+    server = subprocess.Popen(argv, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
+                              stderr=subprocess.PIPE, text=True, errors="replace")  # fmt: skip
+    tail: collections.deque[str] = collections.deque(maxlen=50)
+    # Drained as it comes: a full pipe would block the server's logging.
+    drain = threading.Thread(target=lambda: tail.extend(server.stderr or ()), daemon=True)
+    drain.start()
+    try:
+        deadline = time.monotonic() + _WEB_START
+        while not _listening(web_port):
+            if server.poll() is not None:
+                drain.join(1.0)
+                raise _no_viewer(final, _viewer_failure("".join(tail), server.returncode))
+            if time.monotonic() > deadline:
+                raise _no_viewer(final, f"the web viewer did not listen within {_WEB_START:g} s")
+            time.sleep(0.1)
+        ready(url)
+        return server.wait()
+    finally:
+        if server.poll() is None:
+            server.terminate()
+            try:
+                server.wait(5.0)
+            except subprocess.TimeoutExpired:
+                server.kill()
+                server.wait()
 
 
 def view(path: str | os.PathLike[str]) -> int:
