@@ -463,8 +463,9 @@ def _time_column(times: NDArray[np.float64]) -> Any:
     return rr.TimeColumn(TIMELINE, duration=nanoseconds.astype("timedelta64[ns]"))
 
 
-def _send_scene(stream: Any, scene: Any, force_scale: float) -> None:
-    """The info document, the fixed obstacles and the moving ones' style (static)."""
+def _send_scene(stream: Any, scene: Any, force_scale: float, legend: str = "") -> None:
+    """The info document (``legend`` at its end), the fixed obstacles and the moving ones'
+    style (static)."""
     import rerun as rr
 
     names = ", ".join(f"{w}: {m.name}" for w, m in enumerate(scene.whiskers))
@@ -475,7 +476,8 @@ def _send_scene(stream: Any, scene: Any, force_scale: float) -> None:
         "moment about the base point (counter-clockwise positive)\n"
         f"* force arrows: {force_scale:.6g} m per N (the force each obstacle exerts on the "
         "whisker, drawn from the contact point)\n"
-    )
+        "* frames: the body's and each whisker's base axes, x red, y green\n"
+    ) + legend
     stream.log("info", rr.TextDocument(info, media_type="text/markdown"), static=True)
     fixed = [k for k, o in enumerate(scene.obstacles) if not o.kinematic]
     moving = [k for k, o in enumerate(scene.obstacles) if o.kinematic]
@@ -831,7 +833,8 @@ def write_recording(
     with _stream(final, path, blueprint) as stream:
         if scene.name:
             stream.send_recording_name(scene.name)
-        _send_scene(stream, scene, force_scale)
+        colours = _methods(beliefs)
+        _send_scene(stream, scene, force_scale, _legend(colours, sigmas) if beliefs else "")
         _send_world(stream, "world", _axes_length(scene), frames)
         for w in range(nw):
             _send_whisker_style(stream, scene, w)
@@ -846,7 +849,7 @@ def write_recording(
                 states[w] = _send_contact_states(stream, w, frame_times, codes, states[w])
             stream.flush()  # to the file: rerun holds no more than a chunk
         _send_events(stream, events, frame_times)
-        _send_estimates(stream, "world", beliefs, sigmas)
+        _send_estimates(stream, "world", beliefs, sigmas, colours)
     return final
 
 
