@@ -296,14 +296,13 @@ def sweep(
     tau_end = drive.path_end(until)
     targets = None if at is None else check_controls("at", at, drive.reverse_at)
     first = _first_step(drive, tau_end, targets)
-    x1, ok = _onset_state(problem, first)
+    phase, x1, ok = _onset(problem, first)
     if not ok:
         empty = np.zeros(0)
         msg = f"no sliding state found at the first step (path parameter {first:g})"
         return SweepResult(False, 2, msg, (), empty, empty, empty, Detachment("none"), None, None)
     segments: list[_Segment] = []
     nfev = 0
-    phase: _Phase = Slide(problem.mu)
     x = x1
     outcome = Detachment("none")
     release = None
@@ -603,13 +602,48 @@ def _first_step(drive: Drive, tau_end: float, targets: NDArray[np.float64] | Non
     return min(first, 0.5 * tau_end)
 
 
-def _onset_state(problem: ContactProblem, tau: float) -> tuple[NDArray[np.float64], bool]:
-    """Solve the sliding state at a small path parameter from the linear-beam guess.
+def _onset(problem: ContactProblem, tau: float) -> tuple[_Phase, NDArray[np.float64], bool]:
+    """The sliding phase and its state at the first step, and whether it was solved.
+
+    The contact slides outward (``T = +mu N``) unless its slip at the first step runs
+    inward, as it does where the base drives the whisker along itself into an obstacle;
+    then inward (``-mu``). A slide whose slip runs against its friction from its first
+    point would never see its ``stick`` event (events fire on leaving the admissible
+    side), and friction would push the wrong way for the whole episode. Where neither
+    slide's slip agrees with its friction (the slip at rest) the outward one stands.
+    """
+    outward = Slide(problem.mu)
+    x, ok = _onset_state(problem, tau, outward)
+    if not ok or problem.mu == 0.0 or _slip_rate(outward, x, problem.drive) >= 0.0:
+        return outward, x, ok
+    inward = Slide(-problem.mu)
+    x_in, ok_in = _onset_state(problem, tau, inward)
+    if ok_in and _slip_rate(inward, x_in, problem.drive) > 0.0:
+        return inward, x_in, ok_in
+    return outward, x, ok
+
+
+def _slip_rate(phase: Slide, x: NDArray[np.float64], drive: Drive) -> float:
+    """The slip rate ``d xi / d tau`` along the slide branch at ``x``, signed by the
+    phase's friction (positive where the slip agrees with it)."""
+    from tactile.mechanics.continuation import tangent
+
+    _, jac = phase.residual(x, drive)
+    orient = np.zeros(len(x))
+    orient[-1] = 1.0
+    t = tangent(jac, orient)
+    return math.copysign(1.0, phase.mu_eff) * float(phase.slip_gradient(x, drive) @ t)
+
+
+def _onset_state(
+    problem: ContactProblem, tau: float, phase: Slide
+) -> tuple[NDArray[np.float64], bool]:
+    """Solve the sliding state of ``phase`` at a small path parameter from the
+    linear-beam guess.
 
     Returns the state and whether it meets the residual tolerance.
     """
     drive = problem.drive
-    phase = Slide(problem.mu)
     delta, _ = drive.offset(tau)
     depth = max(-float(delta[1]), 1e-300)
     normal = 3.0 * depth
@@ -884,13 +918,7 @@ def _after_kink(
     drive = problem.drive
     after = x.copy()
     after[-1] += 1e-12
-    _, jac = phase.residual(after, drive)
-    from tactile.mechanics.continuation import tangent
-
-    orient = np.zeros(len(x))
-    orient[-1] = 1.0
-    t = tangent(jac, orient)
-    if math.copysign(1.0, phase.mu_eff) * (phase.slip_gradient(after, drive) @ t) > 0:
+    if _slip_rate(phase, after, drive) > 0:
         return phase, x
     return Stick(phase.loads(x, drive).slip_coordinate), _stick_start(phase, x)
 

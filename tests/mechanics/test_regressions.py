@@ -232,3 +232,21 @@ def test_a_control_requested_again_after_the_reversal_is_solved_on_the_way_back(
     assert out.path == pytest.approx(c) and back.path == pytest.approx(2 * x - c)
     # Coming back the friction has reversed: less moment at the same control.
     assert abs(back.loads.M) < abs(out.loads.M) * (1 - 1e-4)
+
+
+def test_a_contact_driven_toward_the_base_slides_inward_from_first_touch():
+    """A base that drives along the whisker into an obstacle makes the contact slip
+    toward the base from the first touch: friction then acts outward on the whisker
+    (``T = -mu N``) from the start, and the dissipated energy never decreases (an
+    outward slide there would see no ``stick`` event and push the wrong way)."""
+    m, mu = 0.1, 0.3
+    k = np.linspace(0.0, 1.0, 21)
+    poses = tuple((0.4 * t, 0.0, 0.25 * t) for t in k)
+    res = sweep(ContactProblem(PosePath(m, poses=poses, center=(1.0, m)), 3.0, mu))
+    assert res.success, res.message
+    loaded = [p.loads for p in res.points if p.loads.normal_force > 0]
+    xi = [lo.slip_coordinate for lo in loaded]
+    assert np.all(np.diff(xi) < 0)  # slipping inward throughout
+    ratios = [lo.friction_force / lo.normal_force for lo in loaded]
+    assert np.allclose(ratios, -mu, rtol=1e-9)
+    assert np.min(np.diff(np.asarray(res.dissipated))) >= -1e-12
