@@ -40,7 +40,7 @@ from numpy.typing import NDArray
 
 from tactile.errors import TactileInputError
 from tactile.estimation.lsq import levenberg_marquardt
-from tactile.estimation.model import LookupModel, Motion, exact_loads
+from tactile.estimation.model import LookupModel, Motion, exact_loads_batch
 from tactile.estimation.onset import Anchor
 from tactile.estimation.signals import Noise
 from tactile.whisker import Whisker
@@ -221,8 +221,7 @@ def predict_batch(
     parts = []
     for o in observations:
         if o.exact:
-            parts.append(np.stack([exact_loads(centre[j], float(radius[j]), float(mu[j]),
-                                               o.base, o.whisker) for j in range(k)]))  # fmt: skip
+            parts.append(exact_loads_batch(centre, radius, mu, o.base, o.whisker))
         else:
             parts.append(model.loads_batch(o.motion, centre, radius, mu, o.base, o.whisker))
     return np.concatenate(parts, axis=1) if parts else np.zeros((k, 0, 3))

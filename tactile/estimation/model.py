@@ -60,6 +60,7 @@ __all__ = [
     "classify_motion",
     "onset_geometry",
     "exact_loads",
+    "exact_loads_batch",
     "MOTION_TOL",
 ]
 
@@ -468,6 +469,53 @@ def exact_loads(
     if bad:
         swept[sig.t >= min(bad) - 1.0] = np.nan
     out[first:] = swept
+    return out
+
+
+def exact_loads_batch(
+    centre: ArrayLike, radius: ArrayLike, mu: ArrayLike, base: ArrayLike, whisker: Whisker
+) -> Array:
+    """:func:`exact_loads` of ``k`` obstacles along one base path, at once.
+
+    A uniform straight whisker's candidates are marched together
+    (:func:`tactile.mechanics.march.march`: the contact core's residual and phase rules,
+    batched over the obstacles); an obstacle the march flags (pull-off, a fold, a first
+    touch at the tip, ...), and every obstacle of a tapered or curved whisker, goes
+    through :func:`exact_loads` (the simulator) alone.
+
+    Parameters
+    ----------
+    centre : array_like, shape (k, 2)
+        Post centres, m.
+    radius, mu : array_like, shape (k,)
+        Post radii (m) and friction coefficients.
+    base : array_like, shape (n, 3)
+        Base poses (m, m, rad).
+    whisker : tactile.whisker.Whisker
+        The whisker.
+
+    Returns
+    -------
+    ndarray, shape (k, n, 3)
+        ``(fx, fy, m)`` SI in the base frame, as :func:`exact_loads` gives them.
+    """
+    from tactile.mechanics.march import march
+
+    c = np.asarray(centre, dtype=float).reshape(-1, 2)
+    r = np.broadcast_to(np.asarray(radius, dtype=float), (len(c),))
+    m = np.broadcast_to(np.asarray(mu, dtype=float), (len(c),))
+    b = np.asarray(base, dtype=float)
+    out = np.full((len(c), len(b), 3), np.nan)
+    fall_back = np.ones(len(c), dtype=bool)
+    valid = np.isfinite(c).all(axis=1) & np.isfinite(r) & (r > 0) & np.isfinite(m) & (m >= 0)
+    if whisker.uniform and valid.any() and len(b):
+        L, ei = whisker.length, whisker.EI
+        res = march(b / np.array([L, L, 1.0]), c[valid] / L, r[valid] / L, m[valid])
+        scale = np.array([ei / L**2, ei / L**2, ei / L])
+        out[valid] = np.stack([res.fx, res.fy, res.m], axis=-1) * scale
+        fall_back[np.flatnonzero(valid)[res.flag == 0]] = False
+    for i in np.flatnonzero(fall_back & valid):
+        out[i] = exact_loads(c[i], float(r[i]), float(m[i]), b, whisker)
     return out
 
 

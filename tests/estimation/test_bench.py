@@ -558,7 +558,7 @@ def test_the_quick_suite_through_the_command(capsys, monkeypatch):
 
 def test_beliefs_are_recorded_beside_the_truth(tmp_path):
     """Read back: the truth, each method's centres per sampled time (none when it believes
-    nothing), circles only for estimates with a radius, and the 3-sigma ellipse."""
+    nothing), circles only for estimates with a radius, and the 2-sigma ellipse."""
     from tactile.recording import write_beliefs
     from tests.io.test_recording import _points, _read
 
@@ -567,18 +567,19 @@ def test_beliefs_are_recorded_beside_the_truth(tmp_path):
     beliefs = [(0.5, "a", []), (0.0, "a", [with_radius]), (0.2, "b", [_est(0.04, 0.0)])]
     path = write_beliefs(tmp_path / "b.rrd", [("s1", [[0.05, 0.01, 0.003]], beliefs)])
     rec = _read(path)
-    assert {"/beliefs/s1/truth", "/beliefs/s1/a/centres", "/beliefs/s1/a/circles",
-            "/beliefs/s1/a/covariance", "/beliefs/s1/b/centres"} <= set(rec)  # fmt: skip
-    assert "/beliefs/s1/b/circles" not in rec and "/beliefs/s1/b/covariance" not in rec
-    times, values = rec["/beliefs/s1/a/centres"]["Points2D:positions"]
+    est = "/beliefs/s1/world/estimates"
+    assert {"/beliefs/s1/world/obstacles/fixed", f"{est}/a/centres", f"{est}/a/circles",
+            f"{est}/a/covariance", f"{est}/b/centres"} <= set(rec)  # fmt: skip
+    assert f"{est}/b/circles" not in rec and f"{est}/b/covariance" not in rec
+    times, values = rec[f"{est}/a/centres"]["Points2D:positions"]
     counts, flat = _points(values)
     assert times.tolist() == [0, 500_000_000] and counts.tolist() == [1, 0]
     assert flat[0] == pytest.approx([0.05, 0.011], abs=1e-8)
-    _, strips = rec["/beliefs/s1/a/covariance"]["LineStrips2D:strips"]
+    _, strips = rec[f"{est}/a/covariance"]["LineStrips2D:strips"]
     outline = np.array(strips.flatten().flatten().flatten().to_numpy()).reshape(-1, 2)
     assert len(outline) == 33
     half = (outline.max(axis=0) - outline.min(axis=0)) / 2
-    assert half == pytest.approx([3e-3, 6e-3], rel=1e-3)
+    assert half == pytest.approx([2e-3, 4e-3], rel=1e-3)
     with pytest.raises(TactileInputError, match="truth: must have shape"):
         write_beliefs(tmp_path / "c.rrd", [("s1", [0.05, 0.01, 0.003], beliefs)])
     assert not (tmp_path / "c.rrd").exists()
