@@ -288,7 +288,7 @@ class Residuals:
                        else anchor.coordinates(o.base) for o in observations]  # fmt: skip
         self.step = _STEP["exact" if any(o.exact for o in observations) else "lookup"]
         self.evaluations = 0
-        #: Frames the model held (predicted finite) at the last point evaluated.
+        #: Frames the model held (predicted finite) at the first point of the last call.
         self.held = 0
 
     @property
@@ -317,7 +317,7 @@ class Residuals:
         # Where the model does not apply (NaN), predict no contact: a finite, bounded
         # residual; where it does not hold the state (+inf: sticking after a snap), nothing.
         finite = np.isfinite(h)
-        self.held = int(finite[-1].reshape(-1, 3).all(axis=1).sum())
+        self.held = int(finite[0].reshape(-1, 3).all(axis=1).sum())
         res = np.where(finite, h - self._y, np.where(np.isnan(h), -self._y, 0.0))
         if self._prior_mean is None:
             return res
@@ -343,6 +343,13 @@ class Residuals:
         r0 = self.batch(u[None, :])[0] if at is None else at
         moved = self.batch(u[None, :] + np.diag(h))
         return ((moved - r0) / h[:, None]).T
+
+    def _forward(self, u: Array) -> tuple[Array, Array]:
+        """The residuals at ``u`` (n,) and their forward-difference Jacobian, from one
+        batched call of the model (``n + 1`` rows)."""
+        h = self.step * np.maximum(1.0, np.abs(u))
+        rows = self.batch(np.concatenate([u[None, :], u[None, :] + np.diag(h)]))
+        return rows[0], ((rows[1:] - rows[0]) / h[:, None]).T
 
     def _analytic(self, u: Array) -> tuple[Array, Array] | None:
         """The residuals at ``u`` (n,) and their Jacobian from the table's derivatives,
@@ -428,6 +435,8 @@ class Residuals:
 
         def fun(u: Array) -> Array:
             both = self._analytic(u)
+            if both is None and self.step == _STEP["exact"]:
+                both = self._forward(u)  # the exact model costs about the same for 5 rows
             r, J = both if both is not None else (self.batch(u[None, :])[0], None)
             memo.clear()
             memo[u.tobytes()] = (r, J)

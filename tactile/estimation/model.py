@@ -30,11 +30,17 @@ for an obstacle ``(centre, R, mu)``:
   ``lambda`` is ``q``'s polar angle less the centre's; in translation ``L`` follows from
   ``c_x = q_x``, and ``lambda = (q_y - c_y)/L``. Straight, ``q = (L, R)``: the formulas
   above.
-* **exact** (:func:`exact_loads`), for any base path: the scene sweep itself
+* **exact**, for any base path. :func:`exact_loads` is the scene sweep itself
   (:func:`tactile.simulate.sweep_scene`) on a one-whisker, one-post scene whose base
-  follows the frames' poses, with the full friction history (stick, reversed slip).
-  It is the simulator, so it reproduces it; it is much slower (a contact continuation
-  per call).
+  follows the frames' poses, with the full friction history (stick, reversed slip): it
+  is the simulator, so it reproduces it, at the cost of a contact continuation per post.
+  :func:`exact_loads_batch`, what the fits call, marches the candidate posts of a
+  uniform straight whisker through the frames together
+  (:func:`tactile.mechanics.march.march`: the contact core's residual and phase rules,
+  vectorised over the posts and, along a steady slide, over the frames), and hands what
+  the march does not follow (pull-off and the tip phase, a fold, a tapered or curved
+  whisker) to :func:`exact_loads`. The two agree to 1e-10 of full scale on whisk and
+  drive sweeps (tests/estimation/test_exact_model.py).
 
 Which model applies follows from the base poses alone (:func:`classify_motion`).
 """

@@ -115,9 +115,10 @@ class _State:
     #: The live rows at the last frame and their terms there (what the next interval
     #: starts from: the same states at the same pose).
     last: tuple[NDArray[np.intp], _Terms] | None = None
-    #: Each row's state one frame earlier (the predictor's second point), and whether
-    #: the row slid through both frames the same way.
-    earlier: tuple[Array, Array] = field(default_factory=lambda: (np.zeros(0), np.zeros(0)))
+    #: Each row's ``(z, s_c, chi_c)`` one frame earlier (the predictor's second point),
+    #: and whether the row kept its phase (and slide direction) through both frames.
+    earlier: tuple[Array, Array, Array] = field(
+        default_factory=lambda: (np.zeros(0), np.zeros(0), np.zeros(0)))
     steady: NDArray[np.bool_] = field(default_factory=lambda: np.zeros(0, dtype=bool))
 
     def before(self, path: _Path, j: int, rows: NDArray[np.intp]) -> _Terms:
@@ -145,24 +146,26 @@ class _Path:
         self.base, self.centre, self.radius = base, centre, radius
         self.side = np.ones(len(centre))
 
-    def at(self, j: int, w: Array, rows: NDArray[np.intp]) -> _Relative:
-        """At path parameter ``j - 1 + w`` (``w`` in [0, 1] per row): the centre deviation
-        ``delta`` from ``(1, R)`` and its rate, the base angle and its rate, mirrored."""
-        b0, b1 = self.base[j - 1], self.base[j]
-        db = b1 - b0
-        x, y, th = (b0[i] + w * db[i] for i in range(3))
+    def at(self, j: int | NDArray[np.intp], w: Array, rows: NDArray[np.intp]) -> _Relative:
+        """At path parameter ``j - 1 + w`` (``w`` in [0, 1] per row; ``j`` one frame, or
+        one per row): the centre deviation ``delta`` from ``(1, R)`` and its rate, the
+        base angle and its rate, mirrored."""
+        b0 = self.base[np.asarray(j) - 1]
+        db = self.base[j] - b0
+        x, y, th = (b0[..., i] + w * db[..., i] for i in range(3))
+        dx, dy, dth = db[..., 0], db[..., 1], db[..., 2]
         c = self.centre[rows]
         vx, vy = c[:, 0] - x, c[:, 1] - y
         cos, sin = np.cos(th), np.sin(th)
         cx, cy = cos * vx + sin * vy, -sin * vx + cos * vy
-        dcx = -(cos * db[0] + sin * db[1]) + db[2] * cy
-        dcy = -(-sin * db[0] + cos * db[1]) - db[2] * cx
+        dcx = -(cos * dx + sin * dy) + dth * cy
+        dcy = -(-sin * dx + cos * dy) - dth * cx
         side = self.side[rows]
         r = self.radius[rows]
         delta = (cx - 1.0, side * cy - r)
-        return delta, (dcx, side * dcy), side * th, side * db[2]
+        return delta, (dcx, side * dcy), side * th, side * dth
 
-    def gap(self, j: int, w: Array, rows: NDArray[np.intp]) -> Array:
+    def gap(self, j: int | NDArray[np.intp], w: Array, rows: NDArray[np.intp]) -> Array:
         """Clearance of the undeformed whisker from each row's disk at ``j - 1 + w``
         (negative where they overlap)."""
         (dx, dy), _, _, _ = self.at(j, w, rows)
@@ -224,9 +227,18 @@ def march(
     every = np.arange(k)
     if n > 1:
         _flag(st, flag, flagged_at, every[path.gap(1, np.zeros(k), every) < 0], 4, 0)
-    st.earlier, st.steady = (np.zeros(k), np.zeros(k)), np.zeros(k, dtype=bool)
-    for j in range(1, n):
-        was = (st.z.copy(), st.s.copy(), st.phase.copy(), st.direction.copy())
+    st.earlier, st.steady = (np.zeros(k), np.zeros(k), np.zeros(k)), np.zeros(k, dtype=bool)
+    j, size, wait = 1, BLOCK, 0
+    while j < n:
+        took = 0 if wait else _block(path, st, mu_a, j, min(size, n - j), out, phase)
+        if took:
+            j += took
+            size = min(2 * size, MAX_BLOCK) if took == size else BLOCK
+            continue
+        # Frame by frame through what ends a block, and a few frames past it.
+        wait = COOLDOWN if not wait else wait - 1
+        size = BLOCK
+        was = (st.z.copy(), st.s.copy(), st.chi.copy(), st.phase.copy(), st.direction.copy())
         _advance(path, st, mu_a, j, flag, flagged_at)
         phase[:, j] = st.phase
         live = np.flatnonzero((st.phase == _SLIDE) | (st.phase == _STICK))
@@ -235,12 +247,176 @@ def march(
                            st.chi[live])  # fmt: skip
             st.last = (live, terms)
             out[:, live, j] = _loads(path, st, live, terms)
-        st.steady = (was[2] == _SLIDE) & (st.phase == _SLIDE) & (was[3] == st.direction)
-        st.earlier = (was[0], was[1])
+        st.steady = ((was[3] == _SLIDE) & (st.phase == _SLIDE) & (was[4] == st.direction)) | (
+            (was[3] == _STICK) & (st.phase == _STICK))
+        st.earlier = (was[0], was[1], was[2])
+        j += 1
     dead = np.arange(n)[None, :] >= flagged_at[:, None]
     out[:, dead] = np.nan
     phase[dead] = _DEAD
     return MarchResult(out[0], out[1], out[2], phase, flag, flagged_at)
+
+
+#: Frames a block of steady frames starts with (:func:`_block`), and the most it grows
+#: to (doubling while whole blocks hold).
+BLOCK, MAX_BLOCK = 8, 128
+#: Frames stepped one by one after a block could not start, before the next try.
+COOLDOWN = 3
+
+
+def _block(path: _Path, st: _State, mu: Array, j: int, size: int, out: Array,
+           phase: NDArray[np.int64]) -> int:  # fmt: skip
+    """Frames ``j, j + 1, ...`` (at most ``size``) solved at once while every row is free,
+    sliding steadily or sticking steadily; returns how many were taken (0: step frame by
+    frame).
+
+    Within a slide the state at a pose depends on the pose alone, and within a stick on
+    the pose and the stick's anchor: the frames of a run are independent solves, one
+    vectorised Newton over every (row, frame) pair, from the secant through the two
+    frames before. A frame is taken while, for every row, the frame-by-frame rules would
+    keep it as it is: a free row's undeformed whisker clears its disk; a solve converged
+    with a load, inside the whisker, short of the lock; a slide stays on the same side of
+    a fold and its slip agrees with its friction at both ends of the interval; a stick's
+    force stays well inside the cone (as :func:`_stick_interval`'s single step). The
+    first frame where one does not ends the block there.
+    """
+    slide = np.flatnonzero(st.phase == _SLIDE)
+    stick = np.flatnonzero(st.phase == _STICK)
+    free = np.flatnonzero(st.phase == _FREE)
+    live = np.concatenate([slide, stick])
+    if size < 2 or not st.steady[live].all():
+        return 0
+    frames = j + np.arange(size)
+    if free.size:  # no onset inside the block
+        f_rows, f_frames = np.repeat(free, size), np.tile(frames, free.size)
+        overlap = (path.gap(f_frames, np.ones(f_rows.size), f_rows) < 0).reshape(free.size, size)
+        if overlap.any():
+            size = int(np.argmax(overlap.any(axis=0)))
+            frames = frames[:size]
+        if size < 2:
+            return 0
+    if not live.size:  # every row free (or flagged) throughout: nothing to solve
+        phase[:, j : j + size] = st.phase[:, None]
+        return size
+    good = np.ones(size, dtype=bool)
+    runs = []
+    for rows_of, solve in ((slide, _slide_run), (stick, _stick_run)):
+        if rows_of.size:
+            run = solve(path, st, mu, j, frames, rows_of)
+            good &= run[-1]
+            runs.append((rows_of, run))
+    take = size if good.all() else int(np.argmin(good))
+    if not take:
+        return 0
+    earlier = (st.z.copy(), st.s.copy(), st.chi.copy())
+    terms = []
+    for rows_of, (z, s, chi, t, _) in runs:
+        m = rows_of.size
+        at = np.arange(m) * size
+        last, before_last = at + take - 1, at + take - 2
+        if take > 1:  # else the frame before the block is the one before
+            for arr, val in zip(earlier, (z, s, chi), strict=True):
+                arr[rows_of] = val[before_last]
+        st.z[rows_of], st.s[rows_of], st.chi[rows_of] = z[last], s[last], chi[last]
+        terms.append((rows_of, t.take(last)))
+        sel = (at[:, None] + np.arange(take)[None, :]).ravel()
+        rows = np.repeat(rows_of, take)
+        jj = np.tile(frames[:take], m)
+        out[:, rows, jj] = _loads_of(path, rows, z[sel], chi[sel], _Terms(
+            path, jj, np.ones(sel.size), rows, z[sel], s[sel], chi[sel], known=t.take(sel)))
+    st.earlier = earlier
+    order = np.argsort(live)
+    live_sorted = live[order]
+    known = _concat_terms([t for _, t in terms], order)
+    st.last = (live_sorted, _Terms(path, j + take - 1, np.ones(live.size), live_sorted,
+                                   st.z[live_sorted], st.s[live_sorted], st.chi[live_sorted],
+                                   known=known))  # fmt: skip
+    phase[:, j : j + take] = st.phase[:, None]
+    return take
+
+
+def _concat_terms(parts: list[Any], order: NDArray[np.intp]) -> Any:
+    """Tangent terms of several row groups as one, rows taken in ``order``."""
+    first = parts[0]
+    fields = []
+    for i, v in enumerate(first):
+        if isinstance(v, tuple):
+            fields.append(tuple(np.concatenate([p[i][c] for p in parts])[order]
+                                for c in range(len(v))))
+        else:
+            fields.append(np.concatenate([p[i] for p in parts])[order])
+    return type(first)(*fields)
+
+
+#: A run's solution over a block: ``(z, s_c, chi_c, terms, frames it holds)``; the
+#: arrays row-major over (row, frame), the last of shape (frames,).
+_Run = tuple[Array, Array, Array, "_Terms", Mask]
+
+
+def _extrapolated(st: _State, rows: NDArray[np.intp], size: int) -> tuple[Array, ...]:
+    """Each (row, frame) pair's row, and the secant's ``(z, s_c, chi_c)`` there."""
+    pairs = np.repeat(rows, size)
+    ahead = np.tile(np.arange(1, size + 1, dtype=float), rows.size)
+    now = (st.z[pairs], st.s[pairs], st.chi[pairs])
+    return (pairs, *(a + ahead * (a - e[pairs]) for a, e in zip(now, st.earlier, strict=True)))
+
+
+def _slide_run(path: _Path, st: _State, mu: Array, j: int, frames: NDArray[np.intp],
+               slide: NDArray[np.intp]) -> _Run:  # fmt: skip
+    """The slide of ``slide`` rows at ``frames``, and which frames hold for all of them."""
+    size, m = frames.size, slide.size
+    rows, z0, s0, _ = _extrapolated(st, slide, size)
+    jj = np.tile(frames, m)
+    chi, d = st.chi[rows], st.direction[rows]
+    (z, s, _, ok), t = _slide_newton(path, jj, np.ones(rows.size), rows, z0, s0, chi)
+    fold = t.fold_sign()
+    first = st.before(path, j, slide)
+    # Each frame's state at the start of its interval: the frame before's (the first
+    # frame's is the state the rows hold).
+    prev = np.arange(rows.size) - 1
+    start = np.arange(rows.size) % size == 0
+    prev[start] = 0
+    kt = _Terms(path, jj, np.zeros(rows.size), rows, z[prev], s[prev], chi,
+                known=t.take(prev))  # fmt: skip
+    rate_before = kt.slip_rate()
+    rate_before[start] = first.slip_rate()
+    fold_before = fold[prev]
+    fold_before[start] = first.fold_sign()
+    friction = mu[rows] > 0
+    good = ok & (z > 0) & (s >= 0) & (s <= 1) & (np.abs(z) <= np.arcsinh(LOCK))
+    good &= fold == fold_before
+    good &= ~friction | ((d * rate_before > 0) & (d * t.slip_rate() > 0))
+    return z, s, chi, t, good.reshape(m, size).all(axis=0)
+
+
+def _stick_run(path: _Path, st: _State, mu: Array, j: int, frames: NDArray[np.intp],
+               stick: NDArray[np.intp]) -> _Run:  # fmt: skip
+    """The stick of ``stick`` rows at ``frames`` (each at its anchor), and which frames
+    hold for all of them."""
+    size, m = frames.size, stick.size
+    rows, z0, s0, c0 = _extrapolated(st, stick, size)
+    jj = np.tile(frames, m)
+    z, s, chi, ok = _stick_solve(path, jj, np.ones(rows.size), rows, z0, s0, c0, st.xi[rows])
+    t = _Terms(path, jj, np.ones(rows.size), rows, z, s, chi)
+    prev = np.arange(rows.size) - 1
+    start = np.arange(rows.size) % size == 0
+    prev[start] = 0
+    chi_before = chi[prev]
+    chi_before[start] = st.chi[stick]
+    good = ok & (z > 0) & (s >= 0) & (s <= 1) & (np.abs(z) <= np.arcsinh(LOCK))
+    good &= _inside(chi, chi_before, mu[rows])
+    return z, s, chi, t, good.reshape(m, size).all(axis=0)
+
+
+def _inside(chi: Array, before: Array, mu: Array) -> Mask:
+    """Whether a stick's ``chi_c`` stays inside the friction cone over an interval it
+    crossed from ``before`` to ``chi``: inside at the end by more than it moved (so also
+    throughout, unless it turned within the interval), and moved by less than a quarter
+    of the cone's width (a solve that jumps that far may have left the stick's branch)."""
+    lo, hi = friction_chi_array(mu), friction_chi_array(-mu)
+    moved = np.abs(chi - before)
+    inside: Mask = (np.minimum(chi - lo, hi - chi) > moved) & (moved < 0.25 * (hi - lo))
+    return inside
 
 
 def _flag(st: _State, flag: NDArray[np.int64], at: NDArray[np.int64],
@@ -279,8 +455,8 @@ def _advance(path: _Path, st: _State, mu: Array, j: int, flag: NDArray[np.int64]
 class _Terms:
     """The tangent-contact terms of rows at a path parameter, and what follows from them."""
 
-    def __init__(self, path: _Path, j: int, w: Array, rows: NDArray[np.intp], z: Array,
-                 s: Array, chi: Array, known: Any = None) -> None:  # fmt: skip
+    def __init__(self, path: _Path, j: int | NDArray[np.intp], w: Array, rows: NDArray[np.intp],
+                 z: Array, s: Array, chi: Array, known: Any = None) -> None:  # fmt: skip
         self.delta, self.rate, self.theta_b, self.theta_rate = path.at(j, w, rows)
         self.r = path.radius[rows]
         self.z, self.s, self.chi = z, s, chi
@@ -343,8 +519,8 @@ def _slide_solve(path: _Path, j: int, w: Array, rows: NDArray[np.intp], z: Array
     return _slide_newton(path, j, w, rows, z, s, chi)[0]
 
 
-def _slide_newton(path: _Path, j: int, w: Array, rows: NDArray[np.intp], z: Array, s: Array,
-                  chi: Array) -> tuple[_Solved, _Terms]:  # fmt: skip
+def _slide_newton(path: _Path, j: int | NDArray[np.intp], w: Array, rows: NDArray[np.intp],
+                  z: Array, s: Array, chi: Array) -> tuple[_Solved, _Terms]:  # fmt: skip
     """:func:`_slide_solve`, and the terms at the rows' last iterate (at the solution
     where it converged)."""
     t = _Terms(path, j, w, rows, z, s, chi)
@@ -363,8 +539,8 @@ def _slide_newton(path: _Path, j: int, w: Array, rows: NDArray[np.intp], z: Arra
     return (z, s, chi, ok), t
 
 
-def _stick_solve(path: _Path, j: int, w: Array, rows: NDArray[np.intp], z: Array, s: Array,
-                 chi: Array, xi: Array) -> _Solved:  # fmt: skip
+def _stick_solve(path: _Path, j: int | NDArray[np.intp], w: Array, rows: NDArray[np.intp],
+                 z: Array, s: Array, chi: Array, xi: Array) -> _Solved:  # fmt: skip
     """Newton on the stick residual (the slide's, and ``xi`` held) in ``(z, s_c, chi_c)``,
     its ``chi_c`` column by a forward difference (as :class:`~tactile.mechanics.contact.
     Stick` does)."""
@@ -605,7 +781,30 @@ def _stick_interval(path: _Path, st: _State, mu: Array, j: int, rows: NDArray[np
                     w0: Array, flag: NDArray[np.int64], at: NDArray[np.int64]) -> None:  # fmt: skip
     """Sticking rows from ``j - 1 + w0`` to ``j``: still sticking, released, or sliding
     again toward the edge of the cone their force leaves it by (followed in
-    :data:`STICK_SUBSTEPS` substeps, so that the stick is not carried past the edge)."""
+    :data:`STICK_SUBSTEPS` substeps, so that the stick is not carried past the edge).
+
+    A row whose single solve at ``j`` stays inside the cone (:func:`_inside`) sticks on
+    without substeps; one whose solve converged near its start but lands outside the cone
+    slides from there toward the edge it crossed, and one whose load fell to zero is
+    released. Only the rest (a failed solve, a jump, a force that ends just inside an
+    edge it may have crossed) take the substeps.
+    """
+    if not rows.size:
+        return
+    z, s, chi, ok = _stick_solve(path, j, np.ones(rows.size), rows, st.z[rows], st.s[rows],
+                                 st.chi[rows], st.xi[rows])  # fmt: skip
+    held = ok & (z > 0.0) & _inside(chi, st.chi[rows], mu[rows])
+    st.z[rows[held]], st.s[rows[held]], st.chi[rows[held]] = z[held], s[held], chi[held]
+    lo, hi = friction_chi_array(mu[rows]), friction_chi_array(-mu[rows])
+    steady = ok & (np.abs(chi - st.chi[rows]) < 0.25 * (hi - lo))
+    released = steady & ~held & (z <= 0.0)
+    st.phase[rows[released]] = _FREE
+    out = steady & ~released & ((chi < lo) | (chi > hi))
+    if out.any():  # left the cone by one edge: the slide that way (path independent)
+        _slide_from(path, st, mu, j, rows[out], w0[out], np.where(chi[out] > hi[out], -1.0, 1.0),
+                    flag, at)  # fmt: skip
+    rest = ~held & ~released & ~out
+    rows, w0 = rows[rest], w0[rest]
     w_prev = w0.copy()
     for i in range(1, STICK_SUBSTEPS + 1):
         if not rows.size:
@@ -673,7 +872,12 @@ def _slide_from(path: _Path, st: _State, mu: Array, j: int, rows: NDArray[np.int
 def _loads(path: _Path, st: _State, rows: NDArray[np.intp], t: _Terms) -> Array:
     """``(fx, fy, m)`` in the base frame of ``rows`` from their terms ``t``, shape
     (3, rows)."""
-    P = np.sinh(st.z[rows])
-    gamma = t.t.theta - st.chi[rows]
+    return _loads_of(path, rows, st.z[rows], st.chi[rows], t)
+
+
+def _loads_of(path: _Path, rows: NDArray[np.intp], z: Array, chi: Array, t: _Terms) -> Array:
+    """``(fx, fy, m)`` in the base frame at states ``(z, chi)`` with terms ``t``."""
+    P = np.sinh(z)
+    gamma = t.t.theta - chi
     side = path.side[rows]
     return np.stack([-P * np.cos(gamma), -side * P * np.sin(gamma), side * t.t.moment])

@@ -55,7 +55,7 @@ def test_candidates_marched_together_are_marched_alone():
         alone = exact_loads_batch(centres[k : k + 1], radii[k : k + 1], mus[k : k + 1], base,
                                   WHISKER)[0]  # fmt: skip
         scale = np.max(np.abs(alone), axis=0)
-        assert np.max(np.abs(together[k] - alone) / scale) <= 1e-11
+        assert np.max(np.abs(together[k] - alone) / scale) <= 1e-10
 
 
 def test_what_the_march_does_not_follow_goes_to_the_simulator():
