@@ -338,7 +338,7 @@ def _block(path: _Path, st: _State, mu: Array, j: int, size: int, out: Array,
 def _concat_terms(parts: list[Any], order: NDArray[np.intp]) -> Any:
     """Tangent terms of several row groups as one, rows taken in ``order``."""
     first = parts[0]
-    fields = []
+    fields: list[Any] = []
     for i, v in enumerate(first):
         if isinstance(v, tuple):
             fields.append(tuple(np.concatenate([p[i][c] for p in parts])[order]
@@ -353,12 +353,14 @@ def _concat_terms(parts: list[Any], order: NDArray[np.intp]) -> Any:
 _Run = tuple[Array, Array, Array, "_Terms", Mask]
 
 
-def _extrapolated(st: _State, rows: NDArray[np.intp], size: int) -> tuple[Array, ...]:
+def _extrapolated(st: _State, rows: NDArray[np.intp],
+                  size: int) -> tuple[NDArray[np.intp], Array, Array, Array]:  # fmt: skip
     """Each (row, frame) pair's row, and the secant's ``(z, s_c, chi_c)`` there."""
     pairs = np.repeat(rows, size)
     ahead = np.tile(np.arange(1, size + 1, dtype=float), rows.size)
-    now = (st.z[pairs], st.s[pairs], st.chi[pairs])
-    return (pairs, *(a + ahead * (a - e[pairs]) for a, e in zip(now, st.earlier, strict=True)))
+    z, s, chi = (a[pairs] + ahead * (a[pairs] - e[pairs])
+                 for a, e in zip((st.z, st.s, st.chi), st.earlier, strict=True))  # fmt: skip
+    return pairs, z, s, chi
 
 
 def _slide_run(path: _Path, st: _State, mu: Array, j: int, frames: NDArray[np.intp],
