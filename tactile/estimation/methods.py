@@ -67,6 +67,7 @@ from tactile.estimation.tracks import (
     associate,
     continues,
     lookup_observation,
+    merge_overlapping,
     observation,
 )
 from tactile.estimation.ukf import ObstacleFilter, UKFConfig
@@ -699,7 +700,7 @@ class UKFEstimator(_EpisodeMethod):
                 frames=tr.frames, t_first=tr.t_first, t_last=tr.t_last,
                 model="+".join(sorted(tr.models)),
             ).checked())  # fmt: skip
-        return out + failed
+        return merge_overlapping(out) + failed
 
     @property
     def filters(self) -> tuple[ObstacleFilter, ...]:

@@ -10,13 +10,20 @@ Mahalanobis distance of the two centre estimates,
 
 (the nearest such track), or starts a new one. Several whiskers touching one post, or
 one whisker touching it on every whisk, so feed one track.
+
+Tracks that prove to be one post are merged (:func:`merge_overlapping`): two rigid posts
+cannot interpenetrate, so two estimates whose disks overlap are one post, however
+confident each is. That catches what the gate splits when both estimates are so precise
+(thousands of frames, micrometres of spread) that a model error of a few micrometres
+exceeds it.
 """
 
 from __future__ import annotations
 
 import math
 from collections import deque
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -30,6 +37,7 @@ __all__ = [
     "EpisodeFrames",
     "EpisodeFeed",
     "associate",
+    "merge_overlapping",
     "continues",
     "lookup_observation",
     "observation",
@@ -223,3 +231,61 @@ def associate(
         if np.isfinite(d2) and d2 <= best_d2:
             best, best_d2 = i, d2
     return best
+
+
+def merge_overlapping(estimates: list[Any]) -> list[Any]:
+    """Fuse the valid estimates whose disks overlap into one (module docstring).
+
+    Parameters
+    ----------
+    estimates : list of ObstacleEstimate
+        Valid ones with a radius and a covariance of the same components are merged
+        (the rest pass through): the fused state is the inverse-covariance weighted mean
+        (``P = (P1^-1 + P2^-1)^-1``), the frames are pooled, the times span both, the
+        models are joined. Merging repeats until no two overlap.
+
+    Returns
+    -------
+    list of ObstacleEstimate
+        In the order of the first of each merged group.
+    """
+    out = list(estimates)
+    merged = True
+    while merged:
+        merged = False
+        for i, a in enumerate(out):
+            for k in range(i + 1, len(out)):
+                fused = _fused(a, out[k])
+                if fused is not None:
+                    out[i] = fused
+                    del out[k]
+                    merged = True
+                    break
+            if merged:
+                break
+    return out
+
+
+def _fused(a: Any, b: Any) -> Any:
+    """``a`` and ``b`` as one estimate if their disks overlap (else ``None``)."""
+    mergeable = all(e.valid and e.radius is not None and e.covariance is not None
+                    for e in (a, b))  # fmt: skip
+    if not mergeable or np.shape(a.covariance) != np.shape(b.covariance):
+        return None
+    if math.hypot(a.x - b.x, a.y - b.y) >= a.radius + b.radius:
+        return None
+    n = len(a.covariance)
+    xa = np.array([a.x, a.y, a.radius, a.mu if a.mu is not None else 0.0])[:n]
+    xb = np.array([b.x, b.y, b.radius, b.mu if b.mu is not None else 0.0])[:n]
+    try:
+        ia, ib = np.linalg.inv(a.covariance), np.linalg.inv(b.covariance)
+        P = np.linalg.inv(ia + ib)
+    except np.linalg.LinAlgError:
+        return None
+    x = P @ (ia @ xa + ib @ xb)
+    P = 0.5 * (P + P.T)
+    models = "+".join(sorted(set(a.model.split("+")) | set(b.model.split("+"))))
+    return replace(a, x=float(x[0]), y=float(x[1]), radius=float(x[2]),
+                   mu=float(x[3]) if n > 3 else a.mu, covariance=P,
+                   frames=a.frames + b.frames, t_first=min(a.t_first, b.t_first),
+                   t_last=max(a.t_last, b.t_last), model=models).checked()  # fmt: skip
