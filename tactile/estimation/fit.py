@@ -196,7 +196,7 @@ def anchor_for(obs: Observation) -> Anchor:
 
 def predict_batch(
     model: LookupModel, observations: list[Observation], centre: Array, radius: Array,
-    mu: Array,
+    mu: Array, *, simulate: bool = True,
 ) -> Array:  # fmt: skip
     """Predicted loads of all frames of ``observations`` for ``k`` obstacles.
 
@@ -221,7 +221,8 @@ def predict_batch(
     parts = []
     for o in observations:
         if o.exact:
-            parts.append(exact_loads_batch(centre, radius, mu, o.base, o.whisker))
+            parts.append(exact_loads_batch(centre, radius, mu, o.base, o.whisker,
+                                           simulate=simulate))  # fmt: skip
         else:
             parts.append(model.loads_batch(o.motion, centre, radius, mu, o.base, o.whisker))
     return np.concatenate(parts, axis=1) if parts else np.zeros((k, 0, 3))
@@ -296,13 +297,18 @@ class Residuals:
         """Number of coordinates (3, or 4 with ``mu``)."""
         return 3 if self.mu is not None else 4
 
-    def batch(self, u: Array) -> Array:
-        """Residuals at each row of ``u`` (shape (k, n)), shape (k, residuals)."""
+    def batch(self, u: Array, *, simulate: bool = True) -> Array:
+        """Residuals at each row of ``u`` (shape (k, n)), shape (k, residuals).
+
+        ``simulate=False`` leaves what the exact model's march does not follow NaN (no
+        simulator run: :func:`predict_batch`), for a rough comparison of starts.
+        """
         self.evaluations += 1
         mu = np.full(len(u), self.mu) if self.mu is not None else np.clip(u[:, 3], 0.0, None)
         if any(c is None for c in self._along):
             centre, radius = self.anchor.to_world(u)
-            h = predict_batch(self.model, self.observations, centre, radius, mu)
+            h = predict_batch(self.model, self.observations, centre, radius, mu,
+                              simulate=simulate)  # fmt: skip
         else:
             # Every frame's coordinates are known here (none is None).
             h = np.concatenate([self.anchor.loads_at(self.model, o.motion, u, mu,
@@ -696,8 +702,10 @@ def _path_start(obs: Observation, noise: Noise, problem: Residuals) -> Array:
         return np.array([math.log(lever / anchor.scale), anchor.base[2], math.log(PRIOR_M)])
     if problem.mu is None:
         u = np.concatenate([u, np.full((len(u), 1), 0.2)], axis=1)
-    cost = np.sum(problem.batch(np.clip(u, _LOWER[: u.shape[1]], _UPPER[: u.shape[1]])) ** 2,
-                  axis=1)  # fmt: skip
+    # The march alone ranks the starts (a start it cannot follow ranks as predicting no
+    # contact from there, which costs it).
+    cost = np.sum(problem.batch(np.clip(u, _LOWER[: u.shape[1]], _UPPER[: u.shape[1]]),
+                                simulate=False) ** 2, axis=1)  # fmt: skip
     return u[int(np.argmin(cost)), :3]
 
 

@@ -479,7 +479,8 @@ def exact_loads(
 
 
 def exact_loads_batch(
-    centre: ArrayLike, radius: ArrayLike, mu: ArrayLike, base: ArrayLike, whisker: Whisker
+    centre: ArrayLike, radius: ArrayLike, mu: ArrayLike, base: ArrayLike, whisker: Whisker,
+    *, simulate: bool = True,
 ) -> Array:
     """:func:`exact_loads` of ``k`` obstacles along one base path, at once.
 
@@ -499,6 +500,10 @@ def exact_loads_batch(
         Base poses (m, m, rad).
     whisker : tactile.whisker.Whisker
         The whisker.
+    simulate : bool
+        Hand what the march does not follow to the simulator; ``False`` leaves it NaN
+        from where the march stopped following it (and a tapered or curved whisker's
+        posts NaN throughout).
 
     Returns
     -------
@@ -520,7 +525,7 @@ def exact_loads_batch(
         scale = np.array([ei / L**2, ei / L**2, ei / L])
         out[valid] = np.stack([res.fx, res.fy, res.m], axis=-1) * scale
         fall_back[np.flatnonzero(valid)[res.flag == 0]] = False
-    for i in np.flatnonzero(fall_back & valid):
+    for i in np.flatnonzero(fall_back & valid & simulate):
         out[i] = exact_loads(c[i], float(r[i]), float(m[i]), b, whisker)
     return out
 

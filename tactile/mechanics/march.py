@@ -16,13 +16,17 @@ the same path (the base pose moving linearly between frames, as
   where the pose path kinks and the rate just after it is reversed;
 * a stick, its slip coordinate ``xi = s_c - R theta_c`` frozen, slides again where the
   contact force reaches the edge of the friction cone, toward that edge's side;
-* the contact releases where its load falls to zero, and the whisker is free.
+* the contact releases where its load falls to zero (or slips off, the undeformed
+  whisker clear of the disk), and the whisker is free;
+* a contact that passes the tip (pull-off) goes on with the tip sliding on the disk
+  (``T = +mu N`` along it, :class:`tactile.mechanics.contact.Tip`) until it leaves it.
 
 Whatever else happens is not followed here, and the candidate is **flagged** (its loads
-from then on NaN): pull-off and the tip contact after it, a fold (slip-off), the
-contact reaching the whisker's base, a slip reversal inside the interval of the first
-touch, a Newton solve that fails after refinement. The caller hands flagged candidates to
-the simulator (:func:`tactile.estimation.model.exact_loads`).
+from then on NaN): a first touch at the tip, a tip that would stick, cut into the disk
+or pull, a fold the whisker does not clear, the contact reaching the whisker's base, a
+Newton solve that fails after refinement (:data:`FLAGS`). The caller hands flagged
+candidates to the simulator (:func:`tactile.estimation.model.exact_loads`). A second
+contact with the same disk (the core's ``wrap``) is not looked for.
 
 Units: lengths in ``L_w`` (the whisker length), forces in ``EI/L_w^2``, moments in
 ``EI/L_w``. The whisker's base frame has the whisker along ``+x``; loads are given in it,
@@ -68,13 +72,14 @@ STICK_STEP = 0.5
 #: Why a candidate was flagged, by code (:attr:`MarchResult.flag`; 0: not flagged).
 FLAGS = {
     0: "followed to the last frame",
-    1: "pull-off: the contact reached the tip",
+    1: "the tip on the disk would stick, cut into it or pull",
     2: "a solve failed (a fold, i.e. slip-off, or a state the march cannot reach)",
     3: "the contact reached the whisker's base",
     4: "the undeformed whisker meets the disk at the first frame",
+    5: "the first touch is at the tip (the simulator's frame-wise case)",
 }
 
-_FREE, _SLIDE, _STICK, _DEAD = 0, 1, 2, 3
+_FREE, _SLIDE, _STICK, _DEAD, _TIP = 0, 1, 2, 3, 4
 
 
 @dataclass(frozen=True)
@@ -87,7 +92,7 @@ class MarchResult:
         Base loads in the base frame (``EI/L_w^2``, ``EI/L_w``); NaN from a flagged
         candidate's flagging frame on.
     phase : ndarray of int, shape (k, n)
-        0 free, 1 sliding, 2 sticking, 3 flagged.
+        0 free, 1 sliding, 2 sticking, 3 flagged, 4 the tip on the disk (after pull-off).
     flag : ndarray of int, shape (k,)
         Keys into :data:`FLAGS`.
     flagged_at : ndarray of int, shape (k,)
@@ -112,6 +117,9 @@ class _State:
     chi: Array  # chi_c: the slide's cone edge, or the stick's unknown
     xi: Array  # the stick's anchor
     direction: Array  # +1 sliding outward, -1 inward
+    #: The sign of the tip residual's Jacobian determinant (it changes across the tip's
+    #: fold, where it slips off the disk).
+    tip_fold: Array = field(default_factory=lambda: np.zeros(0))
     #: The live rows at the last frame and their terms there (what the next interval
     #: starts from: the same states at the same pose).
     last: tuple[NDArray[np.intp], _Terms] | None = None
@@ -228,6 +236,7 @@ def march(
     if n > 1:
         _flag(st, flag, flagged_at, every[path.gap(1, np.zeros(k), every) < 0], 4, 0)
     st.earlier, st.steady = (np.zeros(k), np.zeros(k), np.zeros(k)), np.zeros(k, dtype=bool)
+    st.tip_fold = np.zeros(k)
     j, size, wait = 1, BLOCK, 0
     while j < n:
         took = 0 if wait else _block(path, st, mu_a, j, min(size, n - j), out, phase)
@@ -241,7 +250,7 @@ def march(
         was = (st.z.copy(), st.s.copy(), st.chi.copy(), st.phase.copy(), st.direction.copy())
         _advance(path, st, mu_a, j, flag, flagged_at)
         phase[:, j] = st.phase
-        live = np.flatnonzero((st.phase == _SLIDE) | (st.phase == _STICK))
+        live = np.flatnonzero(_loaded(st))
         if live.size:
             terms = _Terms(path, j, np.ones(live.size), live, st.z[live], st.s[live],
                            st.chi[live])  # fmt: skip
@@ -284,7 +293,7 @@ def _block(path: _Path, st: _State, mu: Array, j: int, size: int, out: Array,
     stick = np.flatnonzero(st.phase == _STICK)
     free = np.flatnonzero(st.phase == _FREE)
     live = np.concatenate([slide, stick])
-    if size < 2 or not st.steady[live].all():
+    if size < 2 or not st.steady[live].all() or np.any(st.phase == _TIP):
         return 0
     frames = j + np.arange(size)
     if free.size:  # no onset inside the block
@@ -440,6 +449,7 @@ def _advance(path: _Path, st: _State, mu: Array, j: int, flag: NDArray[np.int64]
     free = np.flatnonzero(st.phase == _FREE)
     slide = np.flatnonzero(st.phase == _SLIDE)
     stick = np.flatnonzero(st.phase == _STICK)
+    tip = np.flatnonzero(st.phase == _TIP)
     if free.size:
         onset = free[path.gap(j, np.ones(free.size), free) < 0]
         if onset.size:
@@ -448,10 +458,151 @@ def _advance(path: _Path, st: _State, mu: Array, j: int, flag: NDArray[np.int64]
         _slide_interval(path, st, mu, j, slide, flag, at)
     if stick.size:
         _stick_interval(path, st, mu, j, stick, np.zeros(stick.size), flag, at)
-    live = np.flatnonzero((st.phase == _SLIDE) | (st.phase == _STICK))
-    _flag(st, flag, at, live[st.s[live] > 1.0], 1, j)
-    _flag(st, flag, at, live[st.s[live] < 0.0], 3, j)
+    if tip.size:
+        _tip_interval(path, st, mu, j, tip, flag, at)
+    tangent = np.flatnonzero((st.phase == _SLIDE) | (st.phase == _STICK))
+    passed = tangent[st.s[tangent] > 1.0]
+    if passed.size:  # pull-off inside the interval: the tip on the disk at j
+        _pull_off(path, st, mu, j, passed, flag, at)
+    _flag(st, flag, at, tangent[st.s[tangent] < 0.0], 3, j)
+    live = np.flatnonzero(_loaded(st))
     _flag(st, flag, at, live[np.abs(st.z[live]) > np.arcsinh(LOCK)], 2, j)
+
+
+def _loaded(st: _State) -> Mask:
+    """The rows in contact (sliding, sticking, or the tip on the disk)."""
+    loaded: Mask = (st.phase == _SLIDE) | (st.phase == _STICK) | (st.phase == _TIP)
+    return loaded
+
+
+class _TipTerms:
+    """The tip-contact residual of rows at frame ``j`` (:class:`tactile.mechanics.contact.
+    Tip`, vectorised): the tip on the disk, and ``T = mu N`` along it."""
+
+    def __init__(self, path: _Path, j: int, rows: NDArray[np.intp], z: Array, chi: Array,
+                 mu: Array) -> None:  # fmt: skip
+        ones = np.ones(rows.size)
+        (d0, d1), _, theta_b, _ = path.at(j, ones, rows)
+        r = path.radius[rows]
+        self.z, self.chi, self.mu = z, chi, mu
+        with np.errstate(all="ignore"):
+            P: Array = np.sinh(z)
+            zeros = np.zeros(rows.size)
+            self.t = tangent_terms(P, ones, chi, zeros, (zeros, zeros))
+            t = self.t
+            dx, dy = t.chord[0] - 1.0 - d0, t.chord[1] - r - d1
+            self.dist = np.hypot(dx, dy)
+            self.n = (dx / self.dist, dy / self.dist)
+            gamma = t.theta - chi
+            self.f = (-np.cos(gamma), -np.sin(gamma))
+        nx, ny = self.n
+        fx, fy = self.f
+        self.residual = (self.dist - r, (-ny * fx + nx * fy) - mu * (nx * fx + ny * fy))
+        self.r, self.theta_b = r, theta_b
+
+    @property
+    def size(self) -> Array:
+        out: Array = np.maximum(np.abs(self.residual[0]), np.abs(self.residual[1]))
+        return out
+
+    def disk_angle(self) -> Array:
+        """The world angle of the disk's tangent at the contact (rad, mirrored)."""
+        out: Array = np.arctan2(self.n[0], -self.n[1]) + self.theta_b
+        return out
+
+    def penetration(self) -> Array:
+        """``t_tip . n_disk`` (``> 0``: the whisker would cut into the disk)."""
+        out: Array = np.cos(self.t.theta) * self.n[0] + np.sin(self.t.theta) * self.n[1]
+        return out
+
+    def push(self) -> Array:
+        """``n_disk . f`` (``> 0``: the disk pushes)."""
+        out: Array = self.n[0] * self.f[0] + self.n[1] * self.f[1]
+        return out
+
+    def jacobian(self, path: _Path, j: int, rows: NDArray[np.intp]) -> Array:
+        """The residual's Jacobian in ``(z, chi_c)``, shape (rows, 2, 2): ``z`` analytic,
+        ``chi_c`` by a forward difference (as :meth:`Tip.residual`)."""
+        t, (nx, ny), (fx, fy) = self.t, self.n, self.f
+        cz = np.cosh(self.z)
+        h = 1e-7 * (1.0 + np.abs(self.chi))
+        th = _TipTerms(path, j, rows, self.z, self.chi + h, self.mu).t
+        columns = (((t.d_dP[0] * cz, t.d_dP[1] * cz), t.dtheta_dP * cz, 0.0),
+                   (((th.chord[0] - t.chord[0]) / h, (th.chord[1] - t.chord[1]) / h),
+                    (th.theta - t.theta) / h, 1.0))  # fmt: skip
+        jac = np.empty((rows.size, 2, 2))
+        for k, ((ddx, ddy), dtheta, dchi) in enumerate(columns):
+            ddist = nx * ddx + ny * ddy
+            dnx, dny = (ddx - nx * ddist) / self.dist, (ddy - ny * ddist) / self.dist
+            dgamma = dtheta - dchi
+            dfx, dfy = -fy * dgamma, fx * dgamma
+            cross = dnx * fy - dny * fx + nx * dfy - ny * dfx
+            dot = dnx * fx + dny * fy + nx * dfx + ny * dfy
+            jac[:, 0, k] = ddist
+            jac[:, 1, k] = cross - self.mu * dot
+        return jac
+
+
+def _tip_solve(path: _Path, j: int, rows: NDArray[np.intp], z: Array, chi: Array,
+               mu: Array) -> tuple[Array, Array, Mask, _TipTerms]:  # fmt: skip
+    """Newton on the tip residual at frame ``j`` from ``(z, chi_c)``."""
+    t = _TipTerms(path, j, rows, z, chi, mu)
+    for _ in range(NEWTON):
+        if not np.any(t.size > TOL):
+            break
+        jac = t.jacobian(path, j, rows)
+        rhs = -np.stack(t.residual, axis=1)
+        with np.errstate(all="ignore"):
+            finite = np.all(np.isfinite(jac), axis=(1, 2)) & np.all(np.isfinite(rhs), axis=1)
+            det = np.linalg.det(np.where(finite[:, None, None], jac, 1.0))
+            good = np.asarray(finite & (np.abs(det) > 1e-300), dtype=bool)
+        step = np.full((rows.size, 2), np.nan)
+        if np.any(good):
+            step[good] = np.linalg.solve(jac[good], rhs[good, :, None])[..., 0]
+        z, chi = z + step[:, 0], chi + step[:, 1]
+        t = _TipTerms(path, j, rows, z, chi, mu)
+    res = t.size
+    return z, chi, np.isfinite(res) & (res <= TOL), t
+
+
+def _pull_off(path: _Path, st: _State, mu: Array, j: int, rows: NDArray[np.intp],
+              flag: NDArray[np.int64], at: NDArray[np.int64]) -> None:  # fmt: skip
+    """Rows whose contact passed the tip inside the interval ending at ``j``: the tip
+    slides on the disk (``T = +mu N`` along it, the sweep's tip phase), solved at ``j``
+    from the tangent state (the tip slide's state depends on the pose alone)."""
+    z, chi, ok, t = _tip_solve(path, j, rows, st.z[rows], st.chi[rows], mu[rows])
+    held = ok & (z > 0.0) & (t.penetration() <= 0.0) & (t.push() > 0.0)
+    st.phase[rows[held]] = _TIP
+    st.z[rows[held]], st.chi[rows[held]], st.s[rows[held]] = z[held], chi[held], 1.0
+    st.xi[rows[held]] = t.disk_angle()[held]  # the tip's place on the disk, for its slip
+    st.tip_fold[rows[held]] = _fold_sign(t, path, j, rows)[held]
+    _flag(st, flag, at, rows[~held], 1, j)
+
+
+def _fold_sign(t: _TipTerms, path: _Path, j: int, rows: NDArray[np.intp]) -> Array:
+    out: Array = np.sign(np.linalg.det(t.jacobian(path, j, rows)))
+    return out
+
+
+def _tip_interval(path: _Path, st: _State, mu: Array, j: int, rows: NDArray[np.intp],
+                  flag: NDArray[np.int64], at: NDArray[np.int64]) -> None:  # fmt: skip
+    """Rows with the tip on the disk from ``j - 1`` to ``j``: on, or released (the load
+    fell to zero, or the tip slipped off with the whisker clear of the disk); flagged
+    where the tip would stick (its slip along the disk reversing, with friction), cut
+    into the disk, or pull."""
+    z, chi, ok, t = _tip_solve(path, j, rows, st.z[rows], st.chi[rows], mu[rows])
+    with np.errstate(all="ignore"):
+        fold = _fold_sign(t, path, j, rows)
+    ok &= fold == st.tip_fold[rows]  # past the fold: the tip slipped off (below)
+    angle = t.disk_angle()
+    released = ok & (z <= 0.0)
+    st.phase[rows[released]] = _FREE
+    slipping = (mu[rows] == 0.0) | (angle < st.xi[rows])  # outward: the angle falls
+    held = ok & ~released & slipping & (t.penetration() <= 0.0) & (t.push() > 0.0)
+    st.z[rows[held]], st.chi[rows[held]], st.xi[rows[held]] = z[held], chi[held], angle[held]
+    lost = ~ok
+    _release_or_flag(path, st, j, rows[lost], flag, at)
+    _flag(st, flag, at, rows[~held & ~released & ~lost], 1, j)
 
 
 class _Terms:
@@ -663,9 +814,11 @@ def _touch(path: _Path, st: _State, mu: Array, j: int, rows: NDArray[np.intp],
     st.direction[rows] = 1.0
     _put(st, rows, (z, s, chi, ok))
     _flag(st, flag, at, rows[~ok], 2, j)
+    _flag(st, flag, at, rows[ok & (s > 1.0)], 5, j)
+    rows = rows[ok & (s <= 1.0)]
     # Inward where the outward slide's slip runs inward and the inward one's agrees
     # (the sweep's first phase: :func:`tactile.mechanics.quasistatic._onset`).
-    rows = rows[ok & (mu[rows] > 0)]
+    rows = rows[mu[rows] > 0]
     out = _Terms(path, j, ones[: rows.size], rows, st.z[rows], st.s[rows], st.chi[rows])
     turn = rows[~(out.slip_rate() >= 0)]
     if turn.size:

@@ -5,6 +5,8 @@
 
 from __future__ import annotations
 
+import pathlib
+
 import numpy as np
 import pytest
 
@@ -58,13 +60,30 @@ def test_candidates_marched_together_are_marched_alone():
         assert np.max(np.abs(together[k] - alone) / scale) <= 1e-10
 
 
+def test_the_tip_phase_after_pull_off_reproduces_the_simulator():
+    """A post-field episode (a fit's trial post) whose contact slides past the tip at
+    its end: the tip slides on the post for its last frames, as in the sweep."""
+    data = np.load(pathlib.Path(__file__).parent / "data" / "post_field_tip_episode.npz")
+    whisker = Whisker(length=float(data["length"]), EI=float(data["EI"]))
+    base, centre = data["base"], data["centre"]
+    radius, mu = float(data["radius"]), float(data["mu"])
+    reference = exact_loads(centre, radius, mu, base, whisker)
+    got = exact_loads_batch(centre[None], np.array([radius]), np.array([mu]), base, whisker)[0]
+    lw = whisker.length
+    res = march(base / np.array([lw, lw, 1.0]), centre[None] / lw, radius / lw, mu)
+    assert res.flag[0] == 0 and np.count_nonzero(res.phase[0] == 4) >= 2  # the tip
+    scale = np.max(np.abs(reference), axis=0)
+    assert np.max(np.abs(got - reference) / scale) <= 1e-9
+
+
 def test_what_the_march_does_not_follow_goes_to_the_simulator():
-    """A post near the tip: the contact reaches the tip (pull-off), which the march
-    flags; the batch then gives the simulator's loads for that post, tip phase and all."""
+    """A post first touched by the tip, which the simulator solves frame by frame (and
+    the exact model leaves NaN from there): the march flags it, and the batch gives the
+    simulator's answer for it."""
     base = _whisk(0.0)
-    centres = np.array([[0.047, 0.018], [0.03, 0.012]])  # near the tip; mid-whisker
+    centres = np.array([[0.047, 0.018], [0.03, 0.012]])  # at the tip; mid-whisker
     flags = march(base / np.array([L, L, 1.0]), centres / L, 0.002 / L, 0.2).flag
-    assert list(flags) == [1, 0]
+    assert list(flags) == [5, 0]
     batch = exact_loads_batch(centres, np.array([0.002, 0.002]), np.array([0.2, 0.2]), base,
                               WHISKER)  # fmt: skip
     np.testing.assert_array_equal(batch[0], exact_loads(centres[0], 0.002, 0.2, base, WHISKER))
