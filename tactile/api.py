@@ -113,8 +113,8 @@ def estimate(
         the frames fed and the wall time.
     """
     from tactile.estimation.command import setup_for
-    from tactile.estimation.methods import make
-    from tactile.estimation.protocol import run
+    from tactile.estimation.methods import factory
+    from tactile.estimation.protocol import run_factory
     from tactile.estimation.signals import INPUTS, Frames, read_signals
     from tactile.simulate import Signals
 
@@ -130,7 +130,7 @@ def estimate(
         )
     setup, frames = setup_for(frames, scene=scene, length=length, ei=ei, mu=mu, fit_mu=fit_mu,
                               noise_force=noise_force, noise_moment=noise_moment)  # fmt: skip
-    return run(make(method, setup, config), frames)
+    return run_factory(factory(method, config), setup, frames)
 
 
 def record(

@@ -86,7 +86,9 @@ class DemoResult:
     length : float
         Whisker length ``L_w``, m.
     seconds : dict
-        Wall time of the sweep and of each method, s.
+        Wall time of the sweep and of each method's own work, s.
+    setup_seconds : dict
+        Each method's one-time costs (building it, its imports, its tables), s.
     frames : int
         Signal rows fed to each estimator.
     recording : str or None
@@ -99,6 +101,7 @@ class DemoResult:
     truth: tuple[tuple[float, float, float], ...]
     length: float
     seconds: dict[str, float]
+    setup_seconds: dict[str, float]
     frames: int
     recording: str | None
     figure: str | None = None
@@ -156,8 +159,8 @@ def run_demo(
     DemoResult
     """
     from tactile.estimation.command import setup_for
-    from tactile.estimation.methods import make
-    from tactile.estimation.protocol import run
+    from tactile.estimation.methods import factory, make
+    from tactile.estimation.protocol import run_factory
     from tactile.estimation.signals import INPUTS, Frames
     from tactile.scene import default_scene
     from tactile.simulate import measured, sweep_scene
@@ -170,6 +173,7 @@ def run_demo(
     t0 = time.perf_counter()
     signals = measured(sweep_scene(scene, detail=out is not None), scene.sensor)
     seconds = {"sweep": time.perf_counter() - t0}
+    setup_seconds: dict[str, float] = {}
     columns = signals.columns()
     frames = Frames.from_columns({name: columns[name] for name in (*INPUTS, "status")})
     setup, frames = setup_for(frames, scene=scene)
@@ -178,8 +182,9 @@ def run_demo(
     rows: list[DemoRow] = []
     final = {}
     for name in methods:
-        res = run(make(name, setup), frames)
+        res = run_factory(factory(name), setup, frames)
         seconds[name] = res.seconds
+        setup_seconds[name] = res.setup_seconds
         rows.extend(_rows(name, truth, res.obstacles))
         final[name] = [e for e in res.obstacles if e.valid]
     recording = drawn = None
@@ -195,7 +200,7 @@ def run_demo(
         drawn = os.fspath(estimate_figure(figure, frames, estimates=final, truth=truth,
                                           names=[w.name for w in scene.whiskers]))  # fmt: skip
     return DemoResult(tuple(rows), truth, float(scene.whiskers[0].length), seconds,
-                      len(frames), recording, drawn)  # fmt: skip
+                      setup_seconds, len(frames), recording, drawn)  # fmt: skip
 
 
 def format_table(result: DemoResult) -> str:
@@ -208,17 +213,18 @@ def format_table(result: DemoResult) -> str:
         return "-" if math.isnan(v) else f"{100 * v:.2f}"
 
     head = ("method", "post", "x mm", "y mm", "R mm", "centre err mm", "% L_w", "R err %",
-            "frames", "us/frame")  # fmt: skip
+            "frames", "setup s", "us/frame")  # fmt: skip
     lines = [head]
     for j, (x, y, r) in enumerate(result.truth):
-        lines.append(("truth", str(j), mm(x), mm(y), mm(r), "", "", "", "", ""))
+        lines.append(("truth", str(j), mm(x), mm(y), mm(r), "", "", "", "", "", ""))
     for row in result.rows:
         per = 1e6 * result.seconds[row.method] / max(result.frames, 1)
         post = {-1: "spurious", -2: "invalid"}.get(row.obstacle, str(row.obstacle))
         lines.append((row.method, post,
                       mm(row.x), mm(row.y), mm(row.radius), mm(row.centre_error),
                       pct(row.centre_error / result.length), pct(row.radius_error),
-                      str(row.frames), f"{per:.0f}"))  # fmt: skip
+                      str(row.frames), f"{result.setup_seconds[row.method]:.2f}",
+                      f"{per:.0f}"))  # fmt: skip
     widths = [max(len(line[i]) for line in lines) for i in range(len(head))]
     text = ["  ".join(c.rjust(w) for c, w in zip(line, widths, strict=True)) for line in lines]
     text.insert(1, "  ".join("-" * w for w in widths))
@@ -245,6 +251,7 @@ def demo_json(result: DemoResult) -> dict[str, Any]:
     truth = [{"x": x, "y": y, "radius": r} for x, y, r in result.truth]
     return {
         "truth": truth, "estimates": rows, "whisker_length": result.length,
-        "frames": result.frames, "seconds": result.seconds, "recording": result.recording,
+        "frames": result.frames, "seconds": result.seconds,
+        "setup_seconds": result.setup_seconds, "recording": result.recording,
         "figure": result.figure,
     }  # fmt: skip

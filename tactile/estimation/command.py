@@ -22,8 +22,8 @@ from typing import Any
 import numpy as np
 
 from tactile.errors import TactileInputError, check_positive
-from tactile.estimation.methods import MethodConfig, make
-from tactile.estimation.protocol import WHISKER_RANGE, Setup, run
+from tactile.estimation.methods import MethodConfig, factory
+from tactile.estimation.protocol import WHISKER_RANGE, Setup, run_factory
 from tactile.estimation.signals import NOISE_MIN, Frames, Noise, estimate_noise, read_signals
 from tactile.whisker import Whisker
 
@@ -134,5 +134,4 @@ def estimate_file(
 
         scene = load_scene(scene_path)
     setup, frames = setup_for(frames, scene=scene, **options)
-    estimator = make(method, setup, config)
-    return run(estimator, frames).to_json()
+    return run_factory(factory(method, config), setup, frames).to_json()

@@ -70,7 +70,7 @@ from tactile.estimation.tracks import (
     merge_overlapping,
     observation,
 )
-from tactile.estimation.ukf import ObstacleFilter, UKFConfig
+from tactile.estimation.ukf import ObstacleFilter, UKFConfig, load_filterpy
 
 __all__ = [
     "MethodConfig",
@@ -179,6 +179,13 @@ class _EpisodeMethod:
     def observe(self, frame: Frame) -> None:
         """Take one frame."""
         self._feed.push(frame)
+
+    @property
+    def setup_seconds(self) -> float:
+        """Seconds spent so far loading or building lookup tables (one-time costs,
+        :attr:`tactile.estimation.protocol.Estimates.setup_seconds`)."""
+        model: LookupModel | None = getattr(self, "_model", None)
+        return 0.0 if model is None else model.loading_seconds
 
     if TYPE_CHECKING:  # each method's own: what makes it an Estimator
 
@@ -428,6 +435,10 @@ class UKFEstimator(_EpisodeMethod):
         _check_table_mu(setup, self.name)
         super().__init__(setup, config)
         self._model = self.config.lookup_model(self.config.ukf.polish)
+        # The filter's and the fits' libraries are imported with the estimator, not in
+        # the first frame that needs them: their import is setup, not filtering.
+        load_filterpy()
+        import scipy.optimize  # noqa: F401
         self._tracks: list[_Track] = []
         self._state: dict[int, _Open] = {}
         self._exact: dict[tuple[int, int], FitResult] = {}

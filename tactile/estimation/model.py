@@ -50,6 +50,7 @@ from __future__ import annotations
 import copy
 import math
 import os
+import time
 from dataclasses import dataclass
 from typing import Any
 
@@ -249,6 +250,12 @@ class LookupModel:
         self._specs = dict(specs or {})
         self._resolution = resolution
         self._tables: dict[tuple[Any, ...], Table] = {}
+        self._loading = [0.0]  # shared with :meth:`unpolished`'s twin, as the tables are
+
+    @property
+    def loading_seconds(self) -> float:
+        """Wall time spent loading (or building) tables so far, s."""
+        return self._loading[0]
 
     def unpolished(self) -> LookupModel:
         """The same model without the polish, sharing the loaded tables."""
@@ -270,7 +277,9 @@ class LookupModel:
                 spec = self._specs.get(mode) or TableSpec(mode)
             else:
                 spec = scaled_spec(mode, self._resolution, *key[1:])
+            t0 = time.perf_counter()
             t = self._tables[key] = load_table(spec, directory=self._directory)
+            self._loading[0] += time.perf_counter() - t0
         return t
 
     def loads(

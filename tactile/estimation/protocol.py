@@ -29,7 +29,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
@@ -40,7 +40,7 @@ from tactile.whisker import Whisker
 
 __all__ = [
     "Setup", "ObstacleEstimate", "Estimator", "Factory", "Estimates", "WHISKER_RANGE",
-    "estimate_problem", "run",
+    "estimate_problem", "run", "run_factory",
 ]  # fmt: skip
 
 
@@ -276,19 +276,26 @@ class Estimates:
     frames : int
         Frames fed.
     seconds : float
-        Wall time of feeding them and asking for the estimates, s.
+        Wall time of the estimator's own work on them, s: feeding the frames and asking
+        for the estimates, less the one-time costs in :attr:`setup_seconds`.
+    setup_seconds : float
+        One-time costs, s: building the estimator (its libraries' imports included),
+        where it was built by :func:`run_factory`, and the lookup tables it loaded or
+        built while it ran (an estimator reports those as its ``setup_seconds``
+        attribute, when it has one).
     """
 
     method: str
     obstacles: tuple[ObstacleEstimate, ...]
     frames: int
     seconds: float
+    setup_seconds: float = 0.0
 
     def __repr__(self) -> str:
         valid = sum(o.valid for o in self.obstacles)
         return (f"Estimates(method={self.method!r}, obstacles={valid} valid of "
                 f"{len(self.obstacles)}, frames={self.frames}, "
-                f"seconds={self.seconds:.3g})")  # fmt: skip
+                f"seconds={self.seconds:.3g}, setup_seconds={self.setup_seconds:.3g})")  # fmt: skip
 
     def to_json(self) -> dict[str, Any]:
         """The JSON document of ``tactile estimate``."""
@@ -296,7 +303,8 @@ class Estimates:
         return {
             "method": self.method,
             "obstacles": [o.to_json() for o in self.obstacles],
-            "timing": {"frames": self.frames, "seconds": self.seconds, "per_frame_us": per},
+            "timing": {"frames": self.frames, "setup_seconds": self.setup_seconds,
+                       "seconds": self.seconds, "per_frame_us": per},
         }
 
 
@@ -327,4 +335,30 @@ def run(estimator: Estimator, frames: Frames) -> Estimates:
         estimator.observe(f)
     out = tuple(e.checked() if isinstance(e, ObstacleEstimate) else e
                 for e in estimator.estimates())  # fmt: skip
-    return Estimates(estimator.name, out, len(frames), time.perf_counter() - t0)
+    seconds = time.perf_counter() - t0
+    once = float(getattr(estimator, "setup_seconds", 0.0))
+    return Estimates(estimator.name, out, len(frames), seconds - once, setup_seconds=once)
+
+
+def run_factory(factory: Factory, setup: Setup, frames: Frames) -> Estimates:
+    """Build an estimator from ``factory`` and :func:`run` it; the build is timed as
+    setup (:attr:`Estimates.setup_seconds`).
+
+    Parameters
+    ----------
+    factory : Factory
+        Builds the estimator from ``setup``.
+    setup : Setup
+        The whiskers, noise and friction.
+    frames : Frames
+        The recording.
+
+    Returns
+    -------
+    Estimates
+    """
+    t0 = time.perf_counter()
+    estimator = factory(setup)
+    built = time.perf_counter() - t0
+    res = run(estimator, frames)
+    return replace(res, setup_seconds=res.setup_seconds + built)

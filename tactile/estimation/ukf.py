@@ -54,7 +54,7 @@ from tactile.estimation.onset import Anchor
 from tactile.estimation.signals import Noise
 from tactile.whisker import Whisker
 
-__all__ = ["UKFConfig", "ObstacleFilter", "spd_sqrt", "STEP_STATUS"]
+__all__ = ["UKFConfig", "ObstacleFilter", "spd_sqrt", "load_filterpy", "STEP_STATUS"]
 
 Array = NDArray[np.float64]
 
@@ -451,6 +451,11 @@ class ObstacleFilter:
             return False
         self._progressive(z, h, R, predict_h)
         return True
+
+
+def load_filterpy() -> None:
+    """Import filterpy and build its sigma points' class ahead of the first update."""
+    _simplex_points()
 
 
 @functools.cache

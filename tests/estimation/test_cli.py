@@ -32,7 +32,7 @@ def _estimate(capsys, *args):
 def test_json_contract_and_the_post(signals_csv, capsys):
     doc = _estimate(capsys, signals_csv, "--scene", SCENE, "--method", "lookup", "--mu", "0.3")
     assert set(doc) == {"method", "obstacles", "timing"} and doc["method"] == "lookup"
-    assert set(doc["timing"]) == {"frames", "seconds", "per_frame_us"}
+    assert set(doc["timing"]) == {"frames", "setup_seconds", "seconds", "per_frame_us"}
     (post,) = doc["obstacles"]
     for key in ("x", "y", "radius", "mu", "covariance", "frames", "t_first", "t_last"):
         assert key in post
@@ -89,3 +89,38 @@ def test_whiskers_must_be_given_one_way(signals_csv, capsys):
     assert "give either --scene or both --length and --ei" in capsys.readouterr().err
     assert main(["estimate", str(signals_csv), "--length", "0.08", "--ei", "1e-4",
                  "--mu", "0.2", "--fit-mu"]) == 2  # fmt: skip
+
+
+def test_timing_keeps_one_time_costs_out_of_the_per_frame_time():
+    """A build that takes 0.2 s and a table load of 0.3 s during the run are setup; the
+    per-frame time is the estimator's own work."""
+    import time
+
+    from tactile.estimation.protocol import Setup, run_factory
+    from tactile.estimation.signals import Frames, Noise
+    from tactile.whisker import Whisker
+
+    class Slow:
+        name = "slow"
+        setup_seconds = 0.0
+
+        def __init__(self, setup):  # type: ignore[no-untyped-def]
+            time.sleep(0.2)
+
+        def observe(self, frame):  # type: ignore[no-untyped-def]
+            if not self.setup_seconds:  # its first frame loads a table
+                time.sleep(0.3)
+                self.setup_seconds = 0.3
+
+        def estimates(self):  # type: ignore[no-untyped-def]
+            return []
+
+    cols = {k: np.zeros(3) for k in ("t", "whisker", "base_x", "base_y", "base_angle", "fx",
+                                      "fy", "m")}  # fmt: skip
+    cols["t"] = np.arange(3.0)
+    setup = Setup((Whisker(length=0.05, EI=1e-5),), Noise((1e-4, 1e-4, 1e-6)))
+    res = run_factory(Slow, setup, Frames.from_columns(cols))
+    assert res.setup_seconds >= 0.5 and res.seconds < 0.2
+    timing = res.to_json()["timing"]
+    assert timing["setup_seconds"] == res.setup_seconds
+    assert timing["per_frame_us"] == pytest.approx(1e6 * res.seconds / 3)
