@@ -705,14 +705,7 @@ def _stick_solve(path: _Path, j: int | NDArray[np.intp], w: Array, rows: NDArray
         res = np.maximum(t.residual, np.abs(r2))
         if not np.any(res > TOL):
             break
-        h = 1e-7 * (1.0 + np.abs(chi))
-        th = _Terms(path, j, w, rows, z, s, chi + h)
-        cz = np.cosh(z)
-        jac = np.empty((rows.size, 3, 3))
-        jac[:, 0] = np.stack([t.t.d_dP[0] * cz, t.t.d_ds[0], (th.t.residual[0] - r0) / h], 1)
-        jac[:, 1] = np.stack([t.t.d_dP[1] * cz, t.t.d_ds[1], (th.t.residual[1] - r1) / h], 1)
-        jac[:, 2] = np.stack([-t.r * t.t.dtheta_dP * cz, 1.0 - t.r * t.t.dtheta_ds,
-                              -t.r * (th.t.theta - t.t.theta) / h], 1)  # fmt: skip
+        jac = _stick_jacobian(path, j, w, rows, t)
         rhs = -np.stack([r0, r1, r2], axis=1)
         with np.errstate(all="ignore"):
             finite: Mask = np.all(np.isfinite(jac), axis=(1, 2)) & np.all(np.isfinite(rhs), axis=1)
@@ -727,6 +720,23 @@ def _stick_solve(path: _Path, j: int | NDArray[np.intp], w: Array, rows: NDArray
         z, s, chi = z + step[:, 0], s + step[:, 1], chi + step[:, 2]
     ok = np.isfinite(res) & (res <= TOL)
     return z, s, chi, ok
+
+
+def _stick_jacobian(path: _Path, j: int | NDArray[np.intp], w: Array, rows: NDArray[np.intp],
+                    t: _Terms) -> Array:  # fmt: skip
+    """The stick residual's Jacobian in ``(z, s_c, chi_c)`` at ``t``'s state, shape
+    (rows, 3, 3); the ``chi_c`` column by a forward difference."""
+    z, s, chi = t.z, t.s, t.chi
+    h = 1e-7 * (1.0 + np.abs(chi))
+    th = _Terms(path, j, w, rows, z, s, chi + h)
+    cz = np.cosh(z)
+    r0, r1 = t.t.residual
+    jac = np.empty((rows.size, 3, 3))
+    jac[:, 0] = np.stack([t.t.d_dP[0] * cz, t.t.d_ds[0], (th.t.residual[0] - r0) / h], 1)
+    jac[:, 1] = np.stack([t.t.d_dP[1] * cz, t.t.d_ds[1], (th.t.residual[1] - r1) / h], 1)
+    jac[:, 2] = np.stack([-t.r * t.t.dtheta_dP * cz, 1.0 - t.r * t.t.dtheta_ds,
+                          -t.r * (th.t.theta - t.t.theta) / h], 1)  # fmt: skip
+    return jac
 
 
 def friction_chi_array(mu_eff: Array) -> Array:
