@@ -10,6 +10,7 @@ and the outline of a centre's covariance (:func:`covariance_outline`). numpy onl
 from __future__ import annotations
 
 import json
+import math
 import os
 from typing import TYPE_CHECKING, Any
 
@@ -124,34 +125,70 @@ def read_estimate_json(path: str | os.PathLike[str]) -> tuple[str, list[Obstacle
     from tactile.estimation.protocol import ObstacleEstimate
 
     name = os.fspath(path)
-    with open(path, encoding="utf-8") as f:
-        try:
+    try:
+        with open(path, encoding="utf-8") as f:
             doc = json.load(f)
-        except json.JSONDecodeError as err:
-            raise TactileInputError(f"--estimate: not JSON: {name}: {err.msg} at line "
-                                    f"{err.lineno}") from None  # fmt: skip
+    except OSError as err:
+        raise TactileInputError(f"--estimate: cannot read {name!r}: "
+                                f"{err.strerror or err}") from None  # fmt: skip
+    except UnicodeDecodeError:
+        raise TactileInputError(f"--estimate: not UTF-8 text: {name!r}") from None
+    except json.JSONDecodeError as err:
+        raise TactileInputError(f"--estimate: not JSON: {name}: {err.msg} at line "
+                                f"{err.lineno}") from None  # fmt: skip
+    except RecursionError:
+        raise TactileInputError(f"--estimate: not JSON: {name}: nested too deeply") from None
     if not isinstance(doc, dict) or not isinstance(doc.get("obstacles"), list):
         raise TactileInputError(f"--estimate: obstacles: expected the list of a 'tactile "
                                 f"estimate' document in {name}")  # fmt: skip
     out = []
     for k, o in enumerate(doc["obstacles"]):
-        if not isinstance(o, dict) or not o.get("valid", True):
+        where = f"--estimate: obstacles[{k}]"
+        if not isinstance(o, dict):
+            raise TactileInputError(f"{where}: must be an object, got {o!r:.40}")
+        if not isinstance(o.get("valid"), bool):
+            raise TactileInputError(f"{where}.valid: must be true or false, got "
+                                    f"{o.get('valid')!r:.40}")  # fmt: skip
+        if not o["valid"]:
             continue
+        cov = o.get("covariance")
         try:
-            estimate = ObstacleEstimate(
-                x=float(o["x"]), y=float(o["y"]),
-                radius=None if o.get("radius") is None else float(o["radius"]),
-                mu=None if o.get("mu") is None else float(o["mu"]),
-                covariance=None if o.get("covariance") is None
-                else np.asarray(o["covariance"], dtype=float),
-                frames=int(o.get("frames", 0)), t_first=float(o.get("t_first", 0.0)),
-                t_last=float(o.get("t_last", 0.0)), model=str(o.get("model", "")),
-            )  # fmt: skip
-        except (KeyError, TypeError, ValueError) as err:
-            raise TactileInputError(f"--estimate: obstacles[{k}]: not an obstacle estimate "
-                                    f"({type(err).__name__}: {err})") from None  # fmt: skip
+            covariance = None if cov is None else np.asarray(cov, dtype=float)
+        except (TypeError, ValueError):
+            raise TactileInputError(f"{where}.covariance: must be a square matrix of "
+                                    f"numbers, got {cov!r:.40}") from None  # fmt: skip
+        estimate = ObstacleEstimate(
+            x=_coordinate(o, "x", where), y=_coordinate(o, "y", where),
+            radius=_optional(o, "radius", where), mu=_optional(o, "mu", where),
+            covariance=covariance, frames=int(_optional(o, "frames", where) or 0),
+            t_first=_optional(o, "t_first", where) or 0.0,
+            t_last=_optional(o, "t_last", where) or 0.0,
+            model=str(o.get("model", "")),
+        )  # fmt: skip
         problem = estimate.problem()
         if problem is not None:
-            raise TactileInputError(f"--estimate: obstacles[{k}].{problem}")
+            raise TactileInputError(f"{where}.{problem}")
         out.append(estimate)
     return str(doc.get("method", "estimate")), out
+
+
+#: The largest magnitude of a number read from an estimate document (m, s): the signals'
+#: limit on positions (:data:`tactile.estimation.signals.LIMITS`).
+_LARGEST = 1e6
+
+
+def _coordinate(o: dict[str, Any], field: str, where: str) -> float:
+    """``o[field]`` as a finite number within :data:`_LARGEST`; a bad one names the
+    field."""
+    value = o.get(field)
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise TactileInputError(f"{where}.{field}: must be a number, got {value!r:.40}")
+    if not (math.isfinite(value) and abs(value) <= _LARGEST):
+        raise TactileInputError(f"{where}.{field}: must be finite and within "
+                                f"{_LARGEST:g}, got {value!r}")  # fmt: skip
+    return float(value)
+
+
+def _optional(o: dict[str, Any], field: str, where: str) -> float | None:
+    """:func:`_coordinate`, or ``None`` where the field is absent or null."""
+    return None if o.get(field) is None else _coordinate(o, field, where)

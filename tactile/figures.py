@@ -594,6 +594,9 @@ def plot_file(
     from tactile.beliefs import read_estimate_json
     from tactile.estimation.signals import read_signals
 
+    if pathlib.Path(out).suffix.lower() != ".png":
+        raise TactileInputError(f"--out: the figure is a PNG: must end in .png, got "
+                                f"{os.fspath(out)!r}")  # fmt: skip
     frames = read_signals(signals)
     estimates = {}
     if estimate is not None:
@@ -606,6 +609,10 @@ def plot_file(
 
         loaded = load_scene(scene)
         names = [w.name for w in loaded.whiskers]
+        ids = int(frames.whisker.max()) + 1 if len(frames) else 0
+        if ids > len(names):
+            raise TactileInputError(f"whisker: id {ids - 1} in the signals, but the scene "
+                                    f"has {len(names)} whisker(s)")  # fmt: skip
         if loaded.obstacles:
             centres = obstacle_centres(list(loaded.obstacles), frames.t[:1])[0]
             truth = np.column_stack([centres, [o.radius for o in loaded.obstacles]])

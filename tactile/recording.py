@@ -355,8 +355,11 @@ def serve_web(path: str | os.PathLike[str], *, ready: Any = print) -> int:
     final = check_recording_file(path)
     argv, url = web_command(final, _free_port(), _free_port())
     web_port = int(argv[argv.index("--web-viewer-port") + 1])
+    # Its own process group: the wrapper starts the viewer binary as a child, and
+    # stopping the wrapper alone would leave that serving (and spinning) on its own.
     server = subprocess.Popen(argv, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
-                              stderr=subprocess.PIPE, text=True, errors="replace")  # fmt: skip
+                              stderr=subprocess.PIPE, text=True, errors="replace",
+                              start_new_session=True)  # fmt: skip
     tail: collections.deque[str] = collections.deque(maxlen=50)
     # Drained as it comes: a full pipe would block the server's logging.
     drain = threading.Thread(target=lambda: tail.extend(server.stderr or ()), daemon=True)
@@ -373,13 +376,26 @@ def serve_web(path: str | os.PathLike[str], *, ready: Any = print) -> int:
         ready(url)
         return server.wait()
     finally:
-        if server.poll() is None:
-            server.terminate()
-            try:
-                server.wait(5.0)
-            except subprocess.TimeoutExpired:
-                server.kill()
-                server.wait()
+        _stop_group(server)
+
+
+def _stop_group(server: subprocess.Popen[str]) -> None:
+    """End ``server`` and every process of its group: SIGTERM, and SIGKILL to what is
+    left of the group after 5 s."""
+    import signal
+
+    try:
+        os.killpg(server.pid, signal.SIGTERM)
+        server.wait(5.0)
+    except ProcessLookupError:  # the whole group has ended
+        return
+    except subprocess.TimeoutExpired:
+        pass
+    try:
+        os.killpg(server.pid, signal.SIGKILL)
+    except ProcessLookupError:
+        pass
+    server.wait()
 
 
 def view(path: str | os.PathLike[str]) -> int:

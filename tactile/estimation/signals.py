@@ -344,13 +344,23 @@ def read_signals(path: str | os.PathLike[str]) -> Frames:
     for k, row in enumerate(data):
         if len(row) != len(header):
             raise SignalsError(f"row {k + 1}: expected {len(header)} fields, got {len(row)}")
-        if status is not None and _number("status", row[status], k) != 0:
+        if status is not None and _status(row[status], k):
             kept[k] = False  # a frame the simulator could not solve: no loads to read
             continue
         for c, j in where.items():
             values[c][k] = _number(c, row[j], k)
     rows_kept = np.flatnonzero(kept) + 1
     return check_frames({c: v[kept] for c, v in values.items()}, rows=rows_kept)
+
+
+def _status(text: str, k: int) -> bool:
+    """Whether a row's ``status`` marks it unsolved (1; 0 is solved, nothing else is a
+    status)."""
+    value = _number("status", text, k)
+    if value not in (0.0, 1.0):
+        raise SignalsError(f"status: must be 0 (solved) or 1 (unsolved), got {text!r} at row "
+                           f"{k + 1}")  # fmt: skip
+    return value == 1.0
 
 
 def _number(column: str, text: str, k: int) -> float:

@@ -60,10 +60,31 @@ def test_plot_refuses_bad_input_in_one_line(swept, tmp_path, capsys):
     scene, csv, _, est = swept
     out = tmp_path / "fig.png"
     bad = tmp_path / "bad.json"
-    bad.write_text(json.dumps({"obstacles": [{"x": 0.0, "y": 0.0, "radius": -1.0}]}))
+    def estimate_file(name: str, text: str) -> str:
+        (tmp_path / name).write_text(text)
+        return str(tmp_path / name)
+
+    post = {"valid": True, "x": 0.0, "y": 0.0, "radius": 0.003}
+    head, *rows = csv.read_text().splitlines()
+    other = tmp_path / "two.csv"  # the same rows as whisker 1: the scene has only one
+    other.write_text("\n".join([head, *(r.replace(",0,", ",1,", 1) for r in rows)]) + "\n")
     cases = {
-        "--estimate: obstacles[0].radius: must be > 0": ["--estimate", str(bad)],
+        "--estimate: obstacles[0].radius: must be > 0": [
+            "--estimate", estimate_file("r.json", json.dumps({"obstacles": [
+                {**post, "radius": -1.0}]}))],
         "--estimate: not JSON": ["--estimate", str(csv)],
+        "--estimate: not JSON: ": ["--estimate", estimate_file(
+            "deep.json", '{"obstacles": ' + "[" * 3000 + "]" * 3000 + "}")],
+        "--estimate: obstacles[0]: must be an object, got 1": [
+            "--estimate", estimate_file("one.json", '{"obstacles": [1]}')],
+        "--estimate: obstacles[0].valid: must be true or false, got 'yes'": [
+            "--estimate", estimate_file("v.json", json.dumps({"obstacles": [
+                {**post, "valid": "yes"}]}))],
+        "--estimate: obstacles[0].x: must be a number, got None": [
+            "--estimate", estimate_file("x.json", json.dumps({"obstacles": [
+                {**post, "x": None}]}))],
+        "--estimate: cannot read": ["--estimate", str(tmp_path / "missing.json")],
+        "--out: the figure is a PNG": ["--out", str(tmp_path / "fig.pdf")],
         "--out: the same file as the input": ["--scene", str(scene), "--out", str(scene)],
     }
     capsys.readouterr()
@@ -72,6 +93,8 @@ def test_plot_refuses_bad_input_in_one_line(swept, tmp_path, capsys):
         assert main(argv) == 2, words
         line = _line(capsys)
         assert line.startswith("tactile: error: ") and words in line, line
+    assert main(["plot", str(other), "--scene", str(scene), "--out", str(out)]) == 2
+    assert "whisker: id 1 in the signals, but the scene has 1 whisker(s)" in _line(capsys)
     assert not out.exists()
 
 
@@ -116,12 +139,32 @@ def test_view_web_serves_the_recording_and_stops_with_the_command(swept, monkeyp
     monkeypatch.setattr(subprocess, "Popen", spy)
     pages = []
 
+    children: list[int] = []
+
     def ready(url: str) -> None:
         with urllib.request.urlopen(url, timeout=10) as page:
             pages.append((url, page.status))
+        children.extend(_running(lambda f: int(f[1]) == started[0].pid))  # the viewer
         raise _Served
 
     with pytest.raises(_Served):
         rec.serve_web(rrd, ready=ready)
     assert len(pages) == 1 and pages[0][1] == 200 and pages[0][0].startswith("http://127.0.0.1:")
     assert started[0].poll() is not None  # the server ended with the command
+    assert children  # the wrapper started the viewer binary
+    alive = set(children) & set(_running(lambda f: True))
+    assert not alive  # and it ended with the command too
+
+
+def _running(chosen):  # type: ignore[no-untyped-def]
+    """The PIDs of running processes (not zombies) whose /proc stat fields after the
+    name (state, ppid, pgrp, ...) are ``chosen``."""
+    found = []
+    for stat in pathlib.Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if fields[0] != "Z" and chosen(fields):
+            found.append(int(stat.parent.name))
+    return found

@@ -418,6 +418,19 @@ def test_rows_left_out_as_unsolved_keep_the_row_numbers_of_the_file(tmp_path):
     assert len(read_signals(tmp_path / "s.csv")) == len(Frames.from_columns(cols)) == 5
 
 
+@pytest.mark.parametrize("value", ["nan", "5", "inf", "-1", "0.5"])
+def test_a_status_other_than_solved_or_unsolved_is_named(tmp_path, value):
+    """Only 0 (solved) and 1 (unsolved) are statuses: anything else is refused, never read
+    as an unsolved row and silently left out."""
+    write_csv(tmp_path / "s.csv", {**_table(), "status": np.zeros(6)})
+    text = (tmp_path / "s.csv").read_text().splitlines()
+    text[3] = text[3][: text[3].rindex(",") + 1] + value
+    (tmp_path / "s.csv").write_text("\n".join(text) + "\n")
+    with pytest.raises(SignalsError, match=re.escape(
+            f"status: must be 0 (solved) or 1 (unsolved), got {value!r} at row 3")):
+        read_signals(tmp_path / "s.csv")
+
+
 @pytest.mark.parametrize("path", [None, 123, True, 1.5, ["s.csv"]])
 def test_a_path_that_is_no_path_is_a_type_error_naming_it(path):
     with pytest.raises(TypeError, match="^path: must be a str or path-like, got "):
