@@ -59,7 +59,7 @@ def test_plot_writes_a_png_from_the_headless_backend(swept, tmp_path, capsys):
 def test_plot_refuses_bad_input_in_one_line(swept, tmp_path, capsys):
     scene, csv, _, est = swept
     out = tmp_path / "fig.png"
-    bad = tmp_path / "bad.json"
+
     def estimate_file(name: str, text: str) -> str:
         (tmp_path / name).write_text(text)
         return str(tmp_path / name)
