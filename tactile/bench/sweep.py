@@ -41,6 +41,9 @@ Rows
     :func:`tactile.recording.write_recording` of the long sweep's detailed signals,
     divided by its frames (rerun already imported; its import is in ``skip_imports``).
     Goal <= 20 us/frame.
+``recording_size``
+    The file :func:`tactile.recording.write_recording` makes of ``scenes/array5.toml``
+    (five whiskers) swept for 10,000 frames with its shapes, MB. Goal <= 50 MB.
 ``profile_taper``, ``profile_curved``
     :func:`profile_scene` with the rat preset (taper 15) and with a uniform whisker of the
     same length and base stiffness curved at 20/m, both solved frame by frame by
@@ -160,6 +163,9 @@ class SweepConfig:
         Interpreter start-ups timed per command.
     seed : int
         Seed of the obstacle fields.
+    size_frames : int
+        Frames of the ``recording_size`` row (``scenes/array5.toml``'s five whiskers
+        stretched to them; 0: no such row).
     """
 
     free_frames: int
@@ -174,6 +180,7 @@ class SweepConfig:
     startup_repeats: int
     seed: int = 2020
     scenes: tuple[str, ...] = ()
+    size_frames: int = 0
 
 
 #: The full benchmark (a minute or two on a quiet core).
@@ -197,6 +204,7 @@ FULL = SweepConfig(
         "rat_array",
         "single_post_whisk",
     ),
+    size_frames=10_000,
 )
 
 #: A tiny configuration for smoke tests (a few seconds).
@@ -219,6 +227,8 @@ GOALS = {
     "long_sweep": ("1e4-frame whisking sweep, one episode per cycle (s)", 1.0, "value"),
     "many_obstacles": ("1e4 obstacles / 10 obstacles, same path", 2.0, "ratio"),
     "recording": ("recording overhead per frame (us)", 20.0, "value"),
+    "recording_size": ("10,000-frame recording of five whiskers, blueprint included (MB)",
+                       50.0, "value"),
     "scene": ("example scene at full length, no unsolved frame (s)", 10.0, "value"),
     "sampling": (
         "built-in scene at 3x its rate, largest load difference (of full scale)",
@@ -504,6 +514,30 @@ def _many_rows(config: SweepConfig) -> list[dict[str, Any]]:
     ]  # fmt: skip
 
 
+def _size_rows(config: SweepConfig) -> list[dict[str, Any]]:
+    """The size of a long recording of several whiskers: ``scenes/array5.toml`` (five
+    whiskers on a driving robot) for ``config.size_frames`` frames, with its shapes,
+    poses, events and layout."""
+    from dataclasses import replace
+
+    from tactile.recording import write_recording
+    from tactile.scene import load_scene
+    from tactile.simulate import sweep_scene
+
+    path = pathlib.Path(__file__).resolve().parents[2] / "scenes" / "array5.toml"
+    if not config.size_frames or not path.is_file():
+        return []
+    progress_note(f"sweep: recording size, array5 for {config.size_frames} frames")
+    scene = load_scene(path)
+    scene = replace(scene, sensor=replace(scene.sensor, frames=config.size_frames))
+    signals = sweep_scene(scene, detail=True)
+    with tempfile.TemporaryDirectory() as folder:
+        size = write_recording(pathlib.Path(folder) / "size.rrd", scene, signals).stat().st_size
+    return [_row("recording_size", "recording size",
+                 f"array5, {config.size_frames} frames x {len(scene.whiskers)} whiskers",
+                 size / 1e6, "MB")]  # fmt: skip
+
+
 def _scene_rows(config: SweepConfig) -> list[dict[str, Any]]:
     """Each example scene swept at full length (its time, and its unsolved rows in the
     case column: a scene with any has no time that meets the goal); and the built-in
@@ -604,8 +638,9 @@ def sweep_benchmark(config: SweepConfig | None = None, *, quick: bool = False) -
     _warm_up()
     rows = [*_free_rows(config), *_long_rows(config), *_many_rows(config),
             *_profile_rows(config), *_table_rows(config), *_scene_rows(config),
-            *_startup_rows(config)]  # fmt: skip
+            *_size_rows(config), *_startup_rows(config)]  # fmt: skip
     order = ["free_frame", "long_sweep", "many_obstacles", "world_build", "recording",
+             "recording_size",
              "scene", "sampling",
              "profile_taper", "profile_stiffness", "profile_curved", "profile_sampled",
              "profile_table",

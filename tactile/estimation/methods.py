@@ -724,18 +724,36 @@ class InverseEstimator(_EpisodeMethod):
 
     name = "inverse"
 
+    def __init__(self, setup: Setup, config: MethodConfig | None = None) -> None:
+        super().__init__(setup, config)
+        #: Per episode, its frames inverted so far: ``(frames, points, normals, used)``
+        #: (each frame inverts on its own, so a later call inverts only the new ones).
+        self._inverted: dict[int, tuple[int, Array, Array, NDArray[np.bool_]]] = {}
+
+    def _normals(self, ep: EpisodeFrames) -> tuple[Array, Array, NDArray[np.bool_]]:
+        """The contact points, normals and which frames inverted, of ``ep`` (its new
+        frames inverted, the rest remembered)."""
+        done, pts, nrm, used = self._inverted.get(
+            id(ep), (0, np.zeros((0, 2)), np.zeros((0, 2)), np.zeros(0, dtype=bool)))
+        _, base, loads = ep.arrays()
+        if len(base) > done:
+            p, n, u = world_normals(base[done:], loads[done:], self.setup.whisker(ep.whisker),
+                                    snr=self.config.inverse_snr,
+                                    inv_sigma=1.0 / self.setup.noise.array,
+                                    steps=self.config.inverse_steps)  # fmt: skip
+            pts, nrm = np.concatenate([pts, p]), np.concatenate([nrm, n])
+            used = np.concatenate([used, np.asarray(u, dtype=bool)])
+            self._inverted[id(ep)] = (len(base), pts, nrm, used)
+        return pts, nrm, used
+
     def _episodes(self) -> tuple[list[tuple[Array, Array, Array]], list[ObstacleEstimate]]:
         """Each episode's contact points, normals and times, and the tracks of the
         episodes of at least ``min_frames`` frames too few of which invert."""
-        inv_sigma = 1.0 / self.setup.noise.array
         least = max(self.config.min_frames, 2)
         out, failed = [], []
         for ep in self._feed.episodes:
-            w = self.setup.whisker(ep.whisker)
-            t, base, loads = ep.arrays()
-            pts, nrm, used = world_normals(base, loads, w, snr=self.config.inverse_snr,
-                                           inv_sigma=inv_sigma,
-                                           steps=self.config.inverse_steps)  # fmt: skip
+            t, _, _ = ep.arrays()
+            pts, nrm, used = self._normals(ep)
             if len(pts) >= least:
                 out.append((pts, nrm, t[used]))
             elif len(ep.t) >= least:

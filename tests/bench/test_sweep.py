@@ -85,3 +85,15 @@ def test_scene_rows_sweep_the_examples_and_the_frame_rate_check():
     assert rows[0]["label"] == "scenes/single_post_whisk.toml" and "0 unsolved" in rows[0]["case"]
     assert rows[0]["met"] is not None and 0.0 < rows[0]["value"]
     assert 0.0 <= rows[1]["value"] <= 1e-6 and rows[1]["met"]
+
+
+def test_the_recording_size_row_records_the_five_whiskers_of_array5():
+    import dataclasses
+
+    from tactile.bench.sweep import QUICK, _size_rows
+
+    assert _size_rows(QUICK) == []  # the quick configuration has no such row
+    (row,) = _size_rows(dataclasses.replace(QUICK, size_frames=30))
+    assert row["key"] == "recording_size" and row["unit"] == "MB"
+    assert row["case"] == "array5, 30 frames x 5 whiskers"
+    assert 0.0 < row["value"] < 50.0 and row["met"] is True and row["target"] == 50.0

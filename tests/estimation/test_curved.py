@@ -361,6 +361,7 @@ def test_the_concave_table_ends_where_the_simulator_stops_sliding_toward_the_bas
     assert tip[back] and not tip[first:back].any(), (controls[first], controls[back])
 
 
+@pytest.mark.extended
 def test_the_simulators_first_concave_translation_frame_slides_toward_the_tip(model, post):
     """Without the suite's substeps the simulator's first contact frame of a concave
     translation is the state sliding toward the tip (``+mu``, :func:`trace_from_rest` with
