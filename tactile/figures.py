@@ -419,6 +419,13 @@ def sweep_figure(
     return pathlib.Path(path)
 
 
+#: Each method's centre marker in the top view, in order.
+_MARKERS = ("o", "x", "^", "s", "D", "v")
+
+#: Each whisker's line style in the signal panels, in order (six before they repeat).
+_WHISKER_STYLES: tuple[Any, ...] = ("-", "--", ":", "-.", (0, (5, 1, 1, 1, 1, 1)), (0, (1, 3)))
+
+
 def _draw_estimates(world: Any, frames: Any, estimates: Mapping[str, Sequence[Any]],
                     truth: np.ndarray | None, sigmas: float) -> None:  # fmt: skip
     """The top view (mm, y up): true obstacles filled grey, the whiskers' base paths,
@@ -437,11 +444,15 @@ def _draw_estimates(world: Any, frames: Any, estimates: Mapping[str, Sequence[An
         base = frames.base[frames.whisker == w]
         world.plot(base[:, 0] * mm, base[:, 1] * mm, "-", color="k", lw=0.8, gid="base-path")
         world.plot(base[0, 0] * mm, base[0, 1] * mm, "s", color="k", ms=3, gid="base")
+    points = [frames.base[:, :2] * mm]
     for i, (method, found) in enumerate(estimates.items()):
         colour = f"C{i}"
+        # A marker per method, the first largest, so that estimates that coincide show.
+        marker, size = _MARKERS[i % len(_MARKERS)], max(10 - 1.5 * i, 4)
         for k, e in enumerate(found):
-            world.plot(e.x * mm, e.y * mm, "x", color=colour, ms=6, gid="estimate",
-                       label=method if k == 0 else None)  # fmt: skip
+            world.plot(e.x * mm, e.y * mm, marker, color=colour, ms=size, mfc="none", mew=1.3,
+                       gid="estimate", label=method if k == 0 else None)  # fmt: skip
+            points.append(np.array([[e.x, e.y]]) * mm)
             if e.radius is not None:
                 ring = Circle((e.x * mm, e.y * mm), e.radius * mm, fill=False, ec=colour,
                               ls="--", lw=1.0, gid="estimate-circle")  # fmt: skip
@@ -450,12 +461,18 @@ def _draw_estimates(world: Any, frames: Any, estimates: Mapping[str, Sequence[An
             if outline is not None:
                 world.plot(outline[:, 0] * mm, outline[:, 1] * mm, "-", color=colour, lw=0.8,
                            gid="covariance")  # fmt: skip
-    world.set_aspect("equal", adjustable="datalim")
-    world.autoscale_view()
+    world.set_aspect("equal", adjustable="box")
+    # The view spans the base paths and the estimates (a scene's far obstacles stay off
+    # it), with a margin.
+    span = np.concatenate(points)
+    lo, hi = span.min(axis=0), span.max(axis=0)
+    pad = max(10.0, 0.15 * float(np.max(hi - lo)))
+    world.set_xlim(lo[0] - pad, hi[0] + pad)
+    world.set_ylim(lo[1] - pad, hi[1] + pad)
     world.set_xlabel("x (mm)")
     world.set_ylabel("y (mm)")
-    world.set_title(f"top view: truth (grey); estimates: centre x, radius dashed, "
-                    f"{sigmas:g}-sigma ellipse", fontsize=9)  # fmt: skip
+    world.set_title(f"top view: truth grey; estimates: a marker per method,\nradius "
+                    f"dashed, {sigmas:g}-sigma ellipse", fontsize=9)  # fmt: skip
     world.grid(True, lw=0.3, alpha=0.5)
     if estimates:
         world.legend(fontsize=7, frameon=False)
@@ -466,7 +483,7 @@ def _draw_signals(axes: Sequence[Any], frames: Any, names: Sequence[str] | None)
     episodes (detected from the loads) shaded, their onsets marked."""
     from tactile.estimation.signals import episodes, estimate_noise
 
-    styles = ("-", "--", ":", "-.")
+    styles = _WHISKER_STYLES
     whiskers = [int(w) for w in np.unique(frames.whisker)]
     found = episodes(frames, estimate_noise(frames)) if len(frames) > 2 else []
     spans = [(frames.t[e.rows[0]], frames.t[e.rows[-1]]) for e in found]
