@@ -291,13 +291,16 @@ def test_damped_steps_that_end_where_the_model_holds_fewer_frames_are_redone(mon
     assert np.array_equal(redone.x, trust.x) and redone.cost == trust.cost
 
 
-def test_ukf_covariance_stays_spd_with_outliers_dropouts_and_process_noise():
-    t, base, y, centre, R = whisk_frames(m=0.1, controls=np.linspace(0.004, 0.5, 300))
+@pytest.mark.parametrize("frames", [300, pytest.param(100_000, marks=pytest.mark.extended)])
+def test_ukf_covariance_stays_spd_with_outliers_dropouts_and_process_noise(frames):
+    """Over 300 frames and over 1e5 (5% of them outliers, every seventh dropped)."""
+    t, base, y, centre, R = whisk_frames(m=0.1, controls=np.linspace(0.004, 0.5, frames))
     noise = _noise(y, 0.003)
     rng = np.random.default_rng(11)
     noisy = y + noise.array * rng.standard_normal(y.shape)
     start = 120
-    noisy[start + rng.choice(len(y) - start, 15, replace=False)] *= 40.0  # outliers
+    outliers = max(15, frames // 20)
+    noisy[start + rng.choice(len(y) - start, outliers, replace=False)] *= 40.0
     motion = classify_motion(base, WHISKER.length)
     model = LookupModel()
     head = Observation(motion, WHISKER, t[5:start], base[5:start], noisy[5:start])
@@ -318,7 +321,7 @@ def test_ukf_covariance_stays_spd_with_outliers_dropouts_and_process_noise():
         P = filt.covariance
         assert np.allclose(filt._kf.P, filt._kf.P.T, rtol=0, atol=1e-12 * np.abs(P).max())
         assert np.linalg.eigvalsh(P).min() > 0
-    assert filt.counts["gated"] >= 12 and filt.counts["updated"] > 100, filt.counts
+    assert filt.counts["gated"] >= 0.8 * outliers and filt.counts["updated"] > 100, filt.counts
 
 
 def test_configs_are_frozen_and_filterpy_is_never_reconfigured():
