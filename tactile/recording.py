@@ -291,7 +291,7 @@ _WEB_START = 30.0
 
 
 def _free_port() -> int:
-    """A TCP port free on :data:`WEB_HOST` now (the OS's choice)."""
+    """A TCP port free on :data:`WEB_HOST` at the call (the OS's choice)."""
     import socket
 
     with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
