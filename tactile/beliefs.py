@@ -9,7 +9,6 @@ and the outline of a centre's covariance (:func:`covariance_outline`). numpy onl
 
 from __future__ import annotations
 
-import json
 import math
 import os
 from typing import TYPE_CHECKING, Any
@@ -119,25 +118,14 @@ def read_estimate_json(path: str | os.PathLike[str]) -> tuple[str, list[Obstacle
     Raises
     ------
     TactileInputError
-        If the file is not such a document (the message names the field); an
-        :class:`OSError` if it cannot be read.
+        If the file cannot be read or is not such a document (the message names the
+        field: :func:`tactile.fileio.read_json`).
     """
     from tactile.estimation.protocol import ObstacleEstimate
+    from tactile.fileio import read_json
 
     name = os.fspath(path)
-    try:
-        with open(path, encoding="utf-8") as f:
-            doc = json.load(f)
-    except OSError as err:
-        raise TactileInputError(f"--estimate: cannot read {name!r}: "
-                                f"{err.strerror or err}") from None  # fmt: skip
-    except UnicodeDecodeError:
-        raise TactileInputError(f"--estimate: not UTF-8 text: {name!r}") from None
-    except json.JSONDecodeError as err:
-        raise TactileInputError(f"--estimate: not JSON: {name}: {err.msg} at line "
-                                f"{err.lineno}") from None  # fmt: skip
-    except RecursionError:
-        raise TactileInputError(f"--estimate: not JSON: {name}: nested too deeply") from None
+    doc = read_json(path, "--estimate")
     if not isinstance(doc, dict) or not isinstance(doc.get("obstacles"), list):
         raise TactileInputError(f"--estimate: obstacles: expected the list of a 'tactile "
                                 f"estimate' document in {name}")  # fmt: skip

@@ -24,12 +24,19 @@ Errors
 Every :class:`OSError` met while writing (disk full, permission denied, a directory as the
 destination, a missing folder) is raised as :class:`WriteError`, whose ``filename`` is the
 destination and ``strerror`` the reason.
+
+Reading
+-------
+:func:`read_json` reads the JSON inputs (an estimate, test counts): a file that cannot be
+read, is not UTF-8 or is not JSON is one :class:`tactile.errors.TactileInputError` line
+naming the option it came from.
 """
 
 from __future__ import annotations
 
 import contextlib
 import csv
+import json
 import os
 import pathlib
 import re
@@ -43,7 +50,8 @@ if TYPE_CHECKING:
     #: Columns by name (sequences or arrays of equal length), or a structured array.
     Table = Mapping[str, Sequence[Any] | np.ndarray] | np.ndarray
 
-__all__ = ["WriteError", "atomic_path", "temporary_name", "write_text", "write_csv", "write_table"]
+__all__ = ["WriteError", "atomic_path", "temporary_name", "write_text", "write_csv", "write_table",
+           "read_json"]
 
 
 class WriteError(OSError):
@@ -285,3 +293,42 @@ def write_table(f: TextIO, table: Table, *, header: bool = True) -> None:
             for v in table.values()
         ]
         writer.writerows([_cell(v) for v in row] for row in zip(*chunk, strict=True))
+
+
+def read_json(path: str | os.PathLike[str], field: str) -> Any:
+    """The JSON document in ``path``.
+
+    Parameters
+    ----------
+    path : str or path-like
+        The file (UTF-8).
+    field : str
+        The option it came from, which the messages name (``--estimate``).
+
+    Returns
+    -------
+    object
+        The document.
+
+    Raises
+    ------
+    TactileInputError
+        If the file cannot be read, is not UTF-8, is not JSON or is nested too deeply to
+        parse.
+    """
+    from tactile.errors import TactileInputError
+
+    name = os.fspath(path)
+    try:
+        with open(path, encoding="utf-8") as f:
+            return json.load(f)
+    except OSError as err:
+        raise TactileInputError(f"{field}: cannot read {name!r}: "
+                                f"{err.strerror or err}") from None  # fmt: skip
+    except UnicodeDecodeError:
+        raise TactileInputError(f"{field}: not UTF-8 text: {name!r}") from None
+    except json.JSONDecodeError as err:
+        raise TactileInputError(f"{field}: not JSON: {name}: {err.msg} at line "
+                                f"{err.lineno}") from None  # fmt: skip
+    except RecursionError:
+        raise TactileInputError(f"{field}: not JSON: {name}: nested too deeply") from None

@@ -11,7 +11,6 @@ totals, a column per report, with the settings of the run that wrote each.
 
 from __future__ import annotations
 
-import json
 import os
 from collections.abc import Callable, Mapping, Sequence
 from typing import Any
@@ -89,14 +88,9 @@ def read_counts(path: str | os.PathLike[str]) -> dict[str, Any]:
     TactileInputError
         If the file cannot be read or is not such a report (one line naming it).
     """
-    try:
-        with open(path, encoding="utf-8") as f:
-            doc = json.load(f)
-    except OSError as exc:
-        raise TactileInputError(f"--counts: cannot read {os.fspath(path)!r}: "
-                                f"{exc.strerror or exc}") from None  # fmt: skip
-    except ValueError as exc:
-        raise TactileInputError(f"--counts: not JSON: {os.fspath(path)!r}: {exc}") from None
+    from tactile.fileio import read_json
+
+    doc = read_json(path, "--counts")
     if not isinstance(doc, dict) or not isinstance(doc.get("total"), dict):
         raise TactileInputError(f"--counts: not a test-count report: {os.fspath(path)!r}")
     return doc

@@ -136,3 +136,10 @@ def test_a_counts_file_that_is_no_report_is_named(text, words, tmp_path):
         read_counts(path)
     with pytest.raises(TactileInputError, match="cannot read"):
         read_counts(tmp_path / "missing.json")
+
+
+def test_a_counts_file_nested_too_deeply_is_named(tmp_path):
+    path = tmp_path / "c.json"
+    path.write_text('{"total": ' + "[" * 3000 + "]" * 3000 + "}")
+    with pytest.raises(TactileInputError, match="--counts: not JSON: .*nested too deeply"):
+        read_counts(path)
