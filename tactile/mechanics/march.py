@@ -550,15 +550,7 @@ def _tip_solve(path: _Path, j: int, rows: NDArray[np.intp], z: Array, chi: Array
     for _ in range(NEWTON):
         if not np.any(t.size > TOL):
             break
-        jac = t.jacobian(path, j, rows)
-        rhs = -np.stack(t.residual, axis=1)
-        with np.errstate(all="ignore"):
-            finite = np.all(np.isfinite(jac), axis=(1, 2)) & np.all(np.isfinite(rhs), axis=1)
-            det = np.linalg.det(np.where(finite[:, None, None], jac, 1.0))
-            good = np.asarray(finite & (np.abs(det) > 1e-300), dtype=bool)
-        step = np.full((rows.size, 2), np.nan)
-        if np.any(good):
-            step[good] = np.linalg.solve(jac[good], rhs[good, :, None])[..., 0]
+        step = _newton_steps(t.jacobian(path, j, rows), np.stack(t.residual, axis=1))
         z, chi = z + step[:, 0], chi + step[:, 1]
         t = _TipTerms(path, j, rows, z, chi, mu)
     res = t.size
@@ -705,21 +697,26 @@ def _stick_solve(path: _Path, j: int | NDArray[np.intp], w: Array, rows: NDArray
         res = np.maximum(t.residual, np.abs(r2))
         if not np.any(res > TOL):
             break
-        jac = _stick_jacobian(path, j, w, rows, t)
-        rhs = -np.stack([r0, r1, r2], axis=1)
-        with np.errstate(all="ignore"):
-            finite: Mask = np.all(np.isfinite(jac), axis=(1, 2)) & np.all(np.isfinite(rhs), axis=1)
-            det = np.linalg.det(np.where(finite[:, None, None], jac, 1.0))
-            good = np.asarray(finite & (np.abs(det) > 1e-300), dtype=bool)
-        step = np.full((rows.size, 3), np.nan)
-        if np.any(good):
-            step[good] = np.linalg.solve(jac[good], rhs[good, :, None])[..., 0]
+        step = _newton_steps(_stick_jacobian(path, j, w, rows, t), np.stack([r0, r1, r2], axis=1))
         with np.errstate(all="ignore"):  # at most STICK_STEP in z or chi_c, a tenth in s_c
             big = np.max(np.abs(step) / np.array([1.0, 0.1, 1.0]), axis=1) / STICK_STEP
             step /= np.maximum(big, 1.0)[:, None]
         z, s, chi = z + step[:, 0], s + step[:, 1], chi + step[:, 2]
     ok = np.isfinite(res) & (res <= TOL)
     return z, s, chi, ok
+
+
+def _newton_steps(jac: Array, residual: Array) -> Array:
+    """Each row's Newton step ``-J^-1 r`` (``jac`` (rows, n, n), ``residual`` (rows, n));
+    NaN for a row whose system is not finite or is singular."""
+    with np.errstate(all="ignore"):
+        finite = np.all(np.isfinite(jac), axis=(1, 2)) & np.all(np.isfinite(residual), axis=1)
+        det = np.linalg.det(np.where(finite[:, None, None], jac, 1.0))
+        good = np.asarray(finite & (np.abs(det) > 1e-300), dtype=bool)
+    step = np.full(residual.shape, np.nan)
+    if np.any(good):
+        step[good] = np.linalg.solve(jac[good], -residual[good, :, None])[..., 0]
+    return step
 
 
 def _stick_jacobian(path: _Path, j: int | NDArray[np.intp], w: Array, rows: NDArray[np.intp],
