@@ -148,7 +148,8 @@ def _parser() -> _Parser:
         "estimate",
         help="estimate obstacles (centre, radius, friction) from a signals CSV; JSON",
         description="Invert a signals CSV (t, whisker, base_x, base_y, base_angle, fx, fy, m; "
-        "any other column is ignored) to the obstacles' centres and radii, SI, world frame.",
+        "rows whose status is 1 are left out as unsolved; any other column is ignored) to "
+        "the obstacles' centres and radii, SI, world frame.",
     )
     e.add_argument("signals", help="signals CSV (see README, 'sweep CSV contract')")
     e.add_argument("--scene", help="scene file giving the whiskers, friction and sensor")
