@@ -32,9 +32,11 @@ states, minutes to build).
 
 Goals
 -----
-The goals (:data:`GOALS`) are checked on the ``ukf`` rows of the whisked posts of each
-family of :data:`GOAL_FAMILIES`: the uniform whisker's (``whisk``), the tapered one's
-(``taper``) and the curved one's (``curve``). Each goal entry names its family.
+The goals (:data:`GOALS`) are checked on the ``ukf`` rows at the defaults of the
+families of :data:`GOAL_FAMILIES`, each goal on the families it names: the single posts
+of the uniform whisker (``whisk``, ``translate``), of the tapered one (``taper``) and of
+the curved one (``curve``), and the driving robots (``drive``). Each goal entry names
+its family.
 
 A run **fails**, and is reported so while the benchmark carries on, when the estimator
 
@@ -68,10 +70,14 @@ are neither). Over the matched pairs of the runs of a family, noise level and va
 * radius error ``|R_est - R| / R`` in %, median and 95th percentile, over obstacles with
   ``R >= 0.05 L`` (below that the loads hardly depend on ``R``) and estimates that give
   a radius;
-* RMS / CRLB: per single-post sweep the RMS centre error over its draws divided by the
-  Cramér-Rao bound's least RMS (:func:`tactile.estimation.crlb.centre_rms_bound`), median
-  over sweeps;
-* time per frame: median over runs, µs.
+* centre error in % of ``L_w``, the length of the whisker that touched the obstacle
+  first: median;
+* RMS / CRLB: per obstacle with a bound (every one but the post fields') the RMS centre
+  error over its draws divided by the Cramér-Rao bound's least RMS
+  (:func:`tactile.estimation.crlb.centre_rms_bound`), median over obstacles;
+* time per frame (all frames, free ones included) and per frame and whisker in contact
+  (the sweep's rows whose clean loads are not zero): median over runs, µs;
+* spurious estimates in % of the estimates.
 
 JSON document (``--json``), stable keys
 ---------------------------------------
@@ -83,14 +89,15 @@ JSON document (``--json``), stable keys
      "suite": {"name", "version", "key", "cached", "sweeps", "seconds"},
      "warmup": [{"method", "knob", "default", "label", "seconds"}],
      "rows": [{"family", "noise", "method", "knob", "default", "label", "runs", "failed",
-               "us_per_frame", "centre_median_pct", "centre_p95_pct",
-               "radius_median_pct", "radius_p95_pct", "rms_over_crlb", "obstacles",
-               "missed", "spurious"}],
+               "us_per_frame", "us_per_contact", "centre_median_pct", "centre_p95_pct",
+               "centre_median_lw_pct", "radius_median_pct", "radius_p95_pct",
+               "rms_over_crlb", "obstacles", "missed", "spurious", "spurious_pct"}],
      "goals": [{"family", "key", "goal", "target", "measured", "met"}],
      "runs": [{"method", "knob", "default", "sweep", "family", "noise", "draw", "status",
-               "message", "frames", "us_per_frame", "estimates", "withheld", "missed",
-               "spurious", "matched": [{"obstacle", "estimate", "centre_error", "centre_error_pct",
-                            "radius_error_pct"}]}]}
+               "message", "frames", "us_per_frame", "us_per_contact", "estimates",
+               "withheld", "missed", "spurious",
+               "matched": [{"obstacle", "estimate", "centre_error", "centre_error_pct",
+                            "centre_error_lw_pct", "radius_error_pct"}]}]}
 
 ``noise`` is the level (fraction of full scale), ``centre_error`` in m. ``version`` is
 tactile's, ``suite.version`` :data:`tactile.bench.suite.SUITE_VERSION`. ``knob`` is
@@ -518,11 +525,12 @@ def _score(sweep: Sweep, out: RunOutcome) -> dict[str, Any]:
     gate = MATCH_GATE * max(w.length for w in sweep.whiskers)
     pairs = []
     for i, j, dist in match(sweep.truth, out.estimates, gate):
-        _, _, R, _, L = sweep.truth[i]
+        R, L, length = sweep.truth[i, 2], sweep.truth[i, 4], sweep.truth[i, 5]
         r = out.estimates[j].radius
         scored = r is not None and R >= RADIUS_SCORED * L
         pairs.append({"obstacle": i, "estimate": j, "centre_error": dist,
                       "centre_error_pct": 100.0 * dist / L,
+                      "centre_error_lw_pct": 100.0 * dist / length,
                       "radius_error_pct": 100.0 * abs(r - R) / R if scored else None})  # fmt: skip
     return {"estimates": len(out.estimates), "withheld": out.withheld,
             "missed": len(sweep.truth) - len(pairs),
@@ -534,49 +542,65 @@ def _q(values: Sequence[float], q: float) -> float | None:
 
 
 def _row(family: str, level: float, variant: Variant, runs: list[dict[str, Any]],
-         bounds: dict[str, float]) -> dict[str, Any]:  # fmt: skip
+         bounds: dict[tuple[str, int], float]) -> dict[str, Any]:  # fmt: skip
     """One table row from the runs of a family, noise level and variant."""
     ok = [r for r in runs if r["status"] == "ok"]
     pairs = [p for r in ok for p in r["matched"]]
     centre = [p["centre_error_pct"] for p in pairs]
     radius = [p["radius_error_pct"] for p in pairs if p["radius_error_pct"] is not None]
-    by_sweep: dict[str, list[float]] = {}
+    by_post: dict[tuple[str, int], list[float]] = {}
     for r in ok:
-        if r["sweep"] in bounds:
-            errors = [p["centre_error"] for p in r["matched"] if p["obstacle"] == 0]
-            by_sweep.setdefault(r["sweep"], []).extend(errors)
-    ratios = [math.sqrt(np.mean(np.square(e))) / (bounds[s] * level)
-              for s, e in by_sweep.items() if e]  # fmt: skip
+        for p in r["matched"]:
+            if (r["sweep"], p["obstacle"]) in bounds:
+                by_post.setdefault((r["sweep"], p["obstacle"]), []).append(p["centre_error"])
+    ratios = [math.sqrt(np.mean(np.square(e))) / (bounds[k] * level) for k, e in by_post.items()]
+    estimates = sum(r["estimates"] for r in ok)
+    spurious = sum(r["spurious"] for r in ok)
     return {
         "family": family, "noise": level, **variant.key, "label": variant.label,
         "runs": len(runs), "failed": len(runs) - len(ok),
         "us_per_frame": _q([r["us_per_frame"] for r in ok], 50),
+        "us_per_contact": _q([r["us_per_contact"] for r in ok], 50),
         "centre_median_pct": _q(centre, 50), "centre_p95_pct": _q(centre, 95),
+        "centre_median_lw_pct": _q([p["centre_error_lw_pct"] for p in pairs], 50),
         "radius_median_pct": _q(radius, 50), "radius_p95_pct": _q(radius, 95),
         "rms_over_crlb": _q(ratios, 50),
         "obstacles": sum(len(r["matched"]) + r["missed"] for r in ok),
-        "missed": sum(r["missed"] for r in ok), "spurious": sum(r["spurious"] for r in ok),
+        "missed": sum(r["missed"] for r in ok), "spurious": spurious,
+        "spurious_pct": 100.0 * spurious / estimates if estimates else None,
     }  # fmt: skip
 
 
-#: The goals, checked on the ``ukf`` rows of each family of :data:`GOAL_FAMILIES`:
-#: (key, goal, target, "max" if the value must not exceed it).
+#: The families the goals are checked on, in table order: the single posts of the
+#: uniform whisker (whisked, translated), of the tapered and of the curved one, and the
+#: robots that drive while they whisk.
+GOAL_FAMILIES = ("whisk", "translate", "taper", "curve", "drive")
+
+_WHISKED = ("whisk", "taper", "curve")
+_TABLED = ("whisk", "translate", "taper", "curve")
+
+#: The goals, checked on the ``ukf`` rows at the defaults: (key, goal, target, "max" if
+#: the value must not exceed it, the families it is checked on). ``classic`` models
+#: straight whiskers only, so the goal against it is not measured on ``curve``.
 GOALS = (
-    ("centre_1pct", "median centre error at 1% noise, % of L", 1.0, "max"),
-    ("centre_01pct", "median centre error at 0.1% noise, % of L", 0.1, "max"),
-    ("radius_1pct", "median radius error at 1% noise (R >= 0.05 L), %", 10.0, "max"),
-    ("radius_01pct", "median radius error at 0.1% noise (R >= 0.05 L), %", 1.0, "max"),
-    ("rms_over_crlb", "RMS / CRLB, largest over noise levels", 1.5, "max"),
+    ("centre_1pct", "median centre error at 1% noise, % of L", 1.0, "max", _WHISKED),
+    ("centre_01pct", "median centre error at 0.1% noise, % of L", 0.1, "max", _WHISKED),
+    ("radius_1pct", "median radius error at 1% noise (R >= 0.05 L), %", 10.0, "max", _WHISKED),
+    ("radius_01pct", "median radius error at 0.1% noise (R >= 0.05 L), %", 1.0, "max",
+     _WHISKED),
+    ("rms_over_crlb", "RMS / CRLB, largest over noise levels", 1.2, "max", GOAL_FAMILIES),
     ("versus_classic", "classic / ukf median centre error, least over noise levels", 5.0,
-     "min"),
-    ("us_per_frame", "time per frame, largest over noise levels, us", 100.0, "max"),
+     "min", _WHISKED),
+    ("us_per_contact", "time per frame per whisker in contact, largest over noise levels, us",
+     100.0, "max", _TABLED),
+    ("us_per_contact", "time per frame per whisker in contact, largest over noise levels, us",
+     150.0, "max", ("drive",)),
+    ("centre_lw_1pct", "median centre error at 1% noise, % of L_w", 0.5, "max", ("drive",)),
+    ("radius_1pct", "median radius error at 1% noise (R >= 0.05 L), %", 5.0, "max", ("drive",)),
+    ("missed_1pct", "missed posts (touched for 10 frames or more) at 1% noise", 0.0, "max",
+     ("drive",)),
+    ("spurious_1pct", "spurious tracks at 1% noise, % of the tracks", 2.0, "max", ("drive",)),
 )  # fmt: skip
-
-
-#: The families the goals are checked on: the whisked posts of the uniform whisker, of
-#: the tapered one and of the curved one (where ``classic``, which models straight
-#: whiskers, does not run, so the goal against it is not measured).
-GOAL_FAMILIES = ("whisk", "taper", "curve")
 
 
 def _goals(rows: list[dict[str, Any]], family: str) -> list[dict[str, Any]]:
@@ -602,10 +626,15 @@ def _goals(rows: list[dict[str, Any]], family: str) -> list[dict[str, Any]]:
         "radius_01pct": one(get("ukf", 0.001, "radius_median_pct")),
         "rms_over_crlb": worst(get("ukf", None, "rms_over_crlb"), max),
         "versus_classic": versus,
-        "us_per_frame": worst(get("ukf", None, "us_per_frame"), max),
+        "us_per_contact": worst(get("ukf", None, "us_per_contact"), max),
+        "centre_lw_1pct": one(get("ukf", 0.01, "centre_median_lw_pct")),
+        "missed_1pct": one(get("ukf", 0.01, "missed")),
+        "spurious_1pct": one(get("ukf", 0.01, "spurious_pct")),
     }
     out = []
-    for key, goal, target, kind in GOALS:
+    for key, goal, target, kind, families in GOALS:
+        if family not in families:
+            continue
         v = measured[key]
         met = None if v is None else bool(v <= target if kind == "max" else v >= target)
         out.append({"family": family, "key": key, "goal": goal, "target": target,
@@ -738,13 +767,15 @@ def estimator_benchmark(
                         "noise": level, "draw": draw, "status": out.status,
                         "message": out.message, "frames": out.frames,
                         "us_per_frame": 1e6 * out.seconds / max(out.frames, 1),
+                        "us_per_contact": 1e6 * out.seconds / max(sweep.contact_rows, 1),
                         **_score(sweep, out),
                     })  # fmt: skip
                 progress.advance(1, f"{sweep.name} noise {level:g} draw {draw}")
     progress.close()
     from tactile.estimation.crlb import centre_rms_bound
 
-    bounds = {s.name: centre_rms_bound(s.bound) for s in sweeps if np.all(np.isfinite(s.bound))}
+    bounds = {(s.name, k): centre_rms_bound(b) for s in sweeps for k, b in enumerate(s.bound)
+              if np.all(np.isfinite(b))}  # fmt: skip
     grouped: dict[tuple[str, float, str, str], list[dict[str, Any]]] = {}
     for r in runs:
         grouped.setdefault((r["family"], r["noise"], r["method"], repr(r["knob"])), []).append(r)
@@ -766,9 +797,10 @@ def estimator_benchmark(
 
 def _swept(rows_of: Sequence[Variant], sweep: Sweep) -> list[Variant]:
     """The variants run on ``sweep``: all; only the defaults on a tapered or curved
-    whisk (a coarser or finer table of its own would take minutes to build), and there
-    not ``classic`` on a curved whisker, which it refuses."""
-    shaped = sweep.family in ("taper", "curve")
+    whisk (a coarser or finer table of its own would take minutes to build) and on a
+    drive (whose episodes use the exact model, not the tables the knobs set), and not
+    ``classic`` on a curved whisker, which it refuses."""
+    shaped = sweep.family in ("taper", "curve", "drive")
     curved = sweep.whiskers[0].rest_curvature != 0.0
     return [
         v for v in rows_of if (v.default or not shaped) and not (v.method == "classic" and curved)
@@ -815,11 +847,14 @@ TITLES = {
     "field": "Post fields (several posts, two whisks)",
     "taper": "Tapered whisker (rat preset), whisked single posts",
     "curve": "Curved tapered whisker (rat preset, kappa0 L_w = 1), whisked single posts",
+    "drive": "Robots driving straight or on arcs while whisking (1-5 whiskers, 1-4 posts)",
 }
 
 #: Where each goal family's goals are read, for the goal tables' titles.
-_GOAL_PLACES = {"whisk": "the whisked posts", "taper": "the tapered whisker's whisked posts",
-                "curve": "the curved whisker's whisked posts"}  # fmt: skip
+_GOAL_PLACES = {"whisk": "the whisked posts", "translate": "the translation passes",
+                "taper": "the tapered whisker's whisked posts",
+                "curve": "the curved whisker's whisked posts",
+                "drive": "the driving robots"}  # fmt: skip
 
 
 def _preamble(doc: dict[str, Any]) -> list[str]:
@@ -848,6 +883,7 @@ def format_estimator_report(doc: dict[str, Any]) -> str:
         column("method", "method"),
         ("knob", _knob, ""),
         column("us/frame", "us_per_frame"),
+        column("us/contact", "us_per_contact"),
         column("centre med %L", "centre_median_pct"),
         column("centre p95 %L", "centre_p95_pct"),
         column("radius med %", "radius_median_pct"),
@@ -868,8 +904,9 @@ def format_estimator_report(doc: dict[str, Any]) -> str:
         "centre error: % of the obstacle's L (base to contact at first touch); radius error: "
         "% of R, obstacles with R >= 0.05 L; errors over matched pairs (Hungarian; an "
         f"estimate within {MATCH_GATE:g} L_w of the obstacle's boundary).",
-        "RMS/CRLB: median over sweeps of the RMS centre error over draws / the Cramer-Rao "
-        "bound's; us/frame: median over runs (all frames, free ones included).",
+        "RMS/CRLB: median over the sweeps' obstacles of the RMS centre error over draws / "
+        "the Cramer-Rao bound's; us/frame: median over runs of the time per frame (all "
+        "frames, free ones included); us/contact: per frame and whisker in contact.",
         "missed: true obstacles without a match / all, over successful runs; spurious: "
         "estimates without a match; failed: runs that raised, gave NaN or overran.",
     ]
@@ -910,10 +947,12 @@ def _summary_rows(doc: dict[str, Any]) -> list[dict[str, Any]]:
             mine = [r for r in rows if r["method"] == method]
             at = {f"{100 * r['noise']:g}": r for r in mine}
             times = [r["us_per_frame"] for r in mine if r["us_per_frame"] is not None]
+            contact = [r["us_per_contact"] for r in mine if r["us_per_contact"] is not None]
             ratios = [r["rms_over_crlb"] for r in mine if r["rms_over_crlb"] is not None]
             out.append({
                 "family": family, "method": method,
                 "us_per_frame": max(times) if times else None,
+                "us_per_contact": max(contact) if contact else None,
                 **{f"centre_{k}": r["centre_median_pct"] for k, r in at.items()},
                 "radius_1": at["1"]["radius_median_pct"] if "1" in at else None,
                 "rms_over_crlb": max(ratios) if ratios else None,
@@ -935,6 +974,7 @@ def format_estimator_summary(doc: dict[str, Any]) -> str:
         column("family", "family"),
         column("method", "method"),
         column("us/frame", "us_per_frame"),
+        column("us/contact", "us_per_contact"),
         *((f"centre %L @{k}%", (lambda r, k=k: r.get(f"centre_{k}")), ".3g") for k in levels),
         column("radius % @1%", "radius_1"),
         column("RMS/CRLB", "rms_over_crlb"),
@@ -943,29 +983,30 @@ def format_estimator_summary(doc: dict[str, Any]) -> str:
         ("failed", lambda r: f"{r['failed']}/{r['runs']}", ""),
     ]
     notes = [
-        "Methods at their defaults. us/frame and RMS/CRLB: the largest over the noise "
-        "levels; centre %L: median centre error, % of the obstacle's L, at each noise "
-        "level; radius % @1%: median radius error at 1% noise (R >= 0.05 L); missed, "
-        "spurious and failed: summed over the noise levels.",
+        "Methods at their defaults. us/frame, us/contact (per frame and whisker in "
+        "contact) and RMS/CRLB: the largest over the noise levels; centre %L: median "
+        "centre error, % of the obstacle's L, at each noise level; radius % @1%: median "
+        "radius error at 1% noise (R >= 0.05 L); missed, spurious and failed: summed over "
+        "the noise levels.",
     ]
     families = [f for f in GOAL_FAMILIES if any(g["family"] == f and g["measured"] is not None
                                                 for g in doc["goals"])]  # fmt: skip
-    by_key = {(g["family"], g["key"]): g for g in doc["goals"]}
+    by_key = {(g["family"], g["key"], g["target"]): g for g in doc["goals"]}
 
     def measured(family: str) -> Any:
         def get(g: dict[str, Any]) -> str:
-            mine = by_key.get((family, g["key"]))
+            mine = by_key.get((family, g["key"], g["target"]))
             if mine is None or mine["measured"] is None:
                 return "-"
             return f"{cell(mine['measured'])} {'yes' if mine['met'] else 'NO'}"
         return get
 
-    goals = [g for g in doc["goals"] if g["family"] == GOAL_FAMILIES[0]]
+    goals = list({(g["key"], g["target"]): g for g in doc["goals"]}.values())
     goal_columns = [column("goal (ukf)", "goal"), ("target", _target_cell, ""),
                     *((f, measured(f), "") for f in families)]  # fmt: skip
     return "\n".join([
         *_preamble(doc),
         table("Each family's methods at their defaults", columns, rows, notes, text=2),
-        table("Goals, ukf on the whisked posts of each whisker (measured, met)", goal_columns,
-              goals, []),
+        table("Goals, ukf at its defaults, by family (measured, met; - not a goal there)",
+              goal_columns, goals, []),
     ])

@@ -51,15 +51,35 @@ releases). Its families:
     toward the base, that frame's loads carry an error of the time step, so the first
     two contact intervals are simulated in 16 substeps each.
 
+``drive``
+    A robot driving while it whisks all its whiskers together (4 Hz, amplitude 0.35 rad,
+    500 Hz, 500 frames), from the scene simulator. Each sweep is one entry of
+    :data:`_DRIVES`, cycled by sweep index: one whisker or an array of 3, 4 or 5 (the
+    bench whisker at 0.75 to 1.1 of its length, mounted 0.12 of the longest length from
+    the body's origin at mount angles spread over 1 rad), or the tapered or the curved
+    whisker alone; 1 to 4 posts; the body driving straight or on an arc. Seeded: the
+    heading, the speed (0.15 to 0.4 of the longest whisker length per second), the arc's
+    turn rate (0.3 to 0.8 rad/s either way), ``mu`` in ``[0.1, 0.4]``, and per post a
+    whisker, a time in the first 70% of the sweep, ``L`` in ``[0.35, 0.85] L_w`` and ``m``
+    log-uniform in ``[0.03, 0.3]``: the post touches that whisker's rest shape then, on
+    the side the motion carries that point to. A draw is drawn again when its posts are
+    closer than 4 mm (scaled to the whiskers), come within 0.05 whisker lengths of a
+    whisker base, meet a whisker at the start, are touched for fewer than 10 frames in a
+    row (every post must be met, none only grazed), or the sweep reports a solver failure.
+    Each post's Cramér-Rao bound comes from the exact model
+    (:func:`tactile.estimation.model.exact_loads_batch`) over the episodes in which a
+    whisker, free before, touches that post alone.
+
 The other sweeps use the 80 mm robot whisker :data:`BENCH_WHISKER`. Every sweep tells
 the estimators its friction coefficient. Its loads are clean; :meth:`Sweep.noisy` adds
 Gaussian noise of ``level`` times each channel's full scale over the sweep (its largest
 ``|load|``), seeded by the sweep, the level and the draw, so any subset of the suite gets
 the same draws.
 
-The Cramér-Rao bound of ``(x, y, R)`` (:func:`tactile.estimation.crlb.crlb`) of the
-single-post sweeps' contact frames is part of the suite, computed for noise at the full
-scale (``level = 1``): the bound scales as ``level^2``. Post fields have none (NaN).
+The Cramér-Rao bound of ``(x, y, R)`` (:func:`tactile.estimation.crlb.crlb`) of each
+obstacle of the single-post sweeps (their contact frames) and of the drives is part of
+the suite, computed for noise at the full scale (``level = 1``): the bound scales as
+``level^2``. Post fields have none (NaN).
 
 Cache
 -----
@@ -116,7 +136,7 @@ __all__ = [
 
 #: Version of the suite's definition (families, sampling, layout); part of the cache key
 #: and of every results document. Change it whenever the same spec would give other data.
-SUITE_VERSION = "3"
+SUITE_VERSION = "4"
 
 #: The suite's robot whisker: 80 mm, EI of a 0.25 mm nitinol wire (N·m²).
 BENCH_WHISKER = Whisker(0.080, 2.3e-4)
@@ -128,7 +148,7 @@ TAPER_WHISKER = Whisker.preset("rat")
 CURVE_WHISKER = replace(TAPER_WHISKER, rest_curvature=1.0 / TAPER_WHISKER.length)
 
 #: The sweep families, in table order.
-FAMILIES = ("whisk", "translate", "field", "taper", "curve")
+FAMILIES = ("whisk", "translate", "field", "taper", "curve", "drive")
 
 #: Substeps of the frame-wise simulator over the first two contact intervals of a
 #: single post on a non-uniform whisker (``curve``, module docstring).
@@ -148,13 +168,32 @@ _FIELD_GAP = 0.004
 _FIELD_TRUTH_FRAMES = 10
 #: Draws of a field before giving up.
 _FIELD_ATTEMPTS = 20
+#: Drive sweeps, cycled by sweep index: (whiskers, posts, base path, whisker).
+_DRIVES = (
+    (1, 1, "straight", "uniform"), (3, 2, "arc", "uniform"), (1, 1, "arc", "uniform"),
+    (5, 4, "straight", "uniform"), (1, 1, "straight", "taper"), (1, 1, "arc", "curve"),
+    (4, 3, "arc", "uniform"), (3, 1, "straight", "uniform"),
+)  # fmt: skip
+#: Drive sweeps: whisking frequency (Hz), amplitude (rad), rate (Hz), frames.
+_DRIVE_WHISK = (4.0, 0.35, 500.0, 500)
+#: Drive sweeps: speed (longest whisker lengths per s) and turn rate of an arc (rad/s).
+_DRIVE_SPEED = (0.15, 0.4)
+_DRIVE_TURN = (0.3, 0.8)
+#: Waypoints of an arc (its chords turn by 8 mrad or less).
+_DRIVE_KNOTS = 101
+#: Least clearance of a post from every whisker base over a drive sweep, whisker lengths.
+_DRIVE_CLEARANCE = 0.05
+#: Free frames before an episode in a drive sweep's bound (the exact model starts free).
+_DRIVE_LEAD = 5
+#: Draws of a drive sweep before giving up.
+_DRIVE_ATTEMPTS = 40
 #: Modules (under ``tactile/``) the suite is computed with, besides the lookup tables'
 #: solver sources: their source enters the cache key.
 _SOURCES = (
     "mechanics/quasistatic.py", "mechanics/continuation.py", "mechanics/multicontact.py",
     "simulate.py", "scene/world.py", "scene/motion.py", "scene/schema.py",
     "bench/suite.py", "estimation/crlb.py", "estimation/fit.py", "estimation/model.py",
-    "estimation/lookup.py",
+    "estimation/lookup.py", "mechanics/march.py",
 )  # fmt: skip
 
 Array = NDArray[np.float64]
@@ -194,6 +233,8 @@ class SuiteSpec:
         Whisked posts on the tapered whisker.
     curves : int
         Whisked posts on the curved whisker.
+    drives : int
+        Robots driving while they whisk (``drive``; cycling through :data:`_DRIVES`).
     levels : tuple of float
         Noise levels: standard deviation as a fraction of each channel's full scale.
     draws : int
@@ -212,6 +253,7 @@ class SuiteSpec:
     fields: int = 6
     tapers: int = 9
     curves: int = 9
+    drives: int = 8
     levels: tuple[float, ...] = (0.001, 0.01, 0.03)
     draws: int = 2
     frames: tuple[int, int] = (100, 300)
@@ -234,6 +276,7 @@ class SuiteSpec:
         _check_count("fields", self.fields, 0)
         _check_count("tapers", self.tapers, 0)
         _check_count("curves", self.curves, 0)
+        _check_count("drives", self.drives, 0)
         _check_count("draws", self.draws, 1)
         _check_count("seed", self.seed, 0)
         lo_hi = self.frames
@@ -249,16 +292,17 @@ class SuiteSpec:
         return list(product(self.distances, self.radii, self.mus))
 
 
-#: CI-sized (about 30 s with the four built-in methods, tables cached): four whisked
-#: posts, one translation, one field, one tapered and one curved whisk; noise 0.1% and
-#: 1%, one draw.
+#: CI-sized: four whisked posts, one translation, one field, one tapered and one curved
+#: whisk, two drives (one whisker and one post; three whiskers and two posts on an arc);
+#: noise 0.1% and 1%, one draw.
 QUICK = SuiteSpec(
     "quick", distances=(0.4, 0.8), radii=(0.05, 0.3), mus=(0.2,), translations=1, fields=1,
-    tapers=1, curves=1, levels=(0.001, 0.01), draws=1, frames=(100, 150),
+    tapers=1, curves=1, drives=2, levels=(0.001, 0.01), draws=1, frames=(100, 150),
 )  # fmt: skip
 
 #: The full grid: 27 whisked posts (``L`` 0.3, 0.6, 0.9 ``L_w``; ``m`` 0.02,
-#: 0.1, 0.5; ``mu`` 0, 0.25, 0.5), 9 translations, 6 fields; noise 0.1%, 1%, 3%; 2 draws.
+#: 0.1, 0.5; ``mu`` 0, 0.25, 0.5), 9 translations, 6 fields, 9 tapered and 9 curved
+#: whisks, 8 drives (each of :data:`_DRIVES` once); noise 0.1%, 1%, 3%; 2 draws.
 STANDARD = SuiteSpec("standard")
 
 #: The built-in suites by name.
@@ -281,12 +325,13 @@ class Sweep:
         Friction coefficient (the same for every post; told to the estimators).
     frames : Frames
         The clean signals.
-    truth : ndarray, shape (k, 5)
-        Per touched obstacle: centre ``x, y`` (m), radius ``R`` (m), ``mu``, and the
-        base-to-contact distance ``L`` at first touch (m), the scale of its errors.
-    bound : ndarray, shape (3, 3)
-        Cramér-Rao bound of ``(x, y, R)`` (m², SI) for noise at the full scale
-        (``level = 1``); NaN for post fields.
+    truth : ndarray, shape (k, 6)
+        Per touched obstacle: centre ``x, y`` (m), radius ``R`` (m), ``mu``, the
+        base-to-contact distance ``L`` at first touch (m), the scale of its errors, and
+        the length ``L_w`` of the whisker that touched it first (m).
+    bound : ndarray, shape (k, 3, 3)
+        Per touched obstacle, the Cramér-Rao bound of ``(x, y, R)`` (m², SI) for noise at
+        the full scale (``level = 1``); NaN for post fields.
     seed : int
         Seed of the sweep's noise draws.
     params : tuple of (str, float)
@@ -308,6 +353,11 @@ class Sweep:
         """Largest ``|fx|, |fy|, |m|`` over the sweep (N, N, N·m), shape (3,)."""
         largest: Array = np.max(np.abs(self.frames.loads), axis=0)
         return largest
+
+    @property
+    def contact_rows(self) -> int:
+        """Rows (frame and whisker) in contact: those whose clean loads are not all zero."""
+        return int(np.count_nonzero(np.any(self.frames.loads != 0.0, axis=1)))
 
     def noise(self, level: float) -> Noise:
         """Noise of ``level`` times each channel's full scale."""
@@ -512,10 +562,10 @@ def _single(
                       y[contact])  # fmt: skip
     noise = Noise(tuple(float(v) for v in np.max(np.abs(y), axis=0)))  # type: ignore[arg-type]
     bound = crlb([obs], (float(centre[0]), float(centre[1])), R, mu, noise)
-    truth = np.array([[centre[0], centre[1], R, mu, L]])
+    truth = np.array([[centre[0], centre[1], R, mu, L, w.length]])
     params = (("distance", distance), ("m", m), ("mu", mu), ("side", float(side)),
               ("angle", onset), ("frames", float(n)))  # fmt: skip
-    return Sweep(name, family, (w,), mu, frames, truth, bound, seed, params)
+    return Sweep(name, family, (w,), mu, frames, truth, bound[None], seed, params)
 
 
 # ----------------------------------------------------------------------------------------
@@ -583,11 +633,180 @@ def _field(name: str, seed: int, rng: np.random.Generator) -> Sweep:
         frames = Frames(sig.t, sig.whisker.astype(np.int64), base, loads)
         c, r = centres[touched], radii[touched]
         L = np.sqrt(np.sum((c - pose[:2]) ** 2, axis=1) - r**2)
-        truth = np.column_stack([c, r, np.full(len(r), mu), L])
+        truth = np.column_stack([c, r, np.full(len(r), mu), L, np.full(len(r), w.length)])
         params = (("mu", mu), ("posts", 3.0), ("touched", float(len(touched))))
-        return Sweep(name, "field", (w,), mu, frames, truth, np.full((3, 3), np.nan), seed,
-                     params)  # fmt: skip
+        return Sweep(name, "field", (w,), mu, frames, truth, np.full((len(r), 3, 3), np.nan),
+                     seed, params)  # fmt: skip
     raise RuntimeError(f"suite: {name}: no valid post field in {_FIELD_ATTEMPTS} draws")
+
+
+# ----------------------------------------------------------------------------------------
+# robots that drive while they whisk, from the scene simulator
+# ----------------------------------------------------------------------------------------
+
+
+def _drive_whiskers(count: int, kind: str) -> tuple[Whisker, ...]:
+    """A drive sweep's whiskers: :data:`BENCH_WHISKER` (``count`` of them graded from
+    0.75 to 1.1 of its length), or the tapered or the curved one alone."""
+    if kind != "uniform":
+        return ({"taper": TAPER_WHISKER, "curve": CURVE_WHISKER}[kind],)
+    scale = np.linspace(0.75, 1.1, count) if count > 1 else np.ones(1)
+    return tuple(replace(BENCH_WHISKER, length=float(BENCH_WHISKER.length * s)) for s in scale)
+
+
+def _drive_scene(rng: np.random.Generator, whiskers: tuple[Whisker, ...], path: str,
+                 mu: float) -> dict[str, Any]:  # fmt: skip
+    """A drive sweep's scene (module docstring) as a scene document, without its posts."""
+    freq, amplitude, rate, n = _DRIVE_WHISK
+    scale = max(w.length for w in whiskers)
+    heading = float(rng.uniform(-math.pi, math.pi))
+    speed = float(rng.uniform(*_DRIVE_SPEED)) * scale
+    if path == "straight":
+        motion: dict[str, Any] = {"kind": "translation", "velocity": [speed, 0.0]}
+    else:
+        turn = float(rng.choice((-1, 1)) * rng.uniform(*_DRIVE_TURN))
+        t = np.linspace(0.0, n / rate, _DRIVE_KNOTS)
+        x, y = speed * np.sin(turn * t) / turn, speed * (1.0 - np.cos(turn * t)) / turn
+        motion = {"kind": "path", "waypoints": np.column_stack([t, x, y, turn * t]).tolist()}
+    angles = np.linspace(-0.5, 0.5, len(whiskers)) if len(whiskers) > 1 else np.zeros(1)
+    mounts = [{"name": f"w{i}", "length": w.length, "EI": w.EI, "taper": w.taper,
+               "rest_curvature": w.rest_curvature, "mu": mu, "angle": float(a),
+               "offset": [0.12 * scale * math.cos(a), 0.12 * scale * math.sin(a)]}
+              for i, (w, a) in enumerate(zip(whiskers, angles, strict=True))]  # fmt: skip
+    return {
+        "base": {"pose": [0.0, 0.0, heading], "motion": [
+            motion, {"kind": "whisk", "frequency": freq, "amplitude": amplitude}]},
+        "whiskers": mounts,
+        "sensor": {"rate": rate, "frames": n},
+    }  # fmt: skip
+
+
+def _drive_post(rng: np.random.Generator, scene: Any, whiskers: tuple[Whisker, ...],
+                duration: float) -> tuple[Array, float]:  # fmt: skip
+    """A post that a drawn whisker's rest shape meets at a drawn time, on the side the
+    base's motion carries that point to: centre (2,) and radius, m."""
+    from tactile.scene.motion import whisker_base_poses, whisker_base_rates
+
+    j = int(rng.integers(len(whiskers)))
+    w = whiskers[j]
+    t = float(rng.uniform(0.1, 0.7)) * duration
+    pose, rate = whisker_base_poses(scene, t)[j], whisker_base_rates(scene, t)[j]
+    distance = float(rng.uniform(0.35, 0.85))
+    m = math.exp(rng.uniform(math.log(0.03), math.log(0.3)))
+    c, s = math.cos(pose[2]), math.sin(pose[2])
+    point = distance * w.length * np.array([c, s])
+    velocity = rate[:2] + rate[2] * np.array([-point[1], point[0]])
+    side = 1 if float(velocity @ np.array([-s, c])) >= 0.0 else -1
+    anchor = Anchor("rotation", side, (float(pose[0]), float(pose[1]), float(pose[2])),
+                    w.length, w.rest_shape(side))  # fmt: skip
+    centre = anchor.to_world([math.log(distance), float(pose[2]), math.log(m)])[0][0]
+    return np.asarray(centre, dtype=float), m * distance * w.length
+
+
+def _touching(sig: Any, count: int, j: int) -> tuple[NDArray[np.bool_], NDArray[np.bool_]]:
+    """Per frame and whisker (frames, count): touching post ``j``, touching another."""
+    contacts = sig.contacts
+    frame, whisker = contacts.row // count, contacts.row % count
+    mine = np.zeros((len(sig.t) // count, count), dtype=bool)
+    other = np.zeros_like(mine)
+    mine[frame[contacts.obstacle == j], whisker[contacts.obstacle == j]] = True
+    other[frame[contacts.obstacle != j], whisker[contacts.obstacle != j]] = True
+    return mine, other
+
+
+def _drive_bound(sig: Any, j: int, whiskers: tuple[Whisker, ...], truth: Array,
+                 noise: Noise) -> Array:  # fmt: skip
+    """The Cramér-Rao bound (3, 3) of post ``j`` (``truth``: its row) of a drive sweep
+    from the exact model, over the episodes in which a whisker, free before, touches that
+    post alone (up to :data:`_DRIVE_LEAD` free frames first); NaN if there is none."""
+    from tactile.estimation.crlb import crlb
+    from tactile.estimation.fit import Observation
+    from tactile.estimation.model import classify_motion
+
+    count = len(whiskers)
+    mine, other = _touching(sig, count, j)
+    observations = []
+    for i, w in enumerate(whiskers):
+        alone, free = mine[:, i] & ~other[:, i], ~mine[:, i] & ~other[:, i]
+        for s in np.flatnonzero(alone[1:] & free[:-1]) + 1:
+            e = s + (int(np.argmin(alone[s:])) if not np.all(alone[s:]) else len(alone) - s)
+            busy = np.flatnonzero(~free[:s])
+            lead = min(_DRIVE_LEAD, int(s - busy[-1] - 1) if busy.size else int(s))
+            k = np.arange(s - lead, e) * count + i
+            base = np.stack([sig.base_x[k], sig.base_y[k], sig.base_angle[k]], axis=1)
+            loads = np.stack([sig.fx[k], sig.fy[k], sig.m[k]], axis=1)
+            observations.append(Observation(classify_motion(base, w.length), w, sig.t[k],
+                                            base, loads, lead=lead))  # fmt: skip
+    if not observations:
+        return np.full((3, 3), np.nan)
+    return crlb(observations, (float(truth[0]), float(truth[1])), float(truth[2]),
+                float(truth[3]), noise)  # fmt: skip
+
+
+def _drive(name: str, seed: int, rng: np.random.Generator, index: int) -> Sweep:
+    """A drive sweep (module docstring), drawn again until it is a benchmark sweep."""
+    from tactile.scene.schema import Scene
+    from tactile.simulate import sweep_scene
+
+    count, posts, path, kind = _DRIVES[index % len(_DRIVES)]
+    whiskers = _drive_whiskers(count, kind)
+    _, _, rate, n = _DRIVE_WHISK
+    for _ in range(_DRIVE_ATTEMPTS):
+        mu = float(rng.uniform(0.1, 0.4))
+        data = _drive_scene(rng, whiskers, path, mu)
+        bare = Scene.from_dict(data)
+        drawn = [_drive_post(rng, bare, whiskers, n / rate) for _ in range(posts)]
+        centres, radii = np.array([c for c, _ in drawn]), np.array([r for _, r in drawn])
+        if not _drive_clear(bare, whiskers, centres, radii, n / rate):
+            continue
+        data["obstacles"] = [{"centre": c.tolist(), "radius": float(r)}
+                             for c, r in zip(centres, radii, strict=True)]  # fmt: skip
+        sig = sweep_scene(Scene.from_dict(data), detail=True)
+        loads = np.stack([sig.fx, sig.fy, sig.m], axis=1)
+        if any(e.kind == "solver-failure" for e in sig.events) or not np.all(np.isfinite(loads)):
+            continue
+        runs = [max(_longest_run(np.flatnonzero(col)) for col in _touching(sig, count, j)[0].T)
+                for j in range(posts)]  # fmt: skip
+        if min(runs) < _FIELD_TRUTH_FRAMES:  # every post is met, none only grazed
+            continue
+        contacts = cast("ContactTable", sig.contacts)
+        truth = []
+        for j in range(posts):
+            row = contacts.row[contacts.obstacle == j][0]
+            first = np.flatnonzero(contacts.obstacle == j)[0]
+            reach = math.hypot(contacts.x[first] - sig.base_x[row],
+                               contacts.y[first] - sig.base_y[row])  # fmt: skip
+            truth.append([*centres[j], radii[j], mu, reach, whiskers[row % count].length])
+        truth_a = np.array(truth)
+        noise = Noise(tuple(float(v) for v in np.max(np.abs(loads), axis=0)))  # type: ignore[arg-type]
+        bound = np.stack([_drive_bound(sig, j, whiskers, truth_a[j], noise) for j in range(posts)])
+        base = np.stack([sig.base_x, sig.base_y, sig.base_angle], axis=1)
+        frames = Frames(sig.t, sig.whisker.astype(np.int64), base, loads)
+        params = (("mu", mu), ("whiskers", float(count)), ("posts", float(posts)),
+                  ("arc", float(path == "arc")))  # fmt: skip
+        return Sweep(name, "drive", whiskers, mu, frames, truth_a, bound, seed, params)
+    raise RuntimeError(f"suite: {name}: no valid drive sweep in {_DRIVE_ATTEMPTS} draws")
+
+
+def _drive_clear(scene: Any, whiskers: tuple[Whisker, ...], centres: Array, radii: Array,
+                 duration: float) -> bool:  # fmt: skip
+    """Whether the posts keep :data:`_FIELD_GAP` (scaled to the whiskers) apart and clear
+    of every whisker base over the sweep, and no whisker's rest shape meets one at the start."""
+    from tactile.estimation.model import undeformed_gap
+    from tactile.scene.motion import whisker_base_poses
+
+    scale = max(w.length for w in whiskers)
+    gap = _FIELD_GAP * scale / BENCH_WHISKER.length
+    k = len(radii)
+    if any(np.hypot(*(centres[a] - centres[b])) - radii[a] - radii[b] < gap
+           for a in range(k) for b in range(a)):  # fmt: skip
+        return False
+    poses = whisker_base_poses(scene, np.linspace(0.0, duration, 200))  # (200, w, 3)
+    d = np.hypot(poses[..., None, 0] - centres[:, 0], poses[..., None, 1] - centres[:, 1])
+    if np.any(d - radii < _DRIVE_CLEARANCE * scale):
+        return False
+    return all(undeformed_gap(poses[:1, i], c, float(r), w)[0] > 0.0
+               for i, w in enumerate(whiskers) for c, r in zip(centres, radii, strict=True))
 
 
 # ----------------------------------------------------------------------------------------
@@ -607,8 +826,8 @@ def generate_sweeps(spec: SuiteSpec, progress: Any = None) -> tuple[Sweep, ...]:
     Returns
     -------
     tuple of Sweep
-        Whisked posts (grid order), translations, fields, tapered and curved whisks.
-        Sweep ``i`` of
+        Whisked posts (grid order), translations, fields, tapered and curved whisks,
+        drives. Sweep ``i`` of
         family ``f`` draws from ``numpy.random.default_rng([spec.seed, f, i])``.
     """
     plan: list[tuple[str, int, tuple[float, float, float] | None]] = []
@@ -617,6 +836,7 @@ def generate_sweeps(spec: SuiteSpec, progress: Any = None) -> tuple[Sweep, ...]:
     plan += [("field", i, None) for i in range(spec.fields)]
     plan += [("taper", i, None) for i in range(spec.tapers)]
     plan += [("curve", i, None) for i in range(spec.curves)]
+    plan += [("drive", i, None) for i in range(spec.drives)]
     if progress is not None:
         progress.total = len(plan)
     out = []
@@ -627,6 +847,8 @@ def generate_sweeps(spec: SuiteSpec, progress: Any = None) -> tuple[Sweep, ...]:
         name = f"{family}-{i:02d}"
         if family == "field":
             out.append(_field(name, seed, rng))
+        elif family == "drive":
+            out.append(_drive(name, seed, rng, i))
         else:
             if grid is None:
                 grid = (float(rng.uniform(0.3, 0.9 if family == "translate" else 0.8)),

@@ -68,6 +68,7 @@ __all__ = [
     "onset_geometry",
     "exact_loads",
     "exact_loads_batch",
+    "undeformed_gap",
     "MOTION_TOL",
 ]
 
@@ -466,7 +467,7 @@ def exact_loads(
     b = np.asarray(base, dtype=float)
     n = len(b)
     out = np.zeros((n, 3))
-    meets = np.flatnonzero(_undeformed_gap(b, np.asarray(centre, dtype=float), radius,
+    meets = np.flatnonzero(undeformed_gap(b, np.asarray(centre, dtype=float), radius,
                                            whisker) < 0)  # fmt: skip
     if not meets.size:
         return out
@@ -539,7 +540,7 @@ def exact_loads_batch(
     return out
 
 
-def _undeformed_gap(base: Array, centre: Array, radius: float, whisker: Whisker) -> Array:
+def undeformed_gap(base: Array, centre: Array, radius: float, whisker: Whisker) -> Array:
     """Clearance of the undeformed whisker (its rest shape from each base pose,
     :meth:`tactile.mechanics.touch.RestArc.gap`) from a disk, m, shape (n,): negative
     where they overlap."""

@@ -58,9 +58,9 @@ def test_counts_of_the_same_kind_share_a_table_a_column_each():
 
 def _row(noise, method, default=True, **values):  # type: ignore[no-untyped-def]
     row = {"family": "whisk", "noise": noise, "method": method, "default": default,
-           "us_per_frame": 50.0, "centre_median_pct": 1.0, "radius_median_pct": 4.0,
-           "rms_over_crlb": 0.8, "missed": 0, "obstacles": 10, "spurious": 0, "failed": 0,
-           "runs": 10}  # fmt: skip
+           "us_per_frame": 50.0, "us_per_contact": 55.0, "centre_median_pct": 1.0,
+           "radius_median_pct": 4.0, "rms_over_crlb": 0.8, "missed": 0, "obstacles": 10,
+           "spurious": 0, "failed": 0, "runs": 10}  # fmt: skip
     return {**row, **values}
 
 
@@ -69,13 +69,17 @@ def test_the_estimator_summary_is_each_methods_defaults_over_the_noise_levels():
     (the knob's other values left out), the goals a column per family."""
     from tactile.bench.estimator import format_estimator_summary
 
-    rows = [_row(0.001, "ukf", us_per_frame=40.0, centre_median_pct=0.1),
+    rows = [_row(0.001, "ukf", us_per_frame=40.0, us_per_contact=70.0, centre_median_pct=0.1),
             _row(0.01, "ukf", us_per_frame=60.0, centre_median_pct=1.2, missed=2,
                  rms_over_crlb=1.3),
             _row(0.01, "ukf", default=False, us_per_frame=999.0, centre_median_pct=9.0),
             _row(0.01, "classic", radius_median_pct=None, spurious=3)]  # fmt: skip
     goals = [{"family": "whisk", "key": "centre_1pct", "goal": "median centre error at 1%",
-              "target": 1.0, "measured": 1.2, "met": False}]  # fmt: skip
+              "target": 1.0, "measured": 1.2, "met": False},
+             {"family": "whisk", "key": "us_per_contact", "goal": "time", "target": 100.0,
+              "measured": 70.0, "met": True},
+             {"family": "drive", "key": "us_per_contact", "goal": "time", "target": 150.0,
+              "measured": 900.0, "met": False}]  # fmt: skip
     doc = {**_doc("estimator"), "quick": False, "rows": rows, "goals": goals,
            "machine": {**MACHINE, "load_average": [1.0], "load_average_end": [1.0]},
            "suite": {"name": "standard", "version": 3, "sweeps": 2, "key": "k", "cached": True,
@@ -83,16 +87,24 @@ def test_the_estimator_summary_is_each_methods_defaults_over_the_noise_levels():
            "config": {"estimators": [["ukf", "m:U"]], "timeout": 20.0}}  # fmt: skip
     text = format_estimator_summary(doc).splitlines()
     head = text.index(next(t for t in text if t.startswith("family")))
-    assert text[head].split() == ["family", "method", "us/frame", "centre", "%L", "@0.1%",
+    assert text[head].split() == ["family", "method", "us/frame", "us/contact", "centre", "%L",
+                                  "@0.1%",
                                   "centre", "%L", "@1%", "radius", "%", "@1%", "RMS/CRLB",
                                   "missed", "spurious", "failed"]  # fmt: skip
-    assert text[head + 2].split() == ["whisk", "ukf", "60", "0.1", "1.2", "4", "1.3", "2/20",
-                                      "0", "0/20"]  # fmt: skip
-    assert text[head + 3].split() == ["whisk", "classic", "50", "-", "1", "-", "0.8", "0/10",
-                                      "3", "0/10"]  # fmt: skip
+    assert text[head + 2].split() == ["whisk", "ukf", "60", "70", "0.1", "1.2", "4", "1.3",
+                                      "2/20", "0", "0/20"]  # fmt: skip
+    assert text[head + 3].split() == ["whisk", "classic", "50", "55", "-", "1", "-", "0.8",
+                                      "0/10", "3", "0/10"]  # fmt: skip
     assert "999" not in "\n".join(text)
+    # a goal row per goal and target, a column per family that has goals, '-' where that
+    # family has not this one
+    top = text.index(next(t for t in text if t.startswith("goal (ukf)")))
+    assert text[top].split() == ["goal", "(ukf)", "target", "whisk", "drive"]
     goal = next(t for t in text if t.startswith("median centre error at 1%"))
-    assert goal.endswith("1.2 NO")
+    assert goal.split()[-3:] == ["1.2", "NO", "-"]
+    times = [t.split() for t in text if t.startswith("time ")]
+    assert times == [["time", "<=", "100", "70", "yes", "-"],
+                     ["time", "<=", "150", "-", "900", "NO"]]
 
 
 def test_bench_all_writes_the_page_atomically_with_the_counts(tmp_path, monkeypatch):

@@ -47,7 +47,18 @@ ROOT = pathlib.Path(__file__).resolve().parents[2]
 EXAMPLE = ROOT / "docs" / "examples" / "toy_estimator.py"
 
 TINY = SuiteSpec("tiny", distances=(0.5,), radii=(0.1,), mus=(0.2,), translations=1, fields=1,
-                 tapers=0, curves=0, levels=(0.01,), draws=1, frames=(40, 40))  # fmt: skip
+                 tapers=0, curves=0, drives=0, levels=(0.01,), draws=1,
+                 frames=(40, 40))  # fmt: skip
+#: Two drives: one whisker and one post straight ahead, three whiskers and two posts on
+#: an arc (the quick suite's).
+DRIVES = dataclasses.replace(TINY, name="tiny-drive", distances=(), translations=0, fields=0,
+                             drives=2)  # fmt: skip
+
+
+@pytest.fixture(scope="module")
+def drives(tmp_path_factory):
+    """The two drives, generated into a fresh cache directory."""
+    return load_suite(DRIVES, directory=tmp_path_factory.mktemp("drive-cache")).sweeps
 
 
 @pytest.fixture(scope="module")
@@ -117,6 +128,56 @@ def test_the_curved_family_is_made_by_the_simulator_and_repeats_bit_for_bit(tmp_
     assert np.count_nonzero(contact) == 40 and not contact[:5].any()
     (again,) = generate_sweeps(spec)
     _same(sweep, again)
+
+
+def test_drives_repeat_bit_for_bit_and_their_truth_is_what_the_whiskers_met(drives):
+    """A drive: the base moves and turns (no lookup motion), every post in the truth is
+    touched for ten frames in a row, its L is within its first whisker's reach, and
+    each post has a finite bound from the exact model; the same data when made again."""
+    single, array = drives
+    assert [s.family for s in drives] == ["drive", "drive"]
+    assert len(single.whiskers) == 1 and len(array.whiskers) == 3
+    assert len(single.truth) == 1 and len(array.truth) == 2
+    for sweep in drives:
+        f = sweep.frames
+        assert np.all(np.isfinite(f.loads)) and np.all(np.isfinite(sweep.bound))
+        assert sweep.bound.shape == (len(sweep.truth), 3, 3)
+        for k, w in enumerate(sweep.whiskers):
+            mine = f.base[f.whisker == k]
+            assert classify_motion(mine, w.length).kind == "path"
+        L, length = sweep.truth[:, 4], sweep.truth[:, 5]
+        assert np.all((L > 0.3 * length) & (L < length))
+        # each bound is a covariance: symmetric, positive definite
+        for b in sweep.bound:
+            assert np.allclose(b, b.T) and np.all(np.linalg.eigvalsh(b) > 0)
+    # the arc turns the body: the heading changes by more than the whisking does
+    turned = np.ptp(np.unwrap(array.frames.base[array.frames.whisker == 0, 2]))
+    assert turned > 2 * 0.35
+    for a, b in zip(drives, generate_sweeps(DRIVES), strict=True):
+        _same(a, b)
+
+
+def test_a_driving_array_gives_the_same_estimates_whatever_the_row_order(drives):
+    """Three whiskers touching two posts while the robot drives on an arc: the UKF fed
+    each time's rows in a shuffled whisker order gives the same estimates, bit for bit,
+    as fed by whisker id, and finds both posts."""
+    sweep = drives[1]
+    frames = sweep.noisy(0.001, 0).in_time_order()
+    rng = np.random.default_rng(3)
+    shuffled = np.lexsort((rng.random(len(frames.t)), frames.t))
+    assert not np.array_equal(frames.whisker[shuffled], frames.whisker)
+    setup = Setup(sweep.whiskers, sweep.noise(0.001), mu=sweep.mu)
+    found = []
+    for order in (np.arange(len(frames.t)), shuffled):
+        estimator = UKFEstimator(setup)
+        for k in order:
+            estimator.observe(frames.frame(int(k)))
+        found.append([(e.x, e.y, e.radius) for e in estimator.estimates() if e.valid])
+    assert found[0] == found[1]
+    gate = 0.25 * max(w.length for w in sweep.whiskers)
+    claims = [ObstacleEstimate(x=x, y=y, radius=r, mu=None, covariance=None, frames=1,
+                               t_first=0.0, t_last=0.0, model="ukf") for x, y, r in found[0]]
+    assert len(match(sweep.truth, claims, gate)) == len(sweep.truth) == 2
 
 
 def test_onset_substeps_keep_the_original_frames():
@@ -543,9 +604,9 @@ def test_the_quick_suite_through_the_command(capsys, monkeypatch):
     status, err = _cli(capsys, "estimator", "--suite", "quick", "--json")
     assert status == 0, err.err
     doc = json.loads(err.out)
-    # three uniform families with every knob, the tapered whisk at the defaults only,
-    # the curved whisk at the defaults without classic
-    rows = 3 * 2 * (4 + 2) + 2 * 4 + 2 * 3
+    # three uniform families with every knob, the tapered whisk and the drives at the
+    # defaults only, the curved whisk at the defaults without classic
+    rows = 3 * 2 * (4 + 2) + 2 * 4 + 2 * 3 + 2 * 4
     assert doc["suite"]["name"] == "quick" and len(doc["rows"]) == rows
     assert all(r["failed"] == 0 for r in doc["rows"])
     (ukf,) = [r for r in doc["rows"] if r["family"] == "whisk" and r["method"] == "ukf"
@@ -554,6 +615,7 @@ def test_the_quick_suite_through_the_command(capsys, monkeypatch):
     # the report names every family's table and goals
     report = bench_module.format_estimator_report(doc)
     assert "Curved tapered whisker" in report and "curved whisker's whisked posts" in report
+    assert "Robots driving" in report and "the driving robots" in report
 
 
 def test_beliefs_are_recorded_beside_the_truth(tmp_path):

@@ -22,10 +22,10 @@ from tactile.estimation.lookup import TableSpec, build_table, trace_from_rest
 from tactile.estimation.methods import MethodConfig, make
 from tactile.estimation.model import (
     LookupModel,
-    _undeformed_gap,
     classify_motion,
     exact_loads,
     onset_geometry,
+    undeformed_gap,
 )
 from tactile.estimation.onset import Anchor
 from tactile.estimation.protocol import Setup
@@ -180,7 +180,7 @@ def test_onset_geometry_is_the_first_touch_of_the_rest_arc(kind, side, curvature
         np.testing.assert_allclose(L1, L, rtol=1e-12)
         np.testing.assert_allclose(c1, lam, rtol=0, atol=1e-12)
     for i in range(len(U)):
-        gaps = [float(_undeformed_gap(_motion_pose(anchor, U[i : i + 1], lam, L[i : i + 1]),
+        gaps = [float(undeformed_gap(_motion_pose(anchor, U[i : i + 1], lam, L[i : i + 1]),
                                       centre[i], float(radius[i]), whisker)[0])
                 for lam in (-1e-6, 0.0, 1e-6)]  # fmt: skip
         assert abs(gaps[1]) <= 1e-13 * CURVED.length
