@@ -651,8 +651,8 @@ class UKFEstimator(_EpisodeMethod):
         key = (id(ep), len(ep.t))
         if key not in self._exact:
             self._exact[key] = fit_episode(obs, self.setup.noise, self._model,
-                                           mu=self.setup.mu,
-                                           prior_sd=self.config.ukf.prior_sd)  # fmt: skip
+                                           mu=self.setup.mu, prior_sd=self.config.ukf.prior_sd,
+                                           tol=self.config.ukf.init_tol)  # fmt: skip
         return self._exact[key]
 
     def _start_exact(self, ep: EpisodeFrames, obs: Observation, st: _Open,

@@ -115,8 +115,9 @@ class UKFConfig:
     init_evaluations : int
         Most iterations of that inversion.
     init_tol : float
-        The relative tolerance of that inversion and of the relinearisation at an
-        episode's end (:func:`tactile.estimation.fit.refine`): the filter refines the
+        The relative tolerance of that inversion, of the relinearisation at an
+        episode's end (:func:`tactile.estimation.fit.refine`) and of the exact model's
+        fit of a path episode (a robot driving while it whisks): the filter refines the
         start, and an episode that ends before its track starts keeps it as its
         estimate. At the default, 1e-6, the relinearisation stops when its Gauss-Newton
         step promises less than 1e-6 of the cost, a step of a few hundredths of the
