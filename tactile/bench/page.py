@@ -42,7 +42,8 @@ EXPLAINED = {
     "estimator": (
         "Estimators (`tactile bench estimator`)",
         "Every built-in estimator at its defaults on the seeded, versioned standard suite "
-        "(whisked posts, translation passes, post fields, tapered and curved whiskers; "
+        "(whisked posts, translation passes, post fields, tapered and curved whiskers, "
+        "robots that drive while they whisk; "
         "docs/estimators.md): centre and radius errors against the truth, RMS error over "
         "the Cramer-Rao bound, detection, and time per frame, then the goals. "
         "`tactile bench estimator` prints the whole report: each family's run-time-versus-"
