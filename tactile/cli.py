@@ -121,6 +121,10 @@ def _parser() -> _Parser:
     w.add_argument("--rrd", help="also write a rerun recording of the sweep (.rrd)")
     w.add_argument("--strict", action="store_true",
                    help="exit 1 if any frame is unsolved (status 1 in the CSV)")  # fmt: skip
+    w.add_argument("--seeds", type=_seed_range, metavar="A:B",
+                   help="one sweep per sensor seed A..B-1, to OUT with -seedS before its "
+                   "suffix (docs/cluster.md)")  # fmt: skip
+    _engine_flags(w, "--seeds: the seeds' sweeps")
 
     v = sub.add_parser(
         "view",
@@ -208,10 +212,40 @@ def _parser() -> _Parser:
         "each as PNG plus the CSV behind it, and REPRODUCTION.md (claims and corrections).",
     )
     r.add_argument("--out", default="reproduction", help="output directory (default: %(default)s)")
-    r.add_argument(
-        "--jobs", type=_number("--jobs", int), help="worker processes (default: CPU count)"
-    )
+    r.add_argument("--jobs", type=_number("--jobs", int), metavar="N",
+                   help="the same as --workers N")  # fmt: skip
+    _engine_flags(r, "the figures' cases")
     return parser
+
+
+def _engine_flags(parser: argparse.ArgumentParser, what: str) -> None:
+    """``--workers`` and ``--scheduler`` (:class:`tactile.cluster.Engine`)."""
+    parser.add_argument("--workers", type=_number("--workers", int), metavar="N",
+                        help=f"run {what} on a local Dask cluster of N worker processes")
+    parser.add_argument("--scheduler", metavar="{local,tcp://HOST:PORT}",
+                        help="local (the default with --workers) or a running Dask "
+                        "scheduler (docs/cluster.md); neither: in this process")  # fmt: skip
+
+
+def _engine(args: argparse.Namespace, workers: int | None = None) -> Any:
+    """The :class:`tactile.cluster.Engine` of ``--workers`` (or ``workers``) and
+    ``--scheduler``."""
+    from tactile.cluster import Engine
+
+    return Engine.from_flags(args.workers if workers is None else workers, args.scheduler)
+
+
+def _seed_range(text: str) -> range:
+    """``--seeds A:B``: the seeds ``A`` to ``B - 1``, ``0 <= A < B <= 2^63``."""
+    head, colon, tail = text.partition(":")
+    try:
+        seeds = range(int(head), int(tail)) if colon else None
+    except ValueError:
+        seeds = None
+    if seeds is None or not 0 <= seeds.start < seeds.stop <= 2**63:
+        raise argparse.ArgumentTypeError(f"--seeds: must be A:B with 0 <= A < B <= 2^63, "
+                                         f"got {text!r}")  # fmt: skip
+    return seeds
 
 
 #: The largest ``tactile contact --radius`` (``R/L``): beyond it no onset state is found,
@@ -370,10 +404,12 @@ SPOOL_BYTES_PER_ROW = 1200
 CSV_BYTES_PER_ROW = 260
 
 
-def _check_room(scene: Any, frames: int | None, out: str, rrd: str | None) -> None:
+def _check_room(scene: Any, frames: int | None, out: str, rrd: str | None,
+                copies: int = 1) -> None:  # fmt: skip
     """Refuse a sweep whose chunk would not fit in the memory available, or whose CSV,
     recording or recording's spool might not fit on its file system, before any work,
-    naming the sizes."""
+    naming the sizes. ``copies`` CSVs of one sweep each (``--seeds``) are held here as
+    text until the last is swept, and go to the folder of ``out``."""
     import os
     import shutil
     import tempfile
@@ -383,14 +419,16 @@ def _check_room(scene: Any, frames: int | None, out: str, rrd: str | None) -> No
     rows = min(scene.sensor.frames, frames or scene.sensor.frames) * len(scene.whiskers)
     held = min(rows, CHUNK * len(scene.whiskers))
     need = held * (SWEEP_BYTES_PER_ROW if rrd is None else RECORDING_BYTES_PER_ROW)
+    if copies > 1:
+        need += copies * rows * CSV_BYTES_PER_ROW
     available = _available_memory()
     if available is not None and need > available:
         raise TactileInputError(
-            f"sensor: {rows} rows (frames x whiskers) need about {need / 1e9:.3g} GB of "
-            f"memory, {available / 1e9:.3g} GB available; shorten the scene's duration or "
+            f"sensor: {copies * rows} rows (frames x whiskers) need about {need / 1e9:.3g} GB "
+            f"of memory, {available / 1e9:.3g} GB available; shorten the scene's duration or "
             f"sweep the first frames with --frames"
         )
-    files = [("--out", f"the CSV of {rows} rows", out, CSV_BYTES_PER_ROW)]
+    files = [("--out", f"the CSV of {copies * rows} rows", out, copies * CSV_BYTES_PER_ROW)]
     if rrd is not None:
         files += [("--rrd", f"the recording of {rows} rows", rrd, RRD_BYTES_PER_ROW),
                   ("--rrd", f"the {rows} rows kept for the recording in "
@@ -429,10 +467,15 @@ def _sweep(args: argparse.Namespace) -> int:
     import os
 
     from tactile.scene import load_scene
-    from tactile.simulate import measured, sweep_chunks
+    from tactile.simulate import write_sweep
 
     if args.frames is not None and args.frames < 1:
         raise TactileInputError(f"--frames: must be >= 1, got {args.frames!r}")
+    if args.seeds is not None:
+        return _sweep_seeds(args)
+    for flag in ("workers", "scheduler"):
+        if getattr(args, flag) is not None:
+            raise TactileInputError(f"--{flag}: only with --seeds (one sweep is one task)")
     _check_output("--out", args.out, [args.scene])
     if args.rrd is not None:
         from tactile.recording import check_recording_path
@@ -443,15 +486,9 @@ def _sweep(args: argparse.Namespace) -> int:
             raise TactileInputError(f"--rrd: the same file as --out, got {args.rrd!r}")
     scene = load_scene(args.scene)
     _check_room(scene, args.frames, args.out, args.rrd)
-    from tactile.fileio import atomic_path, write_table
+    from tactile.fileio import atomic_path
     from tactile.progress import Progress
 
-    chunks = sweep_chunks(scene, frames=args.frames, detail=args.rrd is not None,
-                          progress=Progress("sweep", 0))  # fmt: skip
-    rng = scene.sensor.rng()  # one noise stream over the chunks: the same as one sweep's
-    kinds: dict[str, int] = {}
-    rows = unsolved = 0
-    failure = None
     spool: Any = contextlib.nullcontext()
     if args.rrd is not None:
         from tactile.recording import SignalsSpool, write_recording
@@ -461,30 +498,80 @@ def _sweep(args: argparse.Namespace) -> int:
     # leaves the old CSV.
     with atomic_path(args.out) as tmp, spool:
         with open(tmp, "w", encoding="utf-8", newline="") as f:
-            for signals in chunks:
-                if not args.no_noise:
-                    signals = measured(signals, scene.sensor, rng)
-                write_table(f, signals.columns(), header=rows == 0)
-                rows += len(signals.t)
-                unsolved += int((signals.status != 0).sum())
-                for e in signals.events:
-                    kinds[e.kind] = kinds.get(e.kind, 0) + 1
-                    if e.kind == "solver-failure" and (failure is None or e.t < failure.t):
-                        failure = e
-                if args.rrd is not None:
-                    spool.add(signals)
+            swept = write_sweep(scene, f, frames=args.frames, noise=not args.no_noise,
+                                detail=args.rrd is not None, progress=Progress("sweep", 0),
+                                each=None if args.rrd is None else spool.add)  # fmt: skip
         if args.rrd is not None:
             write_recording(args.rrd, scene, spool)
-    summary = {"out": args.out, "rrd": args.rrd, "rows": rows, "unsolved": unsolved,
-               "events": dict(sorted(kinds.items()))}  # fmt: skip
+    summary = {"out": args.out, "rrd": args.rrd, "rows": swept.rows, "unsolved": swept.unsolved,
+               "events": swept.events}  # fmt: skip
     sys.stdout.write(json.dumps(summary) + "\n")
-    if unsolved and failure is not None:
-        first = failure
-        print(f"tactile: sweep: {unsolved} of {rows} rows unsolved (status 1, loads "
-              f"empty); the first at t = {first.t:.6g} s, whisker {first.whisker}, "
-              f"obstacle {first.obstacle}: {first.message}", file=sys.stderr)  # fmt: skip
-        return 1 if args.strict else 0
-    return 0
+    return _unsolved_status(swept, args.strict)
+
+
+def seed_outputs(out: str, seeds: range) -> list[str]:
+    """The CSV of each seed of ``tactile sweep --seeds``: ``OUT`` with ``-seedS`` before
+    its suffix (``signals.csv``, seed 7: ``signals-seed7.csv``)."""
+    import os
+
+    root, suffix = os.path.splitext(out)
+    return [f"{root}-seed{seed}{suffix}" for seed in seeds]
+
+
+def _sweep_seeds(args: argparse.Namespace) -> int:
+    """``tactile sweep --seeds A:B``: one task per seed on the engine
+    (:func:`tactile.simulate.sweep_seed_csv`); the CSVs are written here once every task
+    is done, all or none."""
+    from tactile.cluster import map_tasks
+    from tactile.fileio import atomic_path
+    from tactile.progress import Progress
+    from tactile.scene import load_scene
+    from tactile.simulate import SweepSummary, sweep_seed_csv
+
+    for flag, given in (("--rrd", args.rrd is not None), ("--no-noise", args.no_noise)):
+        if given:
+            raise TactileInputError(f"{flag}: not with --seeds (the seed draws the "
+                                    f"sensor's noise; one CSV per seed)")  # fmt: skip
+    outs = seed_outputs(args.out, args.seeds)
+    for out in outs:
+        _check_output("--out", out, [args.scene])
+    engine = _engine(args)
+    scene = load_scene(args.scene)
+    _check_room(scene, args.frames, args.out, None, copies=len(outs))
+    bar = Progress("sweep", len(outs))
+    with engine.open() as cluster:
+        try:
+            results = map_tasks(cluster, sweep_seed_csv, list(args.seeds), progress=bar,
+                                shared={"scene": scene, "frames": args.frames})  # fmt: skip
+        finally:
+            bar.close()
+    with contextlib.ExitStack() as written:  # every temporary file moves into place last
+        for out, (text, _) in zip(outs, results, strict=True):
+            tmp = written.enter_context(atomic_path(out))
+            with open(tmp, "w", encoding="utf-8", newline="") as f:
+                f.write(text)
+    kinds: dict[str, int] = {}
+    for _, swept in results:
+        for kind, count in swept.events.items():
+            kinds[kind] = kinds.get(kind, 0) + count
+    first = next((swept.failure for _, swept in results if swept.failure is not None), None)
+    total = SweepSummary(sum(r.rows for _, r in results), sum(r.unsolved for _, r in results),
+                         dict(sorted(kinds.items())), first)  # fmt: skip
+    sys.stdout.write(json.dumps({"out": outs, "rrd": None, "rows": total.rows,
+                                 "unsolved": total.unsolved, "events": total.events}) + "\n")
+    return _unsolved_status(total, args.strict)
+
+
+def _unsolved_status(swept: Any, strict: bool) -> int:
+    """The exit status of a sweep (a :class:`tactile.simulate.SweepSummary`): with
+    unsolved rows, one line on stderr naming the first failure, and 1 if ``strict``."""
+    first = swept.failure
+    if not swept.unsolved or first is None:
+        return 0
+    print(f"tactile: sweep: {swept.unsolved} of {swept.rows} rows unsolved (status 1, loads "
+          f"empty); the first at t = {first.t:.6g} s, whisker {first.whisker}, "
+          f"obstacle {first.obstacle}: {first.message}", file=sys.stderr)  # fmt: skip
+    return 1 if strict else 0
 
 
 def _announce(url: str) -> None:
@@ -823,7 +910,11 @@ def _command(argv: Sequence[str] | None) -> int:
     if args.command == "reproduce":
         from tactile.reproduce.runner import format_summary, run_reproduction
 
-        report = run_reproduction(args.out, jobs=args.jobs)
+        if args.jobs is not None and args.workers is not None:
+            raise TactileInputError("--jobs: the same as --workers; give one of them")
+        if args.jobs is not None and args.jobs < 1:
+            raise TactileInputError(f"--jobs: must be a positive integer, got {args.jobs!r}")
+        report = run_reproduction(args.out, engine=_engine(args, args.jobs))
         print(format_summary(report))
         if not report.success:
             print(f"tactile: reproduce: {report.message}", file=sys.stderr)

@@ -26,9 +26,9 @@ import os
 import pathlib
 import time
 from bisect import bisect_left, bisect_right
-from collections.abc import Iterable, Iterator, Sequence
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass, replace
-from typing import TYPE_CHECKING, Any, cast
+from typing import TYPE_CHECKING, Any, TextIO, cast
 
 import numpy as np
 from numpy.typing import NDArray
@@ -52,7 +52,7 @@ _Onset = tuple[float, NDArray[np.float64], NDArray[np.float64], float]
 
 __all__ = [
     "Event", "Signals", "ContactTable", "sweep_scene", "sweep_chunks", "join", "measured",
-    "COLUMNS", "CHUNK",
+    "SweepSummary", "write_sweep", "sweep_seed_csv", "COLUMNS", "CHUNK",
     "SHAPE_POINTS", "SOLVED", "UNSOLVED", "FRAME_BUDGET",
 ]  # fmt: skip
 
@@ -1003,3 +1003,100 @@ def measured(signals: Signals, sensor: Sensor, rng: np.random.Generator | None =
     return replace(signals, fx=noisy[:, 0], fy=noisy[:, 1], m=noisy[:, 2])
 
 
+
+
+@dataclass(frozen=True)
+class SweepSummary:
+    """What a sweep written as a signals CSV held (:func:`write_sweep`).
+
+    Attributes
+    ----------
+    rows : int
+        Rows written (frames x whiskers).
+    unsolved : int
+        Rows whose ``status`` is :data:`UNSOLVED`.
+    events : dict of str to int
+        How many events of each kind (:class:`Event`), by kind in alphabetical order.
+    failure : Event or None
+        The earliest ``solver-failure`` event.
+    """
+
+    rows: int
+    unsolved: int
+    events: dict[str, int]
+    failure: Event | None
+
+
+def write_sweep(
+    scene: Scene, stream: TextIO, *, frames: int | None = None, noise: bool = True,
+    detail: bool = False, progress: Progress | None = None,
+    each: Callable[[Signals], None] | None = None,
+) -> SweepSummary:  # fmt: skip
+    """Sweep ``scene`` chunk by chunk (:func:`sweep_chunks`) into the signals CSV on
+    ``stream``, header first, so that memory is bounded by a chunk.
+
+    Parameters
+    ----------
+    scene : tactile.scene.Scene
+        The scene.
+    stream : text file
+        Where the CSV goes (:data:`COLUMNS`, SI).
+    frames, detail, progress
+        As :func:`sweep_chunks`.
+    noise : bool
+        Write the sensor's reading (:func:`measured`, one noise stream over the chunks
+        from ``scene.sensor.seed``, the same as one sweep's); else the clean loads.
+    each : callable, optional
+        Called with every chunk as written (the reading, with ``noise``).
+
+    Returns
+    -------
+    SweepSummary
+    """
+    from tactile.fileio import write_table
+
+    rng = scene.sensor.rng()
+    rows = unsolved = 0
+    kinds: dict[str, int] = {}
+    failure = None
+    for signals in sweep_chunks(scene, frames=frames, detail=detail, progress=progress):
+        if noise:
+            signals = measured(signals, scene.sensor, rng)
+        write_table(stream, signals.columns(), header=rows == 0)
+        rows += len(signals.t)
+        unsolved += int((signals.status != SOLVED).sum())
+        for e in signals.events:
+            kinds[e.kind] = kinds.get(e.kind, 0) + 1
+            if e.kind == "solver-failure" and (failure is None or e.t < failure.t):
+                failure = e
+        if each is not None:
+            each(signals)
+    return SweepSummary(rows, unsolved, dict(sorted(kinds.items())), failure)
+
+
+def sweep_seed_csv(seed: int, *, scene: Scene, frames: int | None = None
+                   ) -> tuple[str, SweepSummary]:  # fmt: skip
+    """The signals CSV (text) of ``scene`` with its sensor's noise drawn from ``seed``:
+    one task of ``tactile sweep --seeds`` (:func:`tactile.cluster.map_tasks`).
+
+    Parameters
+    ----------
+    seed : int
+        Replaces ``scene.sensor.seed``.
+    scene : tactile.scene.Scene
+        The scene.
+    frames : int, optional
+        As :func:`sweep_chunks`.
+
+    Returns
+    -------
+    text : str
+        The CSV, as :func:`write_sweep` writes it.
+    summary : SweepSummary
+    """
+    import io
+
+    reseeded = replace(scene, sensor=replace(scene.sensor, seed=seed))
+    text = io.StringIO()
+    summary = write_sweep(reseeded, text, frames=frames)
+    return text.getvalue(), summary

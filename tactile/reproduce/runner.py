@@ -1,16 +1,16 @@
-"""Run the reproduction: every case of every figure in one process pool, then the files.
+"""Run the reproduction: every case of every figure as one task each, then the files.
 
 :func:`run_reproduction` computes all cases of all registered figures
-(:data:`tactile.reproduce.FIGURES`) in one
-:class:`concurrent.futures.ProcessPoolExecutor`; a case shared by several figures (same
-compute function, equal case) is computed once. It then writes, per figure, the CSV
-tables and the PNG, and finally ``REPRODUCTION.md`` (the claims table and the corrections
-to the paper's equations, :func:`render_markdown`). Every file is written atomically (a
-temporary file in the same directory, then :func:`os.replace`), so a crash never leaves a
-truncated file that looks complete. An interrupt (SIGINT, which Ctrl-C sends to the
-workers too) or an exception such as the one :func:`tactile.cli.main` raises for SIGTERM
-cancels the tasks not started and ends the running workers at once; the workers ignore
-SIGINT and print nothing.
+(:data:`tactile.reproduce.FIGURES`) as tasks of one :class:`tactile.cluster.Engine`
+(in this process by default, or on a Dask cluster); a case shared by several figures
+(same compute function, equal case) is computed once. It then writes, per figure, the
+CSV tables and the PNG, and finally ``REPRODUCTION.md`` (the claims table and the
+corrections to the paper's equations, :func:`render_markdown`). Every file is written
+atomically (a temporary file in the same directory, then :func:`os.replace`), so a crash
+never leaves a truncated file that looks complete. The files are written once every case
+is computed: an interrupt (SIGINT) or an exception such as the one
+:func:`tactile.cli.main` raises for SIGTERM while the cases are computed writes none,
+and cancels the cluster's tasks (:func:`tactile.cluster.map_tasks`).
 
 CSV names: a table ``name`` of figure ``figNN`` goes to ``name.csv`` if ``name`` starts
 with ``figNN``, else to ``figNN_name.csv``.
@@ -21,15 +21,13 @@ from __future__ import annotations
 import contextlib
 import os
 import pathlib
-import signal
 import sys
 import time
-import warnings
 from collections.abc import Callable, Sequence
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
 from typing import Any, TextIO
 
+from tactile.cluster import SERIAL, Engine, map_tasks
 from tactile.errors import TactileInputError
 from tactile.fileio import write_csv, write_text
 from tactile.progress import Progress
@@ -41,7 +39,6 @@ __all__ = [
     "render_markdown",
     "write_csv",
     "write_text",
-    "check_jobs",
 ]
 
 MARKDOWN = "REPRODUCTION.md"
@@ -79,21 +76,6 @@ class RunReport:
     failed: tuple[str, ...] = ()
     seconds: float = 0.0
     errors: dict[str, str] = field(default_factory=dict)
-
-
-def check_jobs(jobs: int | None) -> int:
-    """Return the number of worker processes: ``jobs``, or ``os.cpu_count()`` if ``None``.
-
-    Raises
-    ------
-    TactileInputError
-        If ``jobs`` is not a positive integer.
-    """
-    if jobs is None:
-        return os.cpu_count() or 1
-    if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
-        raise TactileInputError(f"--jobs: must be a positive integer, got {jobs!r}")
-    return jobs
 
 
 def _check_out(out: str | os.PathLike[str]) -> pathlib.Path:
@@ -140,68 +122,30 @@ def _key(fig: Figure, case: object) -> tuple[Any, ...]:
 
 
 def _compute_all(
-    figures: Sequence[Figure], jobs: int, progress: Progress
+    figures: Sequence[Figure], cluster: Any, progress: Progress
 ) -> tuple[dict[tuple[Any, ...], Any], dict[tuple[Any, ...], str]]:
     """Run every distinct task; returns results and error messages by task key."""
-    tasks: dict[tuple[Any, ...], tuple[Callable[[Any], dict[str, Any]], object, str]] = {}
+    tasks: dict[tuple[Any, ...], tuple[Callable[[Any], dict[str, Any]], object]] = {}
     for fig in figures:
         for case in fig.cases:
-            tasks.setdefault(_key(fig, case), (fig.compute, case, fig.name))
+            tasks.setdefault(_key(fig, case), (fig.compute, case))
     progress.total = len(tasks)
     results: dict[tuple[Any, ...], Any] = {}
     errors: dict[tuple[Any, ...], str] = {}
-    if jobs == 1:
-        for key, (fn, case, name) in tasks.items():
-            try:
-                results[key] = fn(case)
-            except Exception as exc:  # noqa: BLE001 - reported per figure
-                errors[key] = f"{type(exc).__name__}: {exc}"
-            progress.advance(1, name)
-        return results, errors
-    pool = ProcessPoolExecutor(
-        max_workers=jobs, initializer=_start_worker, initargs=(list(warnings.filters),)
-    )
-    try:
-        futures = {pool.submit(fn, case): (key, name) for key, (fn, case, name) in tasks.items()}
-        for fut in as_completed(futures):
-            key, name = futures[fut]
-            try:
-                results[key] = fut.result()
-            except Exception as exc:  # noqa: BLE001 - reported per figure
-                errors[key] = f"{type(exc).__name__}: {exc}"
-            progress.advance(1, name)
-    except BaseException:  # an interrupt or SIGTERM: stop now, not after the running tasks
-        _stop_workers(pool)
-        raise
-    finally:
-        pool.shutdown(wait=True, cancel_futures=True)
+    for key, (ok, value) in zip(tasks, map_tasks(cluster, _compute, list(tasks.values()),
+                                                 progress=progress), strict=True):  # fmt: skip
+        (results if ok else errors)[key] = value
     return results, errors
 
 
-def _start_worker(filters: list[Any]) -> None:
-    """Set up a worker process of the pool.
-
-    Ctrl-C sends SIGINT to the whole process group: the workers ignore it and the parent
-    stops them (:func:`_stop_workers`), so that no worker prints a traceback. SIGTERM ends
-    a worker at once, whatever handler the parent had when it was forked. The worker
-    filters warnings as the parent does (``filters``: the parent's ``warnings.filters``).
-    """
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    signal.signal(signal.SIGTERM, signal.SIG_DFL)
-    warnings.resetwarnings()
-    warnings.filters.extend(filters)  # type: ignore[attr-defined]  # a list, typed a Sequence
-
-
-def _stop_workers(pool: ProcessPoolExecutor) -> None:
-    """Cancel the tasks not started and end the running workers, without waiting for them."""
-    terminate = getattr(pool, "terminate_workers", None)  # Python >= 3.14
-    if terminate is not None:
-        terminate()
-        return
-    workers = list((getattr(pool, "_processes", None) or {}).values())
-    pool.shutdown(wait=False, cancel_futures=True)
-    for process in workers:
-        process.terminate()
+def _compute(task: tuple[Callable[[Any], dict[str, Any]], object]) -> tuple[bool, Any]:
+    """One case ``(compute, case)``: ``(True, compute(case))``, or ``(False, why)`` if it
+    raised, which is reported with its figure."""
+    compute, case = task
+    try:
+        return True, compute(case)
+    except Exception as exc:  # noqa: BLE001 - reported per figure
+        return False, f"{type(exc).__name__}: {exc}"
 
 
 # -- the run -------------------------------------------------------------------------------
@@ -210,7 +154,7 @@ def _stop_workers(pool: ProcessPoolExecutor) -> None:
 def run_reproduction(
     out: str | os.PathLike[str],
     *,
-    jobs: int | None = None,
+    engine: Engine = SERIAL,
     figures: Sequence[Figure] | None = None,
     progress: bool | None = None,
     stream: TextIO | None = None,
@@ -221,8 +165,9 @@ def run_reproduction(
     ----------
     out : str or path-like
         Output directory (created if missing).
-    jobs : int, optional
-        Worker processes (default ``os.cpu_count()``); ``1`` computes in this process.
+    engine : tactile.cluster.Engine
+        Where the cases are computed (default: in this process); opened once the figures
+        are imported.
     figures : sequence of Figure, optional
         The figures to produce (default: every figure module that imports, see
         :func:`tactile.reproduce.import_figures`; a skipped module is noted on stderr and
@@ -241,11 +186,10 @@ def run_reproduction(
     Raises
     ------
     TactileInputError
-        If ``jobs`` is not a positive integer or ``out`` is not a writable directory
-        (checked before anything is computed).
+        If ``out`` is not a writable directory (checked before anything is computed), or
+        the engine's scheduler does not answer (:meth:`tactile.cluster.Engine.open`).
     """
     start = time.perf_counter()
-    n_jobs = check_jobs(jobs)
     path = _check_out(out)
     skipped: dict[str, str] = {}
     if figures is None:
@@ -255,10 +199,11 @@ def run_reproduction(
         for name, why in skipped.items():
             print(f"tactile reproduce: skipping {name}: {why}", file=sys.stderr)
     bar = Progress("reproduce", 0, stream, progress)
-    try:
-        results, task_errors = _compute_all(figures, n_jobs, bar)
-    finally:
-        bar.close()
+    with engine.open() as cluster:
+        try:
+            results, task_errors = _compute_all(figures, cluster, bar)
+        finally:
+            bar.close()
     files: list[pathlib.Path] = []
     claims: list[Claim] = []
     errors: dict[str, str] = {}

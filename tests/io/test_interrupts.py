@@ -7,9 +7,7 @@ import re
 import signal
 import subprocess
 import sys
-import threading
 import time
-import warnings
 
 import numpy as np
 import pytest
@@ -17,8 +15,6 @@ import pytest
 from tactile import cli
 from tactile.cli import main
 from tactile.fileio import temporary_name, write_text
-from tactile.progress import Progress
-from tactile.reproduce import Figure, runner
 
 #: Left out of the fast loop (``pytest -m "not slow"``); in the default run.
 pytestmark = pytest.mark.slow
@@ -337,56 +333,3 @@ def test_the_fileio_docstring_documents_the_temporary_names_and_their_removal():
     doc = " ".join((fileio.__doc__ or "").split())
     assert ".NAME.PID.XXXXXXXX.tmp" in doc
     assert "SIGKILL" in doc and "os.kill(pid, 0)" in doc
-
-
-# -- the process pool of tactile reproduce -----------------------------------------------
-
-
-def _probe(case: object) -> dict:
-    """A task that reports how its worker handles signals and warnings."""
-    return {
-        "sigint ignored": signal.getsignal(signal.SIGINT) is signal.SIG_IGN,
-        "sigterm default": signal.getsignal(signal.SIGTERM) is signal.SIG_DFL,
-        "first filter": warnings.filters[0][0] if warnings.filters else None,
-    }
-
-
-def _sleep(case: object) -> dict:
-    time.sleep(float(case))  # type: ignore[arg-type]
-    return {}
-
-
-def _figure(compute, cases) -> Figure:  # type: ignore[no-untyped-def]
-    return Figure("figT", "test", tuple(cases), compute, dict, lambda r, c: None, list)
-
-
-def test_pool_workers_ignore_sigint_default_sigterm_and_filter_warnings_as_the_parent():
-    bar = Progress("test", 0, enabled=False)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        results, errors = runner._compute_all([_figure(_probe, [1, 2])], 2, bar)
-    assert errors == {}
-    assert (
-        list(results.values())
-        == [{"sigint ignored": True, "sigterm default": True, "first filter": "ignore"}] * 2
-    )
-
-
-def test_an_interrupted_pool_stops_its_running_workers_at_once(python_sigint):
-    import multiprocessing
-
-    bar = Progress("test", 0, enabled=False)
-    main_thread = threading.main_thread().ident
-    timer = threading.Timer(1.5, signal.pthread_kill, (main_thread, signal.SIGINT))
-    timer.start()
-    start = time.monotonic()
-    try:
-        with pytest.raises(KeyboardInterrupt):
-            runner._compute_all([_figure(_sleep, [30.0, 30.5, 31.0])], 2, bar)
-    finally:
-        timer.cancel()
-    assert time.monotonic() - start < 15  # not after the 30 s tasks
-    end = time.monotonic() + 10
-    while multiprocessing.active_children() and time.monotonic() < end:
-        time.sleep(0.05)
-    assert multiprocessing.active_children() == []

@@ -3,7 +3,6 @@ committed REPRODUCTION.md, atomic writes and the CLI's input errors."""
 
 import csv
 import dataclasses
-import os
 import pathlib
 import subprocess
 import sys
@@ -12,7 +11,7 @@ import numpy as np
 import pytest
 
 from tactile import cli, fileio
-from tactile.errors import TactileInputError
+from tactile.cluster import Engine
 from tactile.mechanics.reference import reference_state
 from tactile.reproduce import Claim, Figure, load_figures, loads, runner
 
@@ -43,7 +42,7 @@ def test_fig04_csv_matches_reference_state(tmp_path):
         loads.HistoryCase("translation", 0.5, 0.2, n_reference=2),
         loads.HistoryCase("rotation", 0.1, 0.2, n_reference=2),
     ]
-    report = runner.run_reproduction(tmp_path, jobs=1, figures=[_reduced("fig04", cases)])
+    report = runner.run_reproduction(tmp_path, figures=[_reduced("fig04", cases)])
     assert report.success, report.message
     rows = _read_csv(tmp_path / "fig04_reference.csv")
     assert len(rows) == 4
@@ -126,7 +125,7 @@ def test_dissipation_claim_matches_the_fig08_table(energy_results):
 
 @pytest.mark.extended
 def test_committed_reproduction_md_is_regenerated(tmp_path):
-    report = runner.run_reproduction(tmp_path, jobs=os.cpu_count())
+    report = runner.run_reproduction(tmp_path, engine=Engine("local"))
     assert report.success, report.message
     for fig in ("fig04", "fig05", "fig06", "fig07", "fig08", "fig09"):
         assert (tmp_path / f"{fig}.png").stat().st_size > 10_000
@@ -185,7 +184,7 @@ def _boom(results, figs):
 def test_a_failing_figure_is_reported_and_others_are_written(tmp_path):
     good = _reduced("fig09", [loads.HistoryCase("translation", 0.1, 0.0)])
     bad = dataclasses.replace(good, name="figXX", plot=_boom)
-    report = runner.run_reproduction(tmp_path, jobs=1, figures=[bad, good])
+    report = runner.run_reproduction(tmp_path, figures=[bad, good])
     assert not report.success and report.failed == ("figXX",)
     assert "plot exploded" in report.message
     assert (tmp_path / "fig09.png").exists()
@@ -220,18 +219,10 @@ def test_shared_cases_are_computed_once(tmp_path):
     a = Figure("figA", "a", (1, 2), _counting, _table, _noplot, _noclaims)
     b = Figure("figB", "b", (2, 3), _counting, _table, _noplot, _noclaims)
     CALLS.clear()
-    report = runner.run_reproduction(tmp_path, jobs=1, figures=[a, b])
+    report = runner.run_reproduction(tmp_path, figures=[a, b])
     assert report.success
     assert sorted(CALLS) == [1, 2, 3]
     assert [r["x"] for r in _read_csv(tmp_path / "figB_t.csv")] == ["2.0", "3.0"]
-
-
-def test_pool_and_serial_runs_agree(tmp_path):
-    fig = _reduced("fig09", [loads.HistoryCase("translation", m, 0.2) for m in (0.1, 0.3, 0.5)])
-    runner.run_reproduction(tmp_path / "one", jobs=1, figures=[fig])
-    runner.run_reproduction(tmp_path / "two", jobs=2, figures=[fig])
-    name = "fig09_macro_friction.csv"
-    assert (tmp_path / "one" / name).read_text() == (tmp_path / "two" / name).read_text()
 
 
 def test_progress_only_on_a_terminal(tmp_path):
@@ -239,10 +230,10 @@ def test_progress_only_on_a_terminal(tmp_path):
 
     fig = _reduced("fig09", [loads.HistoryCase("translation", 0.1, 0.0)])
     quiet = io.StringIO()
-    runner.run_reproduction(tmp_path, jobs=1, figures=[fig], stream=quiet)
+    runner.run_reproduction(tmp_path, figures=[fig], stream=quiet)
     assert quiet.getvalue() == ""
     loud = io.StringIO()
-    runner.run_reproduction(tmp_path, jobs=1, figures=[fig], stream=loud, progress=True)
+    runner.run_reproduction(tmp_path, figures=[fig], stream=loud, progress=True)
     assert "1/1" in loud.getvalue()
 
 
@@ -250,12 +241,6 @@ def test_missing_optional_module_is_skipped(capsys):
     figs = load_figures(("loads", "no_such_module"))
     assert [f.name for f in figs] == ["fig04", "fig05", "fig06", "fig07", "fig08", "fig09"]
     assert "skipping tactile.reproduce.no_such_module" in capsys.readouterr().err
-
-
-@pytest.mark.parametrize("jobs", [0, -1, 1.5, True])
-def test_check_jobs_rejects_bad_values(jobs):
-    with pytest.raises(TactileInputError, match="--jobs"):
-        runner.check_jobs(jobs)
 
 
 # -- the CLI -------------------------------------------------------------------------------
@@ -272,7 +257,7 @@ def test_cli_bad_jobs_exits_2(tmp_path, capsys, jobs):
 def test_cli_unwritable_out_exits_2(tmp_path, capsys):
     blocker = tmp_path / "file"
     blocker.write_text("")
-    assert cli.main(["reproduce", "--out", str(blocker / "sub"), "--jobs", "1"]) == 2
+    assert cli.main(["reproduce", "--out", str(blocker / "sub")]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "--out" in err
 

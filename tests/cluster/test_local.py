@@ -1,0 +1,106 @@
+"""On a 2-worker ``LocalCluster``: the same results as in this process, bit for bit and
+byte for byte (the map, a seeds sweep, a reproduction, a tapered table's traces), a
+task's error raised as it was, and the cluster left with nothing of a run."""
+
+import dataclasses
+import pathlib
+import time
+
+import numpy as np
+import pytest
+
+from tactile.cluster import Engine, map_tasks
+from tactile.errors import TactileInputError
+from tactile.estimation import lookup
+from tactile.reproduce import loads, runner
+from tests.cluster.tasks import refuse_three, weighted
+from tests.strategies import TINY_SCENE, run_cli
+
+
+@pytest.fixture(scope="module")
+def cluster():  # type: ignore[no-untyped-def]
+    """A LocalCluster of 2 workers for the module, and its client."""
+    with Engine("local", 2).open() as client:
+        yield client
+
+
+@pytest.fixture(scope="module")
+def address(cluster) -> str:  # type: ignore[no-untyped-def]
+    """The fixture cluster's scheduler, as ``--scheduler`` takes it."""
+    return str(cluster.scheduler.address)
+
+
+def _forgotten(cluster) -> bool:  # type: ignore[no-untyped-def]
+    """Whether the scheduler has released every task and datum (within 5 s)."""
+    end = time.monotonic() + 5
+    while cluster.run_on_scheduler(_task_count) and time.monotonic() < end:
+        time.sleep(0.05)
+    return cluster.run_on_scheduler(_task_count) == 0
+
+
+def _task_count(dask_scheduler) -> int:  # type: ignore[no-untyped-def]
+    return len(dask_scheduler.tasks)
+
+
+def test_the_map_is_the_serial_map_in_input_order(cluster):
+    items = [5, 3, 8, 1, 9, 2, 7]
+    weights = np.linspace(0.0, 1.0, 500_000)  # 4 MB, scattered to both workers once
+    on_cluster = map_tasks(cluster, weighted, items, shared={"weights": weights})
+    assert on_cluster == map_tasks(None, weighted, items, shared={"weights": weights})
+    assert _forgotten(cluster)
+
+
+def test_a_task_s_error_is_raised_as_it_was_and_the_run_leaves_nothing(cluster):
+    with pytest.raises(TactileInputError, match="three is refused"):
+        map_tasks(cluster, refuse_three, list(range(8)))
+    assert _forgotten(cluster)
+
+
+def test_a_tapered_table_s_traces_in_chunks_are_the_serial_ones_bit_for_bit(cluster):
+    spec = dataclasses.replace(lookup.TableSpec.shaped("rotation", taper=3.0, curvature=5.0),
+                               control_nodes=4, control_max=0.3)  # fmt: skip
+    rows = (np.array([0.2, 0.6]), np.array([0.05, 0.1]), np.array([0.1, 0.3]))
+    whole = lookup._traced(spec, rows, None, None, 1)
+    chunked = lookup._traced(spec, rows, None, cluster, 2)
+    for f in dataclasses.fields(whole):
+        assert np.array_equal(getattr(whole, f.name), getattr(chunked, f.name), equal_nan=True)
+
+
+def test_a_seeds_sweep_on_the_cluster_is_the_serial_one_byte_for_byte(tmp_path, address):
+    (tmp_path / "s.toml").write_text(TINY_SCENE)
+    base = ["sweep", str(tmp_path / "s.toml"), "--seeds", "4:7"]
+    assert run_cli([*base, "--out", str(tmp_path / "a.csv")])[0] == 0
+    status, out, err = run_cli([*base, "--out", str(tmp_path / "b.csv"), "--scheduler", address])
+    assert (status, err) == (0, "")
+    for seed in (4, 5, 6):
+        a, b = (tmp_path / f"{x}-seed{seed}.csv" for x in "ab")
+        assert a.read_bytes() == b.read_bytes()
+
+
+def test_a_reproduction_on_the_cluster_is_the_serial_one_byte_for_byte(tmp_path, address):
+    fig = next(f for f in loads.FIGURES if f.name == "fig09")
+    fig = dataclasses.replace(fig, cases=tuple(loads.HistoryCase("translation", m, 0.2)
+                                               for m in (0.1, 0.3, 0.5)))  # fmt: skip
+    serial = runner.run_reproduction(tmp_path / "one", figures=[fig])
+    distributed = runner.run_reproduction(tmp_path / "two", figures=[fig],
+                                          engine=Engine(address))  # fmt: skip
+    assert serial.success and distributed.success
+    names = sorted(p.name for p in serial.files if p.suffix in (".csv", ".md"))
+    assert names == sorted(p.name for p in distributed.files if p.suffix in (".csv", ".md"))
+    assert "fig09_macro_friction.csv" in names
+    for name in names:
+        assert (tmp_path / "one" / name).read_bytes() == (tmp_path / "two" / name).read_bytes()
+
+
+def test_the_cli_starts_and_closes_a_local_cluster_of_its_own(tmp_path):
+    """``--workers 2``: a LocalCluster of the command's own, the same files as serially."""
+    (tmp_path / "s.toml").write_text(TINY_SCENE)
+    base = ["sweep", str(tmp_path / "s.toml"), "--seeds", "0:3"]
+    assert run_cli([*base, "--out", str(tmp_path / "a.csv")])[0] == 0
+    status, _, err = run_cli([*base, "--out", str(tmp_path / "b.csv"), "--workers", "2"])
+    assert (status, err) == (0, "")
+    files = sorted(pathlib.Path(tmp_path).glob("*-seed*.csv"))
+    assert len(files) == 6
+    for seed in range(3):
+        a, b = (tmp_path / f"{x}-seed{seed}.csv" for x in "ab")
+        assert a.read_bytes() == b.read_bytes()
