@@ -764,7 +764,7 @@ def _polish_shaped(spec: TableSpec, m: Array, mu: Array, control: Array, distanc
     return NondimLoads(*out)
 
 
-def build_table(spec: TableSpec, progress: Any = None) -> Table:
+def build_table(spec: TableSpec, progress: Any = None, *, cluster: Any = None) -> Table:
     """Solve every node of the grid.
 
     The uniform whisker's nodes come from :func:`tactile.mechanics.batch.solve_batch`; a
@@ -777,8 +777,13 @@ def build_table(spec: TableSpec, progress: Any = None) -> Table:
     spec : TableSpec
         The grid.
     progress : tactile.progress.Progress, optional
-        Advanced per control node of a tapered or curved table (its ``total`` is set
-        here).
+        Advanced per control node of a tapered or curved table, or per chunk of its
+        nodes on a cluster (its ``total`` is set here).
+    cluster : distributed.Client, optional
+        Trace a tapered or curved table's nodes in chunks, one per worker, as tasks of
+        this cluster (:meth:`tactile.cluster.Engine.open`); the values are the same bit
+        for bit (each node is traced on its own, :func:`_traced`). The uniform table is
+        one batch whose nodes share their substeps, so it is built here.
 
     Returns
     -------
@@ -787,7 +792,7 @@ def build_table(spec: TableSpec, progress: Any = None) -> Table:
         (zero loads, ``s_c = 1``).
     """
     if spec.has_distance:
-        return Table(spec, _shaped_values(spec, progress))
+        return Table(spec, _shaped_values(spec, progress, cluster))
     return Table(spec, _uniform_values(spec))
 
 
@@ -810,7 +815,7 @@ def _uniform_values(spec: TableSpec) -> Array:
     return values.reshape(len(m_axis), len(mu_axis), len(c_axis), 4)
 
 
-def _shaped_values(spec: TableSpec, progress: Any) -> Array:
+def _shaped_values(spec: TableSpec, progress: Any, cluster: Any) -> Array:
     """Node values of a tapered or curved table (:func:`build_table`), shape
     ``spec.shape``, or with the snap fields, last axis 11 (which of the contacts first
     slide toward the base follows from a first step of :data:`_PROBE` of the control
@@ -841,17 +846,19 @@ def _shaped_values(spec: TableSpec, progress: Any) -> Array:
     xi = _slip_coordinates(spec.mode, start, mm * dd, probe)
     back = xi[:, 1] < xi[:, 0]
     ahead, rows = np.flatnonzero(~back), np.flatnonzero(back)
+    parts = 1 if cluster is None else max(1, len(cluster.scheduler_info()["workers"]))
     if progress is not None:
-        progress.total = len(c_axis) * (int(ahead.size > 0) + 2 * int(rows.size > 0))
+        unit = len(c_axis) if cluster is None else parts
+        progress.total = unit * (int(ahead.size > 0) + 2 * int(rows.size > 0))
     first = np.empty((len(dd), len(c_axis), 4))
-    first[ahead] = _fields(trace_from_rest(spec.mode, profile, dd[ahead], mm[ahead], uu[ahead],
-                                           c_axis, progress), dd[ahead])  # fmt: skip
+    first[ahead] = _fields(_traced(spec, (dd[ahead], mm[ahead], uu[ahead]), progress, cluster,
+                                   parts), dd[ahead])  # fmt: skip
     first[np.abs(start.friction[:, 1]) < uu * (1.0 - 1e-9)] = np.nan  # stuck at first touch
     grid = (len(m_axis), len(mu_axis), len(d_axis), len(c_axis))
     if not back.any():
         return _assemble(grid, _uniform_values(spec), first)
-    kept, tip = (trace_from_rest(spec.mode, profile, dd[rows], mm[rows], sign * uu[rows],
-                                 c_axis, progress, fixed=True) for sign in (-1.0, 1.0))  # fmt: skip
+    kept, tip = (_traced(spec, (dd[rows], mm[rows], sign * uu[rows]), progress, cluster, parts,
+                         fixed=True) for sign in (-1.0, 1.0))  # fmt: skip
     first[rows] = _fields(kept, dd[rows])
     after = np.full_like(first, np.nan)
     after[rows] = _fields(tip, dd[rows])
@@ -869,6 +876,36 @@ def _shaped_values(spec: TableSpec, progress: Any) -> Array:
         [_straight_toward_base(spec), np.broadcast_to([-1.0, 0.0, 0.0], (*grid[:2], grid[3], 3)),
          _uniform_values(spec)], axis=-1)  # fmt: skip
     return _assemble(grid, straight, np.concatenate([first, lines, after], axis=-1))
+
+
+def _traced(spec: TableSpec, rows: tuple[Array, Array, Array], progress: Any, cluster: Any,
+            parts: int, fixed: bool = False) -> Any:  # fmt: skip
+    """:func:`trace_from_rest` over ``spec``'s controls of the configurations ``rows``
+    (first-touch arc lengths, ``m`` and ``mu``, each (n,)); on a cluster in ``parts``
+    chunks of rows, one task each (:func:`_trace_chunk`), joined in order.
+
+    Each configuration is traced on its own (the shooting's steps and Newton iterations
+    are per row), so the chunks' rows are the whole trace's bit for bit.
+    """
+    if cluster is None:
+        return trace_from_rest(spec.mode, _profile(spec)[0], *rows, spec.axes[2], progress,
+                               fixed=fixed)  # fmt: skip
+    from dataclasses import fields
+
+    from tactile.cluster import map_tasks
+    from tactile.mechanics.sliding import SlidingResult
+
+    chunks = [tuple(part) for part in zip(*(np.array_split(a, parts) for a in rows),
+                                          strict=True) if len(part[0])]  # fmt: skip
+    traced = map_tasks(cluster, _trace_chunk, chunks, progress=progress,
+                       shared={"spec": spec, "fixed": fixed})  # fmt: skip
+    return SlidingResult(**{f.name: np.concatenate([getattr(t, f.name) for t in traced])
+                            for f in fields(SlidingResult)})  # fmt: skip
+
+
+def _trace_chunk(rows: tuple[Array, Array, Array], *, spec: TableSpec, fixed: bool) -> Any:
+    """One task of :func:`_traced`: the trace of the configurations ``rows``."""
+    return trace_from_rest(spec.mode, _profile(spec)[0], *rows, spec.axes[2], fixed=fixed)
 
 
 def _fields(res: Any, distance: Array) -> Array:
@@ -989,7 +1026,8 @@ def cache_dir() -> pathlib.Path:
 _MEMO: dict[tuple[str, str], Table] = {}
 
 
-def load_table(spec: TableSpec, *, directory: str | os.PathLike[str] | None = None) -> Table:
+def load_table(spec: TableSpec, *, directory: str | os.PathLike[str] | None = None,
+               cluster: Any = None) -> Table:  # fmt: skip
     """The table for ``spec``: from memory, else from the disk cache, else built and cached.
 
     Parameters
@@ -998,6 +1036,8 @@ def load_table(spec: TableSpec, *, directory: str | os.PathLike[str] | None = No
         The grid.
     directory : path-like, optional
         Cache directory; default :func:`cache_dir`.
+    cluster : distributed.Client, optional
+        Where a table not cached is built (:func:`build_table`).
 
     Returns
     -------
@@ -1024,7 +1064,8 @@ def load_table(spec: TableSpec, *, directory: str | os.PathLike[str] | None = No
         shape = f"curvature {k:g}" if not isinstance(k, tuple) else f"{len(k)} curvature samples"
         ei = f", {len(spec.stiffness)} stiffness samples" if spec.stiffness else ""
         label = f"lookup table ({spec.mode}, taper {spec.taper:g}, {shape}{ei})"
-        table = build_table(spec, Progress(label, 0) if spec.has_distance else None)
+        table = build_table(spec, Progress(label, 0) if spec.has_distance else None,
+                            cluster=cluster)
         folder.mkdir(parents=True, exist_ok=True)
         with atomic_path(path) as tmp:
             with open(tmp, "wb") as f:
