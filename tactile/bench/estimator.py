@@ -18,6 +18,15 @@ has one untimed, unscored *warm-up* run on the first sweep of each family, so on
 costs (loading or building each motion's lookup tables) are not charged to a sweep;
 their time is recorded.
 
+On a cluster
+------------
+Each run is a task (:func:`tactile.cluster.map_tasks`: one per sweep, noise level, draw
+and variant); the sweeps and the variants are scattered to the workers once. A run's
+estimates and scores depend on its sweep, draw and estimator alone, so they are the
+serial run's; its time is the worker's. Each worker process warms each variant up on
+each family's first sweep inside its first run of that family, untimed (the document's
+``warmup`` is then empty). The runs come back in the serial order.
+
 Knobs (the Pareto front)
 ------------------------
 Each built-in method with an accuracy knob (:data:`KNOBS`: the lookup tables'
@@ -77,7 +86,10 @@ are neither). Over the matched pairs of the runs of a family, noise level and va
   (:func:`tactile.estimation.crlb.centre_rms_bound`), median over obstacles;
 * time per frame (all frames, free ones included) and per frame and whisker in contact
   (the sweep's rows whose clean loads are not zero): median over runs, µs;
-* spurious estimates in % of the estimates.
+* spurious estimates in % of the estimates;
+* a :data:`CONFIDENCE` interval of the median centre error and of the median RMS/CRLB
+  (:func:`median_interval`), so that two estimators can be told apart with a stated
+  confidence (their intervals apart).
 
 JSON document (``--json``), stable keys
 ---------------------------------------
@@ -90,8 +102,9 @@ JSON document (``--json``), stable keys
      "warmup": [{"method", "knob", "default", "label", "seconds"}],
      "rows": [{"family", "noise", "method", "knob", "default", "label", "runs", "failed",
                "us_per_frame", "us_per_contact", "centre_median_pct", "centre_p95_pct",
-               "centre_median_lw_pct", "radius_median_pct", "radius_p95_pct",
-               "rms_over_crlb", "obstacles", "missed", "spurious", "spurious_pct"}],
+               "centre_median_ci", "centre_median_lw_pct", "radius_median_pct",
+               "radius_p95_pct", "rms_over_crlb", "rms_over_crlb_ci", "obstacles", "missed",
+               "spurious", "spurious_pct"}],
      "goals": [{"family", "key", "goal", "target", "measured", "met"}],
      "runs": [{"method", "knob", "default", "sweep", "family", "noise", "draw", "status",
                "message", "frames", "us_per_frame", "us_per_contact", "estimates",
@@ -126,6 +139,7 @@ import signal
 import sys
 import threading
 import time
+import uuid
 from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, replace
 from typing import Any
@@ -142,6 +156,7 @@ from tactile.bench.suite import (
     Sweep,
     load_suite,
 )
+from tactile.cluster import SERIAL, Engine, map_tasks
 from tactile.errors import TactileInputError, check_positive
 from tactile.estimation.protocol import Factory, ObstacleEstimate, Setup
 from tactile.estimation.scoring import match
@@ -164,6 +179,8 @@ __all__ = [
     "variants",
     "estimator_benchmark",
     "format_estimator_report",
+    "median_interval",
+    "CONFIDENCE",
 ]
 
 #: The built-in methods, in table order.
@@ -541,6 +558,26 @@ def _q(values: Sequence[float], q: float) -> float | None:
     return float(np.percentile(values, q)) if len(values) else None
 
 
+#: Confidence of the intervals on the medians.
+CONFIDENCE = 0.95
+
+
+def median_interval(values: Sequence[float], confidence: float = CONFIDENCE
+                    ) -> tuple[float, float] | None:  # fmt: skip
+    """A distribution-free confidence interval of the median of ``values``: the order
+    statistics ``x_(l), x_(n+1-l)`` with ``l`` the binomial ``(n, 1/2)`` quantile at
+    ``(1 - confidence) / 2`` (at least 1: below about six values the interval is the
+    range, of lesser confidence). ``None`` for no values."""
+    from scipy.stats import binom
+
+    n = len(values)
+    if n == 0:
+        return None
+    x = np.sort(np.asarray(values, dtype=float))
+    low = max(int(binom.ppf(0.5 * (1.0 - confidence), n, 0.5)), 1)
+    return float(x[low - 1]), float(x[n - low])
+
+
 def _row(family: str, level: float, variant: Variant, runs: list[dict[str, Any]],
          bounds: dict[tuple[str, int], float]) -> dict[str, Any]:  # fmt: skip
     """One table row from the runs of a family, noise level and variant."""
@@ -562,9 +599,10 @@ def _row(family: str, level: float, variant: Variant, runs: list[dict[str, Any]]
         "us_per_frame": _q([r["us_per_frame"] for r in ok], 50),
         "us_per_contact": _q([r["us_per_contact"] for r in ok], 50),
         "centre_median_pct": _q(centre, 50), "centre_p95_pct": _q(centre, 95),
+        "centre_median_ci": median_interval(centre),
         "centre_median_lw_pct": _q([p["centre_error_lw_pct"] for p in pairs], 50),
         "radius_median_pct": _q(radius, 50), "radius_p95_pct": _q(radius, 95),
-        "rms_over_crlb": _q(ratios, 50),
+        "rms_over_crlb": _q(ratios, 50), "rms_over_crlb_ci": median_interval(ratios),
         "obstacles": sum(len(r["matched"]) + r["missed"] for r in ok),
         "missed": sum(r["missed"] for r in ok), "spurious": spurious,
         "spurious_pct": 100.0 * spurious / estimates if estimates else None,
@@ -673,6 +711,7 @@ def estimator_benchmark(
     rrd: str | os.PathLike[str] | None = None,
     directory: str | os.PathLike[str] | None = None,
     knobs: Mapping[str, tuple[str, Sequence[float]]] | None = None,
+    engine: Engine | None = None,
 ) -> dict[str, Any]:
     """Run estimators on a suite and return the results document (module docstring).
 
@@ -693,6 +732,8 @@ def estimator_benchmark(
     knobs : mapping of str to (str, sequence of float), optional
         The built-ins' knobs to sweep, ``method: (MethodConfig field, values)``
         (default :data:`KNOBS`; ``{}``: every method at its defaults only).
+    engine : tactile.cluster.Engine, optional
+        Where the runs go (module docstring, "On a cluster"); default: this process.
 
     Returns
     -------
@@ -732,46 +773,16 @@ def estimator_benchmark(
         spec, timeout, tuple((n, _source(f)) for n, f in entries.items()), swept
     )
     doc = document("estimator", config, spec.name == "quick")
-    t0 = time.perf_counter()
-    loaded = load_suite(spec, directory=directory, progress=Progress("bench estimator: suite", 0))
-    doc["suite"] = {"name": spec.name, "version": SUITE_VERSION, "key": loaded.key,
-                    "cached": loaded.cached, "sweeps": len(loaded.sweeps),
-                    "seconds": time.perf_counter() - t0}  # fmt: skip
-    sweeps = loaded.sweeps
-    # Warm-up on each family's first sweep: one-time costs (each motion's tables), not
-    # charged to a sweep.
-    firsts: dict[str, Sweep] = {}
-    for sweep in sweeps:
-        firsts.setdefault(sweep.family, sweep)
-    doc["warmup"] = []
-    for v in rows_of:
-        t1 = time.perf_counter()
-        for first in firsts.values():
-            if v not in _swept(rows_of, first):
-                continue
-            run_estimator(v.factory, _setup(first, spec.levels[0]),
-                          first.noisy(spec.levels[0], 0),
-                          timeout=WARMUP_FACTOR * timeout)  # fmt: skip
-        doc["warmup"].append({**v.key, "label": v.label, "seconds": time.perf_counter() - t1})
-    progress = Progress("bench estimator", len(sweeps) * len(spec.levels) * spec.draws)
-    runs = []
-    for sweep in sweeps:
-        for level in spec.levels:
-            setup = _setup(sweep, level)
-            for draw in range(spec.draws):
-                frames = sweep.noisy(level, draw)
-                for v in _swept(rows_of, sweep):
-                    out = run_estimator(v.factory, setup, frames, timeout=timeout)
-                    runs.append({
-                        **v.key, "sweep": sweep.name, "family": sweep.family,
-                        "noise": level, "draw": draw, "status": out.status,
-                        "message": out.message, "frames": out.frames,
-                        "us_per_frame": 1e6 * out.seconds / max(out.frames, 1),
-                        "us_per_contact": 1e6 * out.seconds / max(sweep.contact_rows, 1),
-                        **_score(sweep, out),
-                    })  # fmt: skip
-                progress.advance(1, f"{sweep.name} noise {level:g} draw {draw}")
-    progress.close()
+    engine = SERIAL if engine is None else engine
+    with engine.open() as cluster:
+        t0 = time.perf_counter()
+        loaded = load_suite(spec, directory=directory, cluster=cluster,
+                            progress=Progress("bench estimator: suite", 0))  # fmt: skip
+        doc["suite"] = {"name": spec.name, "version": SUITE_VERSION, "key": loaded.key,
+                        "cached": loaded.cached, "sweeps": len(loaded.sweeps),
+                        "seconds": time.perf_counter() - t0}  # fmt: skip
+        sweeps = loaded.sweeps
+        doc["warmup"], runs = _runs(cluster, sweeps, rows_of, spec, timeout)
     from tactile.estimation.crlb import centre_rms_bound
 
     bounds = {(s.name, k): centre_rms_bound(b) for s in sweeps for k, b in enumerate(s.bound)
@@ -793,6 +804,69 @@ def estimator_benchmark(
         _record(rrd, sweeps, spec.levels[len(spec.levels) // 2], entries, timeout)
     report: dict[str, Any] = clean(finished(doc))
     return report
+
+
+def _runs(cluster: Any, sweeps: Sequence[Sweep], rows_of: Sequence[Variant], spec: SuiteSpec,
+          timeout: float) -> tuple[list[dict[str, Any]], list[dict[str, Any]]]:  # fmt: skip
+    """The warm-ups' records and the runs' (module docstring, "Runs" and "On a cluster")."""
+    from tactile.progress import Progress
+
+    firsts: dict[str, int] = {}
+    for i, sweep in enumerate(sweeps):
+        firsts.setdefault(sweep.family, i)
+    # Warm-up on each family's first sweep: one-time costs (each motion's tables), not
+    # charged to a sweep (on a cluster, each worker process's, inside its first runs).
+    warmup = []
+    for v in rows_of if cluster is None else ():
+        t1 = time.perf_counter()
+        for first in firsts.values():
+            _warm_up(v, sweeps[first], spec.levels[0], timeout)
+        warmup.append({**v.key, "label": v.label, "seconds": time.perf_counter() - t1})
+    tasks = [(i, level, draw, k) for i, sweep in enumerate(sweeps) for level in spec.levels
+             for draw in range(spec.draws)
+             for k, v in enumerate(rows_of) if v in _swept(rows_of, sweep)]  # fmt: skip
+    shared = {"sweeps": sweeps, "variants": rows_of, "firsts": firsts,
+              "levels": spec.levels, "timeout": timeout,
+              "token": None if cluster is None else uuid.uuid4().hex}  # fmt: skip
+    progress = Progress("bench estimator", len(tasks))
+    runs = map_tasks(cluster, _run_task, tasks, shared=shared, progress=progress)
+    progress.close()
+    return warmup, runs
+
+
+def _warm_up(v: Variant, first: Sweep, level: float, timeout: float) -> None:
+    """The untimed, unscored warm-up run of ``v`` on a family's first sweep."""
+    if v in _swept([v], first):
+        run_estimator(v.factory, _setup(first, level), first.noisy(level, 0),
+                      timeout=WARMUP_FACTOR * timeout)  # fmt: skip
+
+
+#: The warm-ups done in this process, by benchmark token, variant and family (a cluster's
+#: worker process warms up inside its first run of each).
+_WARMED: set[tuple[str, int, str]] = set()
+
+
+def _run_task(item: tuple[int, float, int, int], *, sweeps: Sequence[Sweep],
+              variants: Sequence[Variant], firsts: Mapping[str, int], levels: Sequence[float],
+              timeout: float, token: str | None) -> dict[str, Any]:  # fmt: skip
+    """One run's record: variant ``k`` on sweep ``i`` at ``level``, draw ``draw``
+    (``item``); a task of :func:`tactile.cluster.map_tasks`. With a ``token`` (a run on a
+    cluster) the variant is first warmed up on the family's first sweep, once per process."""
+    i, level, draw, k = item
+    sweep, v = sweeps[i], variants[k]
+    if token is not None and (token, k, sweep.family) not in _WARMED:
+        _warm_up(v, sweeps[firsts[sweep.family]], levels[0], timeout)
+        _WARMED.add((token, k, sweep.family))
+    out = run_estimator(v.factory, _setup(sweep, level), sweep.noisy(level, draw),
+                        timeout=timeout)  # fmt: skip
+    return {
+        **v.key, "sweep": sweep.name, "family": sweep.family,
+        "noise": level, "draw": draw, "status": out.status,
+        "message": out.message, "frames": out.frames,
+        "us_per_frame": 1e6 * out.seconds / max(out.frames, 1),
+        "us_per_contact": 1e6 * out.seconds / max(sweep.contact_rows, 1),
+        **_score(sweep, out),
+    }  # fmt: skip
 
 
 def _swept(rows_of: Sequence[Variant], sweep: Sweep) -> list[Variant]:
@@ -871,6 +945,11 @@ def _preamble(doc: dict[str, Any]) -> list[str]:
     ]
 
 
+def _interval(ci: Sequence[float] | None) -> str:
+    """A confidence interval's cell, ``lo-hi`` (``-`` for none)."""
+    return "-" if ci is None else f"{cell(ci[0])}-{cell(ci[1])}"
+
+
 def _target_cell(g: dict[str, Any]) -> str:
     return ("<= " if g["key"] != "versus_classic" else ">= ") + f"{g['target']:g}"
 
@@ -886,9 +965,11 @@ def format_estimator_report(doc: dict[str, Any]) -> str:
         column("us/contact", "us_per_contact"),
         column("centre med %L", "centre_median_pct"),
         column("centre p95 %L", "centre_p95_pct"),
+        ("centre med CI", lambda r: _interval(r["centre_median_ci"]), ""),
         column("radius med %", "radius_median_pct"),
         column("radius p95 %", "radius_p95_pct"),
         column("RMS/CRLB", "rms_over_crlb"),
+        ("RMS/CRLB CI", lambda r: _interval(r["rms_over_crlb_ci"]), ""),
         ("missed", lambda r: f"{r['missed']}/{r['obstacles']}", ""),
         column("spurious", "spurious"),
         ("failed", lambda r: f"{r['failed']}/{r['runs']}", ""),
@@ -907,6 +988,8 @@ def format_estimator_report(doc: dict[str, Any]) -> str:
         "RMS/CRLB: median over the sweeps' obstacles of the RMS centre error over draws / "
         "the Cramer-Rao bound's; us/frame: median over runs of the time per frame (all "
         "frames, free ones included); us/contact: per frame and whisker in contact.",
+        f"CI: the {100 * CONFIDENCE:g}% confidence interval of the median before it "
+        "(order statistics; the range below six values).",
         "missed: true obstacles without a match / all, over successful runs; spurious: "
         "estimates without a match; failed: runs that raised, gave NaN or overran.",
     ]

@@ -225,6 +225,9 @@ class SuiteSpec:
         Whisking grid: ``m = R/L``, in ``(0, 1]``.
     mus : tuple of float
         Whisking grid: friction coefficients, in ``[0, 1]``.
+    whisks : int, optional
+        Whisked posts: the grid's cells in turn, each sweep seeded by its own index
+        (default: one per cell).
     translations : int
         Translation sweeps.
     fields : int
@@ -249,6 +252,7 @@ class SuiteSpec:
     distances: tuple[float, ...] = (0.3, 0.6, 0.9)
     radii: tuple[float, ...] = (0.02, 0.1, 0.5)
     mus: tuple[float, ...] = (0.0, 0.25, 0.5)
+    whisks: int | None = None
     translations: int = 9
     fields: int = 6
     tapers: int = 9
@@ -272,6 +276,11 @@ class SuiteSpec:
         _check_range("levels", self.levels, 0.0, 1.0)
         if not self.levels:
             raise TactileInputError("levels: need at least one noise level, got none")
+        if self.whisks is not None:
+            _check_count("whisks", self.whisks, 0)
+            if self.whisks and not self.grid:
+                raise TactileInputError(f"whisks: {self.whisks} need a whisking grid, got "
+                                        f"none (distances, radii or mus empty)")  # fmt: skip
         _check_count("translations", self.translations, 0)
         _check_count("fields", self.fields, 0)
         _check_count("tapers", self.tapers, 0)
@@ -290,6 +299,22 @@ class SuiteSpec:
     def grid(self) -> list[tuple[float, float, float]]:
         """The whisking grid ``(distance, m, mu)`` in sweep order."""
         return list(product(self.distances, self.radii, self.mus))
+
+    def scaled(self, sweeps: int | None = None, draws: int | None = None) -> SuiteSpec:
+        """This suite with ``sweeps`` sweeps in every family (whisked posts cycling
+        through the grid) and ``draws`` noise draws per sweep and level, for Monte Carlo
+        studies; named after both (``standard-n1000-k4``). ``None`` keeps the count."""
+        if sweeps is None and draws is None:
+            return self
+        if sweeps is not None:
+            _check_count("--sweeps", sweeps, 1)
+        if draws is not None:
+            _check_count("--draws", draws, 1)
+        n = {} if sweeps is None else {f: sweeps for f in (
+            "whisks", "translations", "fields", "tapers", "curves", "drives")}  # fmt: skip
+        k = self.draws if draws is None else draws
+        name = f"{self.name}-n{sweeps}-k{k}" if sweeps is not None else f"{self.name}-k{k}"
+        return replace(self, name=name[:40], draws=k, **n)  # type: ignore[arg-type]
 
 
 #: CI-sized: four whisked posts, one translation, one field, one tapered and one curved
@@ -814,7 +839,8 @@ def _drive_clear(scene: Any, whiskers: tuple[Whisker, ...], centres: Array, radi
 # ----------------------------------------------------------------------------------------
 
 
-def generate_sweeps(spec: SuiteSpec, progress: Any = None) -> tuple[Sweep, ...]:
+def generate_sweeps(spec: SuiteSpec, progress: Any = None, cluster: Any = None
+                    ) -> tuple[Sweep, ...]:  # fmt: skip
     """Make every sweep of ``spec`` (no cache; module docstring).
 
     Parameters
@@ -822,44 +848,51 @@ def generate_sweeps(spec: SuiteSpec, progress: Any = None) -> tuple[Sweep, ...]:
     spec : SuiteSpec
     progress : tactile.progress.Progress, optional
         Advanced by one per sweep (its ``total`` is set here).
+    cluster : distributed.Client, optional
+        Make the sweeps as tasks on it (:func:`tactile.cluster.map_tasks`); the same
+        sweeps, bit for bit.
 
     Returns
     -------
     tuple of Sweep
-        Whisked posts (grid order), translations, fields, tapered and curved whisks,
-        drives. Sweep ``i`` of
-        family ``f`` draws from ``numpy.random.default_rng([spec.seed, f, i])``.
+        Whisked posts (grid order, cycled), translations, fields, tapered and curved
+        whisks, drives. Sweep ``i`` of family ``f`` draws from
+        ``numpy.random.default_rng([spec.seed, f, i])``.
     """
+    from tactile.cluster import map_tasks
+
+    grid = spec.grid
+    whisks = len(grid) if spec.whisks is None else spec.whisks
     plan: list[tuple[str, int, tuple[float, float, float] | None]] = []
-    plan += [("whisk", i, g) for i, g in enumerate(spec.grid)]
-    plan += [("translate", i, None) for i in range(spec.translations)]
-    plan += [("field", i, None) for i in range(spec.fields)]
-    plan += [("taper", i, None) for i in range(spec.tapers)]
-    plan += [("curve", i, None) for i in range(spec.curves)]
-    plan += [("drive", i, None) for i in range(spec.drives)]
+    plan += [("whisk", i, grid[i % len(grid)]) for i in range(whisks)]
+    plan += [(family, i, None) for family, count in (
+        ("translate", spec.translations), ("field", spec.fields), ("taper", spec.tapers),
+        ("curve", spec.curves), ("drive", spec.drives)) for i in range(count)]  # fmt: skip
     if progress is not None:
         progress.total = len(plan)
-    out = []
-    for family, i, grid in plan:
-        seed = int(np.random.SeedSequence([spec.seed, FAMILIES.index(family), i])
-                   .generate_state(1)[0])  # fmt: skip
-        rng = np.random.default_rng([spec.seed, FAMILIES.index(family), i])
-        name = f"{family}-{i:02d}"
-        if family == "field":
-            out.append(_field(name, seed, rng))
-        elif family == "drive":
-            out.append(_drive(name, seed, rng, i))
-        else:
-            if grid is None:
-                grid = (float(rng.uniform(0.3, 0.9 if family == "translate" else 0.8)),
-                        math.exp(rng.uniform(math.log(0.02), math.log(0.5))),
-                        float(rng.uniform(0.0, 0.5)))  # fmt: skip
-            out.append(_single(name, family, seed, rng, spec, *grid))
-        if progress is not None:
-            progress.advance(1, name)
+    out = map_tasks(cluster, _make_sweep, plan, shared={"spec": spec}, progress=progress)
     if progress is not None:
         progress.close()
     return tuple(out)
+
+
+def _make_sweep(item: tuple[str, int, tuple[float, float, float] | None], *,
+                spec: SuiteSpec) -> Sweep:  # fmt: skip
+    """Sweep ``i`` of ``family`` (``item``: with its grid cell for a whisked post)."""
+    family, i, cell = item
+    seed = int(np.random.SeedSequence([spec.seed, FAMILIES.index(family), i])
+               .generate_state(1)[0])  # fmt: skip
+    rng = np.random.default_rng([spec.seed, FAMILIES.index(family), i])
+    name = f"{family}-{i:02d}"
+    if family == "field":
+        return _field(name, seed, rng)
+    if family == "drive":
+        return _drive(name, seed, rng, i)
+    if cell is None:
+        cell = (float(rng.uniform(0.3, 0.9 if family == "translate" else 0.8)),
+                math.exp(rng.uniform(math.log(0.02), math.log(0.5))),
+                float(rng.uniform(0.0, 0.5)))  # fmt: skip
+    return _single(name, family, seed, rng, spec, *cell)
 
 
 def _source_hash() -> str:
@@ -934,6 +967,7 @@ def load_suite(
     *,
     directory: str | os.PathLike[str] | None = None,
     progress: Any = None,
+    cluster: Any = None,
 ) -> Suite:
     """The suite of ``spec``: from the cache if valid, else generated and cached.
 
@@ -945,6 +979,8 @@ def load_suite(
         Cache directory; default :func:`tactile.estimation.lookup.cache_dir`.
     progress : tactile.progress.Progress, optional
         Passed to :func:`generate_sweeps` when the suite is generated.
+    cluster : distributed.Client, optional
+        Where :func:`generate_sweeps` makes the sweeps (default: this process).
 
     Returns
     -------
@@ -967,6 +1003,6 @@ def load_suite(
     sweeps = _read(path, key) if path.exists() else None
     if sweeps is not None:
         return Suite(spec, key, sweeps, True, path)
-    sweeps = generate_sweeps(spec, progress)
+    sweeps = generate_sweeps(spec, progress, cluster)
     _save(path, spec, key, sweeps)
     return Suite(spec, key, sweeps, False, path)

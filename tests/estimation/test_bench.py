@@ -180,6 +180,66 @@ def test_a_driving_array_gives_the_same_estimates_whatever_the_row_order(drives)
     assert len(match(sweep.truth, claims, gate)) == len(sweep.truth) == 2
 
 
+#: What a run's record holds besides its timing.
+_TIMED = ("us_per_frame", "us_per_contact")
+
+
+def _untimed(runs):
+    return [{k: v for k, v in r.items() if k not in _TIMED} for r in runs]
+
+
+def test_a_run_on_a_local_cluster_gives_the_serial_runs_results(tiny):
+    """The same runs, in the same order, with the same estimates and scores, on a
+    2-worker LocalCluster as in this process; the workers warm up inside their runs; and
+    the suite's sweeps made on the cluster are the serial ones, bit for bit."""
+    pytest.importorskip("distributed")
+    from tactile.cluster import Engine
+
+    loaded, folder = tiny
+    with Engine("local", 2).open() as client:
+        for a, b in zip(loaded.sweeps, generate_sweeps(TINY, cluster=client), strict=True):
+            _same(a, b)
+    docs = [estimator_benchmark({}, suite=TINY, directory=folder, knobs={}, engine=engine)
+            for engine in (None, Engine("local", 2))]  # fmt: skip
+    serial, cluster = docs
+    assert len(serial["runs"]) == 3 * 4 and _untimed(cluster["runs"]) == _untimed(serial["runs"])
+    assert all(r["status"] == "ok" for r in serial["runs"])
+    assert serial["warmup"] and not cluster["warmup"]
+    assert [{k: v for k, v in r.items() if not k.startswith("us_")} for r in cluster["rows"]] == [
+        {k: v for k, v in r.items() if not k.startswith("us_")} for r in serial["rows"]]
+
+
+def test_a_scaled_suite_cycles_the_grid_with_a_seed_per_sweep():
+    """``--sweeps N --draws K``: N sweeps in every family, the whisked posts cycling
+    through the grid, each its own draw; K draws."""
+    spec = dataclasses.replace(TINY, fields=0).scaled(sweeps=2, draws=3)
+    assert (spec.name, spec.whisks, spec.translations, spec.drives, spec.draws) == (
+        "tiny-n2-k3", 2, 2, 2, 3)  # fmt: skip
+    assert TINY.scaled() is TINY and TINY.scaled(draws=4).name == "tiny-k4"
+    sweeps = generate_sweeps(dataclasses.replace(spec, translations=0, fields=0, tapers=0,
+                                                 curves=0, drives=0))  # fmt: skip
+    assert [s.name for s in sweeps] == ["whisk-00", "whisk-01"]
+    a, b = sweeps
+    assert a.params[:3] == b.params[:3]  # the same cell of the grid ...
+    assert not np.array_equal(a.frames.base, b.frames.base)  # ... drawn apart
+    for field, value in (("sweeps", 0), ("draws", -1)):
+        with pytest.raises(TactileInputError, match=f"--{field}"):
+            TINY.scaled(**{field: value})
+
+
+def test_the_median_interval_covers_the_median_at_its_confidence():
+    """Order statistics: over many samples of 51 values the 95% interval holds the true
+    median in 95-98% of them (the binomial's discreteness errs on the safe side); it is
+    the range for a few values, and None for none."""
+    rng = np.random.default_rng(0)
+    samples = rng.exponential(size=(4000, 51))
+    hits = [lo <= math.log(2.0) <= hi
+            for lo, hi in (bench_module.median_interval(x) for x in samples)]  # fmt: skip
+    assert 0.945 <= np.mean(hits) <= 0.98
+    assert bench_module.median_interval([3.0, 1.0, 2.0]) == (1.0, 3.0)
+    assert bench_module.median_interval([]) is None
+
+
 def test_onset_substeps_keep_the_original_frames():
     """The simulator's first contact intervals are cut into substeps, and the frames
     the sweep reports are exactly the original ones."""
