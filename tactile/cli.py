@@ -204,6 +204,7 @@ def _parser() -> _Parser:
                    help="all: write every report as one Markdown page (BENCHMARKS.md)")  # fmt: skip
     b.add_argument("--counts", action="append", default=[], metavar="FILE",
                    help="with --markdown: a test-count report (JSON) to add")  # fmt: skip
+    _engine_flags(b, "estimator: the runs")
 
     r = sub.add_parser(
         "reproduce",
@@ -640,6 +641,7 @@ def _bench_estimator(args: argparse.Namespace) -> int:
     if args.quick and args.suite == "standard":
         raise TactileInputError("--quick: contradicts --suite standard")
     timeout = DEFAULT_TIMEOUT if args.timeout is None else check_positive("--timeout", args.timeout)
+    engine = _engine(args)
     out = None if args.json in (None, "-") else args.json
     if out is not None:
         _check_output("--json", out)
@@ -656,7 +658,8 @@ def _bench_estimator(args: argparse.Namespace) -> int:
             raise TactileInputError(f"--estimator: a second estimator named {name!r}: {spec!r}")
         factories[name] = factory
     suite = args.suite or ("quick" if args.quick else "standard")
-    doc = estimator_benchmark(factories, suite=suite, timeout=timeout, rrd=args.rrd)
+    doc = estimator_benchmark(factories, suite=suite, timeout=timeout, rrd=args.rrd,
+                              engine=engine)  # fmt: skip
     text = json.dumps(doc, allow_nan=False) + "\n"
     if args.json == "-":
         sys.stdout.write(text)
@@ -930,7 +933,7 @@ def _command(argv: Sequence[str] | None) -> int:
         _check_output("--markdown", args.markdown, args.counts)
     if args.target == "estimator":
         return _bench_estimator(args)
-    for name in ("suite", "rrd", "timeout"):
+    for name in ("suite", "rrd", "timeout", "workers", "scheduler"):
         if getattr(args, name) is not None:
             raise TactileInputError(f"--{name}: only for 'bench estimator'")
     if args.estimator:

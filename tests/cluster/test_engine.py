@@ -171,3 +171,35 @@ def test_importing_the_adapter_and_the_cli_imports_no_dask():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True, cwd=ROOT).stdout  # fmt: skip
     assert out.strip() == "[]"
+
+
+@pytest.mark.parametrize(("argv", "line"), [
+    (["bench", "contact", "--workers", "2"], "--workers: only for 'bench estimator'"),
+    (["bench", "sweep", "--scheduler", "local"], "--scheduler: only for 'bench estimator'"),
+    (["bench", "estimator", "--workers", "0"], "--workers: must be a positive integer, got 0"),
+    (["bench", "estimator", "--scheduler", "tcp://x"], "--scheduler: must be 'local' or "
+     "tcp://HOST:PORT, got 'tcp://x'"),
+])  # fmt: skip
+def test_bench_takes_the_engine_flags_for_the_estimator_only(argv, line):
+    assert run_cli(argv) == (2, "", f"tactile: error: {line}\n")
+
+
+def test_bench_estimator_hands_its_engine_to_the_benchmark(monkeypatch):
+    import tactile.bench.estimator
+
+    given = {}
+
+    class Handed(Exception):
+        pass
+
+    def benchmark(*args, **kwargs):  # type: ignore[no-untyped-def]
+        given.update(kwargs)
+        raise Handed
+
+    monkeypatch.setattr(tactile.bench.estimator, "estimator_benchmark", benchmark)
+    with pytest.raises(Handed):
+        run_cli(["bench", "estimator", "--quick", "--workers", "3"])
+    assert given["engine"] == Engine("local", 3)
+    with pytest.raises(Handed):
+        run_cli(["bench", "estimator", "--quick"])
+    assert given["engine"] == SERIAL
