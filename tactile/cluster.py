@@ -345,10 +345,11 @@ def map_tasks(
         futures = cluster.map(_aligned_call, items, fn=fn, key=task_keys(fn, len(items)),
                               retries=RETRIES, **handles)  # fmt: skip
         for future in as_completed(futures, loop=cluster.loop):
-            future.result()  # raises the task's exception
+            if future.status != "finished":
+                future.result()  # raises the task's exception
             if progress is not None:
                 progress.advance(1)
-        return list(cluster.gather(futures))
+        return list(cluster.gather(futures))  # in one batch, not a round trip each
     except KilledWorker as exc:
         raise ClusterError(f"a task's workers kept dying: {exc}") from None
     except FutureCancelledError as exc:
