@@ -838,8 +838,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     * an interrupt (SIGINT, Ctrl-C): ``tactile: interrupted``, status 130; SIGTERM the
       same, status 143. Both unwind the stack first, so no partial output and no
       temporary file stays (:mod:`tactile.fileio`);
-    * stdout closed by its reader (``tactile ... | head``): nothing, status 141.
+    * stdout closed by its reader (``tactile ... | head``): nothing, status 141;
+    * a Dask cluster that fails a run (:class:`tactile.cluster.ClusterError`):
+      ``tactile: cluster: ...``, status 1.
     """
+    from tactile.cluster import ClusterError
     from tactile.fileio import WriteError
 
     try:
@@ -855,6 +858,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         return _fail(f"error: {exc}", 2)
     except SolverStalled as exc:
         return _fail(f"solver stalled: {exc}", 1)
+    except ClusterError as exc:
+        return _fail(f"cluster: {exc}", 1)
     except BrokenPipeError:
         _discard_stdout()
         return 141

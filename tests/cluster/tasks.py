@@ -25,3 +25,9 @@ def slow_square(item: int, *, seconds: float) -> tuple[int, int]:
     """A task that takes ``seconds``: the square of the item, and the worker's pid."""
     time.sleep(seconds)
     return item * item, os.getpid()
+
+
+def die(item: int) -> int:
+    """A task that kills its worker process."""
+    os.kill(os.getpid(), 9)
+    return item

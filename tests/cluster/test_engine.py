@@ -203,3 +203,17 @@ def test_bench_estimator_hands_its_engine_to_the_benchmark(monkeypatch):
     with pytest.raises(Handed):
         run_cli(["bench", "estimator", "--quick"])
     assert given["engine"] == SERIAL
+
+
+def test_a_cluster_that_fails_a_run_is_one_line_and_exit_1(tmp_path, monkeypatch):
+    import tactile.cluster
+
+    def fail(*args, **kwargs):  # type: ignore[no-untyped-def]
+        raise tactile.cluster.ClusterError("a task's workers kept dying: KilledWorker")
+
+    monkeypatch.setattr(tactile.cluster, "map_tasks", fail)
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "s.toml").write_text(TINY_SCENE)
+    assert run_cli(["sweep", "s.toml", "--out", "o.csv", "--seeds", "0:2"]) == (
+        1, "", "tactile: cluster: a task's workers kept dying: KilledWorker\n")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["s.toml"]

@@ -13,8 +13,8 @@ import time
 
 import pytest
 
-from tactile.cluster import Engine, map_tasks
-from tests.cluster.tasks import slow_square
+from tactile.cluster import ClusterError, Engine, map_tasks
+from tests.cluster.tasks import die, slow_square
 from tests.strategies import TINY_SCENE, run_cli
 
 #: Left out of the fast loop (``pytest -m "not slow"``); in the default run.
@@ -151,3 +151,11 @@ def test_ctrl_c_on_a_local_cluster_run_is_one_line_and_leaves_nothing(tmp_path):
     assert (proc.returncode, err, out) == (130, "tactile: interrupted\n", "")
     assert _gone(proc.pid, 10), "a worker outlived the interrupted run"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["s.toml"]
+
+
+def test_a_task_whose_workers_keep_dying_is_a_cluster_error():
+    import dask
+
+    with dask.config.set({"distributed.scheduler.allowed-failures": 0}):
+        with Engine("local", 1).open() as client, pytest.raises(ClusterError, match="dying"):
+            map_tasks(client, die, [1])
