@@ -36,9 +36,9 @@ Dask behaviours this module relies on or works around:
   completes the handshake itself within :data:`CONNECT_TIMEOUT`;
 * an interrupt or an error cancels every task of the run, and the client (and the
   ``LocalCluster``, with its worker processes) is closed on every way out; Ctrl-C
-  reaches the ``LocalCluster``'s worker processes too (one process group), which
-  ignore it (:func:`_forked_workers`); the ``LocalCluster``'s logs are silenced (a cancelled task
-  logs a warning, the workers' death an error), since what a run needs to say it
+  reaches the ``LocalCluster``'s worker processes too (one process group), which ignore
+  it (:func:`_forked_workers`); the ``LocalCluster``'s logs are silenced (a cancelled
+  task logs a warning, the workers' death an error), since what a run needs to say it
   raises.
 """
 

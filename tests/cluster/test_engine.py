@@ -62,6 +62,13 @@ def test_the_serial_engine_opens_no_cluster():
         assert cluster is None
 
 
+def test_a_cluster_without_dask_installed_is_one_line_naming_the_extra(monkeypatch):
+    monkeypatch.setitem(sys.modules, "distributed", None)  # import distributed fails
+    with pytest.raises(TactileInputError, match=r"needs Dask.*tactile\[cluster\]"):
+        with Engine("local", 2).open():
+            pass
+
+
 def test_task_keys_are_unique_per_call_and_ordered():
     a, b = task_keys(weighted, 3), task_keys(weighted, 3)
     assert not set(a) & set(b)
