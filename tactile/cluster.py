@@ -30,7 +30,8 @@ Dask behaviours this module relies on or works around:
   futures, which the workers resolve locally;
 * a worker may receive a numpy array unaligned (a view at any offset of the message it
   came in), where numpy's reductions round differently; a task is given aligned copies
-  (:func:`_aligned`), so that it computes what it would in this process;
+  (:func:`_aligned`), so that it computes what it would in this process, and runs under
+  this process's warning filters (:func:`_on_worker`);
 * a ``Client`` pointed at a port where something that is not a scheduler listens waits
   forever for its handshake, whatever its ``timeout``: :meth:`Engine.open` first
   completes the handshake itself within :data:`CONNECT_TIMEOUT`;
@@ -52,6 +53,7 @@ import signal
 import socket
 import threading
 import uuid
+import warnings
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, TypeVar
@@ -255,10 +257,16 @@ def _handshake(address: str) -> None:
         raise _unreachable(address, exc) from None
 
 
-def _aligned_call(item: Any, fn: Callable[..., _T], **shared: Any) -> _T:
-    """``fn(item, **shared)`` on a worker, with aligned copies of the numpy arrays that
-    arrived unaligned (:func:`_aligned`)."""
-    return fn(_aligned(item), **{name: _aligned(value) for name, value in shared.items()})
+def _on_worker(item: Any, fn: Callable[..., _T], context: tuple[list[Any], dict[str, Any]]
+               ) -> _T:  # fmt: skip
+    """``fn(item, **shared)`` on a worker, ``context`` being ``(filters, shared)``: under
+    the client's warning filters (its ``warnings.filters``, which a worker process does
+    not inherit), with aligned copies of the numpy arrays that arrived unaligned
+    (:func:`_aligned`)."""
+    filters, shared = context
+    with warnings.catch_warnings():
+        warnings.filters[:] = filters  # type: ignore[index]  # a list, typed a Sequence
+        return fn(_aligned(item), **{name: _aligned(value) for name, value in shared.items()})
 
 
 def _aligned(value: Any) -> Any:
@@ -336,14 +344,15 @@ def map_tasks(
     from distributed.client import FutureCancelledError
     from distributed.scheduler import KilledWorker
 
-    handles: dict[str, Any] = {}
+    context: list[Any] = []
     futures: list[Any] = []
     try:
-        # A list of one: scatter spreads the elements of a list it is given.
-        handles = {name: cluster.scatter([value], broadcast=True, hash=False)[0]
-                   for name, value in shared.items()}  # fmt: skip
-        futures = cluster.map(_aligned_call, items, fn=fn, key=task_keys(fn, len(items)),
-                              retries=RETRIES, **handles)  # fmt: skip
+        # One datum, the shared values and the warning filters, on every worker; a list
+        # of one, since scatter spreads the elements of a list it is given.
+        context = cluster.scatter([(list(warnings.filters), shared)], broadcast=True,
+                                  hash=False)  # fmt: skip
+        futures = cluster.map(_on_worker, items, fn=fn, context=context[0],
+                              key=task_keys(fn, len(items)), retries=RETRIES)  # fmt: skip
         for future in as_completed(futures, loop=cluster.loop):
             if future.status != "finished":
                 future.result()  # raises the task's exception
@@ -356,4 +365,4 @@ def map_tasks(
         raise ClusterError(f"the cluster was lost mid-run: {exc}") from None
     finally:  # the run's tasks and data leave the cluster, on every way out
         with contextlib.suppress(Exception):
-            cluster.cancel([*futures, *handles.values()], force=True)
+            cluster.cancel([*futures, *context], force=True)

@@ -31,3 +31,10 @@ def die(item: int) -> int:
     """A task that kills its worker process."""
     os.kill(os.getpid(), 9)
     return item
+
+
+def first_filter(item: int) -> str | None:
+    """A task that reports the action of its first warning filter."""
+    import warnings
+
+    return warnings.filters[0][0] if warnings.filters else None

@@ -5,6 +5,7 @@ task's error raised as it was, and the cluster left with nothing of a run."""
 import dataclasses
 import pathlib
 import time
+import warnings
 
 import numpy as np
 import pytest
@@ -13,7 +14,7 @@ from tactile.cluster import Engine, map_tasks
 from tactile.errors import TactileInputError
 from tactile.estimation import lookup
 from tactile.reproduce import loads, runner
-from tests.cluster.tasks import refuse_three, weighted
+from tests.cluster.tasks import first_filter, refuse_three, weighted
 from tests.strategies import TINY_SCENE, run_cli
 
 
@@ -48,6 +49,15 @@ def test_the_map_is_the_serial_map_in_input_order(cluster):
     on_cluster = map_tasks(cluster, weighted, items, shared={"weights": weights})
     assert on_cluster == map_tasks(None, weighted, items, shared={"weights": weights})
     assert _forgotten(cluster)
+
+
+def test_the_tasks_filter_warnings_as_the_client_does(cluster):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # as tactile.cli.main does
+        assert map_tasks(cluster, first_filter, [1, 2, 3]) == ["ignore"] * 3
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert map_tasks(cluster, first_filter, [1]) == ["error"]
 
 
 def test_a_task_s_error_is_raised_as_it_was_and_the_run_leaves_nothing(cluster):
