@@ -200,6 +200,10 @@ def _parser() -> _Parser:
                    help="estimator: record each estimator's belief beside the truth")  # fmt: skip
     b.add_argument("--timeout", type=_number("--timeout"), metavar="SECONDS",
                    help="estimator: budget of one run (one sweep), s (default 20)")  # fmt: skip
+    b.add_argument("--sweeps", type=_number("--sweeps", int), metavar="N",
+                   help="estimator: N sweeps in every family (a Monte Carlo study)")  # fmt: skip
+    b.add_argument("--draws", type=_number("--draws", int), metavar="K",
+                   help="estimator: K noise draws per sweep and level")  # fmt: skip
     b.add_argument("--markdown", metavar="OUT",
                    help="all: write every report as one Markdown page (BENCHMARKS.md)")  # fmt: skip
     b.add_argument("--counts", action="append", default=[], metavar="FILE",
@@ -657,7 +661,10 @@ def _bench_estimator(args: argparse.Namespace) -> int:
         if name in factories:
             raise TactileInputError(f"--estimator: a second estimator named {name!r}: {spec!r}")
         factories[name] = factory
-    suite = args.suite or ("quick" if args.quick else "standard")
+    from tactile.bench.suite import SUITES
+
+    suite = SUITES[args.suite or ("quick" if args.quick else "standard")]
+    suite = suite.scaled(sweeps=args.sweeps, draws=args.draws)
     doc = estimator_benchmark(factories, suite=suite, timeout=timeout, rrd=args.rrd,
                               engine=engine)  # fmt: skip
     text = json.dumps(doc, allow_nan=False) + "\n"
@@ -938,7 +945,7 @@ def _command(argv: Sequence[str] | None) -> int:
         _check_output("--markdown", args.markdown, args.counts)
     if args.target == "estimator":
         return _bench_estimator(args)
-    for name in ("suite", "rrd", "timeout", "workers", "scheduler"):
+    for name in ("suite", "rrd", "timeout", "workers", "scheduler", "sweeps", "draws"):
         if getattr(args, name) is not None:
             raise TactileInputError(f"--{name}: only for 'bench estimator'")
     if args.estimator:

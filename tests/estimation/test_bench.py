@@ -617,12 +617,17 @@ def _cli(capsys, *args):
     ("estimator", "--timeout", "0"),
     ("contact", "--estimator", "tactile.estimation.methods:UKFEstimator"),
     ("contact", "--suite", "quick"),
+    ("estimator", "--sweeps", "0"),
+    ("estimator", "--draws", "two"),
+    ("contact", "--draws", "3"),
 ])  # fmt: skip
 def test_the_command_rejects_bad_input_in_one_line_and_writes_nothing(args, tmp_path, capsys):
     out = tmp_path / "out.json"
     status, err = _cli(capsys, *args, "--json", out)
     assert status == 2 and err.out == "" and len(err.err.strip().splitlines()) == 1
     assert not out.exists()
+    flag = next((a for a in args if a in ("--sweeps", "--draws")), None)
+    assert flag is None or flag in err.err
 
 
 def test_contact_json_prints_and_takes_no_file(tmp_path, capsys):
@@ -653,6 +658,23 @@ def test_the_command_runs_user_estimators_and_writes_json(tmp_path, monkeypatch,
         ("raises", "")]  # fmt: skip
     assert all(r["failed"] == (r["method"] == "raises") for r in doc["rows"])
     assert "raises" in err.out and "Failed runs: 2" in err.out
+
+
+def test_sweeps_and_draws_scale_the_suite_the_command_runs(monkeypatch, capsys):
+    """``--sweeps N --draws K`` hand the benchmark the suite scaled (N sweeps per family,
+    K draws), named after both."""
+    seen = []
+
+    def fake(factories, *, suite, **options):
+        seen.append(suite)
+        raise TactileInputError("stop here")
+
+    monkeypatch.setattr(bench_module, "estimator_benchmark", fake)
+    status, err = _cli(capsys, "estimator", "--quick", "--sweeps", "3", "--draws", "4")
+    assert status == 2 and "stop here" in err.err
+    (spec,) = seen
+    assert spec == SUITES["quick"].scaled(sweeps=3, draws=4) and spec.name == "quick-n3-k4"
+    assert (spec.whisks, spec.drives, spec.draws) == (3, 3, 4)
 
 
 @pytest.mark.extended
