@@ -3,7 +3,6 @@ byte for byte (the map, a seeds sweep, a reproduction, a tapered table's traces)
 task's error raised as it was, and the cluster left with nothing of a run."""
 
 import dataclasses
-import pathlib
 import time
 import warnings
 
@@ -14,8 +13,8 @@ from tactile.cluster import Engine, map_tasks
 from tactile.errors import TactileInputError
 from tactile.estimation import lookup
 from tactile.reproduce import loads, runner
+from tests.cluster.checks import seeds_sweep_is_the_serial_one
 from tests.cluster.tasks import first_filter, refuse_three, weighted
-from tests.strategies import TINY_SCENE, run_cli
 
 
 @pytest.fixture(scope="module")
@@ -77,14 +76,7 @@ def test_a_tapered_table_s_traces_in_chunks_are_the_serial_ones_bit_for_bit(clus
 
 
 def test_a_seeds_sweep_on_the_cluster_is_the_serial_one_byte_for_byte(tmp_path, address):
-    (tmp_path / "s.toml").write_text(TINY_SCENE)
-    base = ["sweep", str(tmp_path / "s.toml"), "--seeds", "4:7"]
-    assert run_cli([*base, "--out", str(tmp_path / "a.csv")])[0] == 0
-    status, out, err = run_cli([*base, "--out", str(tmp_path / "b.csv"), "--scheduler", address])
-    assert (status, err) == (0, "")
-    for seed in (4, 5, 6):
-        a, b = (tmp_path / f"{x}-seed{seed}.csv" for x in "ab")
-        assert a.read_bytes() == b.read_bytes()
+    seeds_sweep_is_the_serial_one(tmp_path, range(4, 7), "--scheduler", address)
 
 
 def test_a_reproduction_on_the_cluster_is_the_serial_one_byte_for_byte(tmp_path, address):
@@ -104,13 +96,4 @@ def test_a_reproduction_on_the_cluster_is_the_serial_one_byte_for_byte(tmp_path,
 
 def test_the_cli_starts_and_closes_a_local_cluster_of_its_own(tmp_path):
     """``--workers 2``: a LocalCluster of the command's own, the same files as serially."""
-    (tmp_path / "s.toml").write_text(TINY_SCENE)
-    base = ["sweep", str(tmp_path / "s.toml"), "--seeds", "0:3"]
-    assert run_cli([*base, "--out", str(tmp_path / "a.csv")])[0] == 0
-    status, _, err = run_cli([*base, "--out", str(tmp_path / "b.csv"), "--workers", "2"])
-    assert (status, err) == (0, "")
-    files = sorted(pathlib.Path(tmp_path).glob("*-seed*.csv"))
-    assert len(files) == 6
-    for seed in range(3):
-        a, b = (tmp_path / f"{x}-seed{seed}.csv" for x in "ab")
-        assert a.read_bytes() == b.read_bytes()
+    seeds_sweep_is_the_serial_one(tmp_path, range(3), "--workers", "2")

@@ -14,8 +14,8 @@ import time
 import pytest
 
 from tactile.cluster import ClusterError, Engine, map_tasks
+from tests.cluster.checks import seeds_sweep_is_the_serial_one
 from tests.cluster.tasks import die, slow_square
-from tests.strategies import TINY_SCENE, run_cli
 
 #: Left out of the fast loop (``pytest -m "not slow"``); in the default run.
 pytestmark = pytest.mark.slow
@@ -92,14 +92,7 @@ def scheduler():  # type: ignore[no-untyped-def]
 
 
 def test_a_seeds_sweep_on_a_running_scheduler_is_the_serial_one(tmp_path, scheduler):
-    (tmp_path / "s.toml").write_text(TINY_SCENE)
-    base = ["sweep", str(tmp_path / "s.toml"), "--seeds", "0:3"]
-    assert run_cli([*base, "--out", str(tmp_path / "a.csv")])[0] == 0
-    status, _, err = run_cli([*base, "--out", str(tmp_path / "b.csv"), "--scheduler", scheduler])
-    assert (status, err) == (0, "")
-    for seed in range(3):
-        a, b = (tmp_path / f"{x}-seed{seed}.csv" for x in "ab")
-        assert a.read_bytes() == b.read_bytes()
+    seeds_sweep_is_the_serial_one(tmp_path, range(3), "--scheduler", scheduler)
 
 
 def test_a_worker_killed_mid_task_is_replaced_and_the_results_are_the_same(scheduler):
