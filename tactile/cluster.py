@@ -191,12 +191,18 @@ def _forked_workers(distributed: Any) -> Iterator[None]:
     its own code runs. The fork server starts, once per process, with SIGINT ignored
     for the moment it takes to start (only the main thread can set a signal handler;
     elsewhere it starts as it is); it imports distributed once for every worker.
+
+    The workers also run without Dask's statistical profiler, which samples every
+    thread's stack every 10 ms and so competes with tactile's tasks for the GIL (30
+    sweeps of the built-in scene on one worker: 1.41 times the serial time with it, 1.26
+    without).
     """
     import multiprocessing.forkserver
 
     import dask
 
-    with dask.config.set({"distributed.worker.multiprocessing-method": "forkserver"}):
+    with dask.config.set({"distributed.worker.multiprocessing-method": "forkserver",
+                          "distributed.worker.profile.enabled": False}):
         distributed.utils.get_mp_context()  # the fork server's imports
         if threading.current_thread() is threading.main_thread():
             previous = signal.signal(signal.SIGINT, signal.SIG_IGN)

@@ -56,9 +56,11 @@ A run **fails**, and is reported so while the benchmark carries on, when the est
   no valid estimate (:attr:`tactile.estimation.protocol.ObstacleEstimate.valid` false) is
   no failure: it is counted in the run's ``withheld``, and neither matched nor spurious;
 * overruns its budget, :data:`DEFAULT_TIMEOUT` seconds per run unless told otherwise
-  (``timeout``): checked between frames against a deadline and, on Unix in the main
-  thread, also enforced inside a call by ``SIGALRM`` (an estimator stuck in Python code
-  is interrupted; one stuck inside a C call returns first). The warm-up has
+  (``timeout``): checked between frames and after the final estimates against a
+  deadline and, on Unix in the main thread, also enforced inside a call by ``SIGALRM``
+  (an estimator stuck in Python code is interrupted; one stuck inside a C call returns
+  first; on a cluster's worker thread the call runs to its end, and the run is then a
+  timeout as it is here). The warm-up has
   :data:`WARMUP_FACTOR` times that budget (a one-time table build may take longer than
   a run: cut off, it would be cached by none of the runs, and each would try again), and
   its outcome is not recorded.
@@ -513,6 +515,8 @@ def run_estimator(
             stage = 2
             out = tuple(estimator.estimates())
             seconds = time.perf_counter() - t0
+            if time.perf_counter() > deadline:  # where no alarm could stop it (a thread)
+                raise _Overrun
     except _Overrun:
         return RunOutcome("timeout", f"over the {timeout:g} s budget {_where(stage, done, feed)}",
                           (), done, math.nan, tuple(beliefs))  # fmt: skip

@@ -95,6 +95,27 @@ def test_a_seeds_sweep_on_a_running_scheduler_is_the_serial_one(tmp_path, schedu
     seeds_sweep_is_the_serial_one(tmp_path, range(3), "--scheduler", scheduler)
 
 
+def test_the_estimator_benchmark_on_a_running_scheduler_is_the_serial_one(tmp_path, scheduler):
+    """Every run's estimates and scores, and every row, over TCP as in this process (the
+    times aside): a single post whisked, one translated, one drive, the four built-ins."""
+    from tactile.bench.estimator import estimator_benchmark
+    from tactile.bench.suite import SuiteSpec
+
+    spec = SuiteSpec("tcp", distances=(0.5,), radii=(0.1,), mus=(0.2,), translations=1,
+                     fields=0, tapers=0, curves=0, drives=1, levels=(0.01,), draws=1,
+                     frames=(40, 40))  # fmt: skip
+    docs = [estimator_benchmark({}, suite=spec, directory=tmp_path, knobs={}, engine=engine)
+            for engine in (None, Engine(scheduler))]  # fmt: skip
+
+    def untimed(rows):  # type: ignore[no-untyped-def]
+        return [{k: v for k, v in r.items() if not k.startswith("us_")} for r in rows]
+
+    serial, tcp = docs
+    assert len(serial["runs"]) == 3 * 4 and all(r["status"] == "ok" for r in serial["runs"])
+    assert untimed(tcp["runs"]) == untimed(serial["runs"])
+    assert untimed(tcp["rows"]) == untimed(serial["rows"])
+
+
 def test_a_worker_killed_mid_task_is_replaced_and_the_results_are_the_same(scheduler):
     killed: list[int] = []
     with Engine(scheduler).open() as client:

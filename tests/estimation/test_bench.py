@@ -440,6 +440,33 @@ def test_a_run_that_overruns_is_stopped_between_frames_or_inside_one(tiny):
         assert "0.2 s budget" in out.message and math.isnan(out.seconds)
 
 
+class SlowToEstimate(_Quiet):
+    """Takes its time over the final estimates."""
+
+    name = "slow"
+
+    def estimates(self):
+        time.sleep(0.3)
+        return []
+
+
+def test_final_estimates_over_budget_are_a_timeout_where_no_alarm_can_stop_them(tiny):
+    """In a thread (a cluster's worker) no alarm interrupts the final estimates: a run
+    whose estimates end past its budget is a timeout there too, as in the main thread."""
+    import threading
+
+    sweep = tiny[0].sweeps[0]
+    setup = Setup(sweep.whiskers, sweep.noise(0.01), mu=sweep.mu)
+    outs = [run_estimator(SlowToEstimate, setup, sweep.noisy(0.01, 0), timeout=0.1)]
+    worker = threading.Thread(target=lambda: outs.append(
+        run_estimator(SlowToEstimate, setup, sweep.noisy(0.01, 0), timeout=0.1)))  # fmt: skip
+    worker.start()
+    worker.join()
+    assert [o.status for o in outs] == ["timeout", "timeout"]
+    assert outs[0].message == outs[1].message == (
+        "over the 0.1 s budget in estimates() after the last frame")
+
+
 @pytest.mark.extended
 def test_failing_estimators_are_reported_and_the_other_rows_stay_intact(tiny):
     _, folder = tiny
