@@ -1076,11 +1076,11 @@ def load_table(spec: TableSpec, *, directory: str | os.PathLike[str] | None = No
 
 def _read(path: pathlib.Path, spec: TableSpec) -> Table | None:
     """The table cached at ``path``, or ``None`` if it does not load or does not have
-    ``spec``'s nodes and 4 or 6 fields (:class:`Table`)."""
+    ``spec``'s nodes and 4 or 11 fields (:class:`Table`)."""
     try:
         values = np.load(path, allow_pickle=False)
     except (OSError, ValueError):
         return None
-    if values.shape[:-1] != spec.shape[:-1] or values.shape[-1] not in (4, 6):
+    if values.shape[:-1] != spec.shape[:-1] or values.shape[-1] not in (4, 11):
         return None
     return Table(spec, values)

@@ -67,6 +67,20 @@ def test_cache_is_reused_keyed_and_rebuilt_when_damaged(tmp_path, monkeypatch):
     assert np.array_equal(rebuilt.values, first.values, equal_nan=True)
 
 
+def test_a_cached_table_with_the_snap_fields_is_read_not_rebuilt(tmp_path, monkeypatch):
+    """A curved whisker's concave-side table carries 11 fields (:class:`Table`): the
+    cache reads it back (it was rebuilt on every first use), and still refuses a file of
+    another width."""
+    spec = TableSpec.shaped("rotation", 15.0, 1.0)
+    values = np.zeros((*spec.shape[:-1], 11))
+    path = tmp_path / "concave.npy"
+    np.save(path, values)
+    table = lookup._read(path, spec)
+    assert table is not None and table.values.shape[-1] == 11
+    np.save(path, np.zeros((*spec.shape[:-1], 7)))
+    assert lookup._read(path, spec) is None
+
+
 def test_solver_source_enters_the_key(monkeypatch):
     before = cache_key(SMALL)
     monkeypatch.setattr(lookup, "solver_hash", lambda: "changed")
