@@ -152,9 +152,12 @@ class Engine:
             return
         with _forked_workers(distributed), contextlib.ExitStack() as stack:
             with _signals_held():  # a cluster half started cannot be closed
+                # The scheduler's HTTP server on a free local port: by default it takes
+                # 8787, and a second cluster on the machine warns that it is in use.
                 local = stack.enter_context(distributed.LocalCluster(
                     n_workers=self.workers or os.cpu_count() or 1, threads_per_worker=1,
-                    processes=True, dashboard_address=None, silence_logs=logging.CRITICAL,
+                    processes=True, dashboard_address="127.0.0.1:0",
+                    silence_logs=logging.CRITICAL,
                 ))  # fmt: skip
                 client = stack.enter_context(distributed.Client(local, set_as_default=False))
             try:

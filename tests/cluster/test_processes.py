@@ -96,14 +96,25 @@ def test_a_seeds_sweep_on_a_running_scheduler_is_the_serial_one(tmp_path, schedu
 
 
 def test_the_estimator_benchmark_on_a_running_scheduler_is_the_serial_one(tmp_path, scheduler):
-    """Every run's estimates and scores, and every row, over TCP as in this process (the
-    times aside): a single post whisked, one translated, one drive, the four built-ins."""
+    """The suite's sweeps made on the cluster are the serial ones, bit for bit; every
+    run's estimates and scores, and every row, over TCP as in this process (the times
+    aside; the workers warm up inside their runs): a single post whisked, one translated,
+    one drive, the four built-ins."""
+    import numpy as np
+
     from tactile.bench.estimator import estimator_benchmark
-    from tactile.bench.suite import SuiteSpec
+    from tactile.bench.suite import SuiteSpec, generate_sweeps, load_suite
 
     spec = SuiteSpec("tcp", distances=(0.5,), radii=(0.1,), mus=(0.2,), translations=1,
                      fields=0, tapers=0, curves=0, drives=1, levels=(0.01,), draws=1,
                      frames=(40, 40))  # fmt: skip
+    with Engine(scheduler).open() as client:
+        remote = generate_sweeps(spec, cluster=client)
+    for a, b in zip(load_suite(spec, directory=tmp_path).sweeps, remote, strict=True):
+        assert a.name == b.name and a.params == b.params
+        for x, y in ((a.frames.loads, b.frames.loads), (a.frames.base, b.frames.base),
+                     (a.truth, b.truth), (a.bound, b.bound)):  # fmt: skip
+            assert x.tobytes() == y.tobytes() and not np.isnan(x).all()
     docs = [estimator_benchmark({}, suite=spec, directory=tmp_path, knobs={}, engine=engine)
             for engine in (None, Engine(scheduler))]  # fmt: skip
 
@@ -114,6 +125,7 @@ def test_the_estimator_benchmark_on_a_running_scheduler_is_the_serial_one(tmp_pa
     assert len(serial["runs"]) == 3 * 4 and all(r["status"] == "ok" for r in serial["runs"])
     assert untimed(tcp["runs"]) == untimed(serial["runs"])
     assert untimed(tcp["rows"]) == untimed(serial["rows"])
+    assert serial["warmup"] and not tcp["warmup"]
 
 
 def test_a_worker_killed_mid_task_is_replaced_and_the_results_are_the_same(scheduler):

@@ -180,35 +180,6 @@ def test_a_driving_array_gives_the_same_estimates_whatever_the_row_order(drives)
     assert len(match(sweep.truth, claims, gate)) == len(sweep.truth) == 2
 
 
-#: What a run's record holds besides its timing.
-_TIMED = ("us_per_frame", "us_per_contact")
-
-
-def _untimed(runs):
-    return [{k: v for k, v in r.items() if k not in _TIMED} for r in runs]
-
-
-def test_a_run_on_a_local_cluster_gives_the_serial_runs_results(tiny):
-    """The same runs, in the same order, with the same estimates and scores, on a
-    2-worker LocalCluster as in this process; the workers warm up inside their runs; and
-    the suite's sweeps made on the cluster are the serial ones, bit for bit."""
-    pytest.importorskip("distributed")
-    from tactile.cluster import Engine
-
-    loaded, folder = tiny
-    with Engine("local", 2).open() as client:
-        for a, b in zip(loaded.sweeps, generate_sweeps(TINY, cluster=client), strict=True):
-            _same(a, b)
-    docs = [estimator_benchmark({}, suite=TINY, directory=folder, knobs={}, engine=engine)
-            for engine in (None, Engine("local", 2))]  # fmt: skip
-    serial, cluster = docs
-    assert len(serial["runs"]) == 3 * 4 and _untimed(cluster["runs"]) == _untimed(serial["runs"])
-    assert all(r["status"] == "ok" for r in serial["runs"])
-    assert serial["warmup"] and not cluster["warmup"]
-    assert [{k: v for k, v in r.items() if not k.startswith("us_")} for r in cluster["rows"]] == [
-        {k: v for k, v in r.items() if not k.startswith("us_")} for r in serial["rows"]]
-
-
 def test_a_scaled_suite_cycles_the_grid_with_a_seed_per_sweep():
     """``--sweeps N --draws K``: N sweeps in every family, the whisked posts cycling
     through the grid, each its own draw; K draws."""
