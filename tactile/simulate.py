@@ -1003,8 +1003,6 @@ def measured(signals: Signals, sensor: Sensor, rng: np.random.Generator | None =
     return replace(signals, fx=noisy[:, 0], fy=noisy[:, 1], m=noisy[:, 2])
 
 
-
-
 @dataclass(frozen=True)
 class SweepSummary:
     """What a sweep written as a signals CSV held (:func:`write_sweep`).
