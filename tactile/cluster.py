@@ -40,7 +40,9 @@ Dask behaviours this module relies on or works around:
   reaches the ``LocalCluster``'s worker processes too (one process group), which ignore
   it (:func:`_forked_workers`); the ``LocalCluster``'s logs are silenced (a cancelled
   task logs a warning, the workers' death an error), since what a run needs to say it
-  raises.
+  raises; so is what its event loop reports of its own tasks (a scatter interrupted
+  while the cluster closes fails in the scheduler, whose asyncio task then prints
+  "Task exception was never retrieved" and a traceback).
 """
 
 from __future__ import annotations
@@ -160,6 +162,7 @@ class Engine:
                     silence_logs=logging.CRITICAL,
                 ))  # fmt: skip
                 client = stack.enter_context(distributed.Client(local, set_as_default=False))
+                local.loop.asyncio_loop.set_exception_handler(_to_silenced_log)
             try:
                 yield client
             finally:
@@ -168,6 +171,13 @@ class Engine:
 
 
 SERIAL = Engine()
+
+
+def _to_silenced_log(loop: asyncio.AbstractEventLoop, context: dict[str, Any]) -> None:
+    """A ``LocalCluster`` event loop's exception handler: what the loop would print
+    goes to distributed's log, which the cluster silences."""
+    logging.getLogger("distributed").debug("event loop: %s", context.get("message"),
+                                           exc_info=context.get("exception"))  # fmt: skip
 
 
 @contextlib.contextmanager

@@ -19,6 +19,8 @@ PACKAGE = ROOT / "tactile"
 
 #: What the mechanics core may import besides the standard library.
 MECHANICS_ALLOWED = ("numpy", "scipy", "tactile.mechanics", "tactile.errors")
+#: The one module of the core that may import numba, within a function (on first use).
+KERNELS = "tactile/mechanics/kernels.py"
 
 
 def _module_name(path: pathlib.Path) -> str:
@@ -137,7 +139,7 @@ def _allowed_in_mechanics(module: str) -> bool:
 def test_the_mechanics_core_imports_only_the_standard_library_numpy_and_scipy():
     """Anything under ``tactile.mechanics`` imports the standard library, numpy, scipy,
     ``tactile.mechanics`` and ``tactile.errors`` (its typed input errors) and nothing
-    else, type-only imports included."""
+    else, type-only imports included; numba only in :data:`KERNELS`, on first use."""
     paths = sorted((PACKAGE / "mechanics").rglob("*.py"))
     assert len(paths) > 5
     offending = [
@@ -145,5 +147,9 @@ def test_the_mechanics_core_imports_only_the_standard_library_numpy_and_scipy():
         for p in paths
         for module, _, line in _imports(p, type_checking=True)
         if not _allowed_in_mechanics(module)
+        and not (module == "numba" and p.relative_to(ROOT).as_posix() == KERNELS)
     ]
     assert not offending, "the mechanics core imports " + ", ".join(offending)
+    top_level = ast.parse((ROOT / KERNELS).read_text(encoding="utf-8")).body
+    assert not [n for n in top_level if isinstance(n, ast.Import | ast.ImportFrom)
+                and any(a.name.startswith("numba") for a in n.names)]  # fmt: skip

@@ -88,7 +88,7 @@ POLISH_TOL = 1e-12
 #: The solver modules whose source enters the cache key.
 _SOLVER_SOURCES = ("contact.py", "elastica.py", "batch.py", "drive.py", "sliding.py",
                    "continuation.py", "conical.py", "collocation.py", "profile.py",
-                   "touch.py")  # fmt: skip
+                   "touch.py", "kernels.py")  # fmt: skip
 
 Array = NDArray[np.float64]
 

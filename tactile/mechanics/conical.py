@@ -20,17 +20,24 @@ eighth-order Runge-Kutta method (the tableau of :class:`scipy.integrate.DOP853`)
 ``sigma``, every member of a batch at once. Lookup tables need many millions of such
 integrations (:mod:`tactile.mechanics.sliding`); a fixed step count keeps them in lockstep
 as plain array arithmetic, and tests bound the error against the adaptive reference
-(:mod:`tactile.mechanics.reference`) over the tables' range.
+(:mod:`tactile.mechanics.reference`) over the tables' range. A constant rest curvature
+with the taper's stiffness (the tapered and curved presets) runs in a compiled kernel
+where numba is installed (:func:`tactile.mechanics.kernels.conical_steps`, some 100
+times faster); the array arithmetic of :func:`stepped` is its reference, and the
+path without numba.
 """
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable
 
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["STEPS", "integrate", "log_radius"]
+from tactile.mechanics.kernels import compiled
+
+__all__ = ["STEPS", "integrate", "log_radius", "stepped"]
 
 Array = NDArray[np.float64]
 
@@ -45,10 +52,13 @@ def log_radius(s: Array, slope: float) -> Array:
     return s if slope == 0.0 else -np.log1p(-slope * s) / slope
 
 
+@functools.lru_cache(maxsize=1)
 def _tableau() -> tuple[Array, Array, Array]:
     from scipy.integrate import DOP853
 
-    return DOP853.A, DOP853.B, DOP853.C
+    n = DOP853.n_stages
+    return (np.ascontiguousarray(DOP853.A[:n, :n]), np.ascontiguousarray(DOP853.B),
+            np.ascontiguousarray(DOP853.C[:n]))  # fmt: skip
 
 
 def integrate(y0: Array, s0: Array, s1: Array, g: Array, slope: float,
@@ -83,6 +93,25 @@ def integrate(y0: Array, s0: Array, s1: Array, g: Array, slope: float,
     ndarray, shape (4, B)
         The states at ``s1``.
     """
+    kernel = compiled("conical_steps")
+    if kernel is None or callable(kappa0) or stiffness is not None:
+        return stepped(y0, s0, s1, g, slope, kappa0, stiffness, steps)
+    y0 = np.asarray(y0, dtype=float)
+    size = (y0.shape[1],)
+    sig0 = np.broadcast_to(log_radius(s0, slope), size).astype(float)
+    h = np.broadcast_to((log_radius(s1, slope) - sig0) / steps, size).astype(float)
+    g = np.broadcast_to(np.asarray(g, dtype=float), (2, *size))
+    out = np.empty((4, *size))
+    kernel(y0, sig0, h, g[0], g[1], float(slope), float(kappa0), steps, *_tableau(), out)
+    return out
+
+
+def stepped(y0: Array, s0: Array, s1: Array, g: Array, slope: float,
+            kappa0: float | Callable[[Array], Array],
+            stiffness: Callable[[Array], Array] | None = None,
+            steps: int = STEPS) -> Array:  # fmt: skip
+    """:func:`integrate` as array arithmetic over the batch (no compiled kernel): the
+    reference of the compiled path, and the path of a varying curvature or stiffness."""
     A, B, C = _tableau()
     sig0 = log_radius(s0, slope)
     h = (log_radius(s1, slope) - sig0) / steps

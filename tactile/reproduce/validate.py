@@ -41,13 +41,12 @@ from __future__ import annotations
 import functools
 import importlib.util
 import math
-import os
-import pathlib
 import time
 from typing import Any, NamedTuple
 
 import numpy as np
 
+from tactile.mechanics.kernels import numba_cache
 from tactile.reproduce import Claim, Figure
 
 __all__ = ["AVAILABLE", "CASES", "FIGURES", "Pose", "compute_pose", "simulate"]
@@ -136,8 +135,7 @@ def _elastica() -> Any:
     """Import PyElastica (pointing numba's cache at a persistent folder first)."""
     if not AVAILABLE:
         raise ModuleNotFoundError(f"PyElastica is not installed: {INSTALL}")
-    cache = pathlib.Path(os.environ.get("XDG_CACHE_HOME", pathlib.Path.home() / ".cache"))
-    os.environ.setdefault("NUMBA_CACHE_DIR", str(cache / "tactile" / "numba"))
+    numba_cache()
     import elastica
 
     return elastica

@@ -65,6 +65,28 @@ def test_a_task_s_error_is_raised_as_it_was_and_the_run_leaves_nothing(cluster):
     assert _forgotten(cluster)
 
 
+def _report_on_the_loop(cluster) -> None:  # type: ignore[no-untyped-def]
+    """What asyncio does with a task that failed unseen, on the cluster's event loop."""
+    loop = cluster.loop.asyncio_loop
+    loop.call_soon_threadsafe(loop.call_exception_handler, {
+        "message": "Task exception was never retrieved", "exception": KeyError("tcp://x")})
+    time.sleep(0.2)
+
+
+def test_what_the_cluster_s_event_loop_would_print_is_silenced(cluster, caplog):
+    """A task of the loop's that failed unseen (a scatter cut short by Ctrl-C while the
+    cluster closes) would print a traceback under the run's one line."""
+    _report_on_the_loop(cluster)
+    assert not [r for r in caplog.records if r.name == "asyncio"]
+    handler = cluster.loop.asyncio_loop.get_exception_handler()
+    cluster.loop.asyncio_loop.set_exception_handler(None)
+    try:  # asyncio's own handler logs it: the check above can fail
+        _report_on_the_loop(cluster)
+        assert [r.levelname for r in caplog.records if r.name == "asyncio"] == ["ERROR"]
+    finally:
+        cluster.loop.asyncio_loop.set_exception_handler(handler)
+
+
 def test_a_tapered_table_s_traces_in_chunks_are_the_serial_ones_bit_for_bit(cluster):
     spec = dataclasses.replace(lookup.TableSpec.shaped("rotation", taper=3.0, curvature=5.0),
                                control_nodes=4, control_max=0.3)  # fmt: skip
