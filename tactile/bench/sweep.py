@@ -55,12 +55,20 @@ Rows
 ``profile_sampled``
     The same with the curvature sampled as :data:`SAMPLED_CURVATURE` (25, 20 and 15 per
     metre, base to tip), against the constant 20/m of ``profile_curved``.
+``profile_taper_compiled``, ``profile_curved_compiled``
+    ``profile_taper`` and ``profile_curved`` as they run (the multi-contact solver's
+    segments in compiled log-radius steps, :mod:`tactile.mechanics.kernels`) against the
+    same sweeps on the numpy paths (:func:`tactile.mechanics.kernels.numpy_paths`: the
+    segments by collocation, as without numba).
 ``profile_table``
     The tapered lookup table's solver (:func:`tactile.mechanics.sliding.solve_sliding`)
     on ``table_configs`` seeded configurations of the rat preset (``L`` in
     ``[0.1, 0.9] L_w``, ``m`` and ``mu`` in ``[0, 1]``) whisked over 21 controls to 1 rad:
     the log-radius integration it uses against the same solver with collocation, time
     per sliding state solved.
+``profile_table_compiled``
+    ``profile_table``'s log-radius integration compiled against the same steps as numpy
+    array arithmetic (its reference, and the path without numba).
 ``profile_table_sampled``
     The same configurations of the rat preset curved as :data:`SAMPLED_CURVATURE` (the
     log-radius integration evaluating the curvature's spline at every stage, and the rest
@@ -103,6 +111,7 @@ and ``met`` are ``null``). Values that could not be measured are ``null``.
 from __future__ import annotations
 
 import contextlib
+import functools
 import importlib.util
 import math
 import os
@@ -437,8 +446,10 @@ def _profile_rows(config: SweepConfig) -> list[dict[str, Any]]:
                 "curved": {**uniform, "rest_curvature": 20.0},
                 "sampled": {**uniform, "rest_curvature": list(SAMPLED_CURVATURE)}}  # fmt: skip
     scenes = {k: profile_scene(config.profile_frames, w) for k, w in whiskers.items()}
-    out = _interleaved({k: (lambda s=s: sweep_scene(s)) for k, s in scenes.items()},
-                       config.repeats)  # fmt: skip
+    jobs: dict[str, Callable[[], Any]] = {k: functools.partial(sweep_scene, s)
+                                          for k, s in scenes.items()}  # fmt: skip
+    jobs.update({f"{k}-numpy": _numpy_steps(jobs[k]) for k in ("taper", "curved")})
+    out = _interleaved(jobs, config.repeats)
     ms = {k: 1e3 * t / max(int(np.sum(sig.contact)), 1) for k, (t, sig) in out.items()}
     case = "ms per contact frame, {} frames"
     return [
@@ -454,7 +465,24 @@ def _profile_rows(config: SweepConfig) -> list[dict[str, Any]]:
         _row("profile_sampled", "sampled curvature (frame-wise)",
              f"kappa0 = 25, 20, 15 /m base to tip; {case.format(config.profile_frames)}",
              ms["sampled"], "ms/frame", "constant kappa0 = 20/m", ms["curved"]),
+        _row("profile_taper_compiled", "tapered whisker, compiled steps",
+             f"rat preset; {case.format(config.profile_frames)}", ms["taper"], "ms/frame",
+             "collocation (no numba)", ms["taper-numpy"]),
+        _row("profile_curved_compiled", "curved whisker, compiled steps",
+             f"kappa0 = 20/m; {case.format(config.profile_frames)}", ms["curved"], "ms/frame",
+             "collocation (no numba)", ms["curved-numpy"]),
     ]  # fmt: skip
+
+
+def _numpy_steps(job: Callable[[], Any]) -> Callable[[], Any]:
+    """``job`` on the numpy paths (:func:`tactile.mechanics.kernels.numpy_paths`)."""
+    from tactile.mechanics.kernels import numpy_paths
+
+    def run() -> Any:
+        with numpy_paths():
+            return job()
+
+    return run
 
 
 def _table_rows(config: SweepConfig) -> list[dict[str, Any]]:
@@ -476,6 +504,7 @@ def _table_rows(config: SweepConfig) -> list[dict[str, Any]]:
 
     k = 0.03 * np.array(SAMPLED_CURVATURE)  # per L_w of the rat preset's 30 mm
     out = _interleaved({"log-radius": lambda: solve(rat),
+                        "log-radius-numpy": _numpy_steps(lambda: solve(rat)),
                         "collocation": lambda: solve(replace(rat, cone=None)),
                         "constant": lambda: solve(Profile.conical(15.0, float(k[1]))),
                         "sampled": lambda: solve(Profile.conical(15.0, tuple(k)))},
@@ -485,6 +514,9 @@ def _table_rows(config: SweepConfig) -> list[dict[str, Any]]:
         _row("profile_table", "tapered table states (batched)",
              f"rat preset, {n} configurations x 21 controls; log-radius DOP853",
              ms["log-radius"], "ms/state", "collocation", ms["collocation"]),
+        _row("profile_table_compiled", "tapered table states, compiled steps",
+             f"rat preset, {n} configurations x 21 controls", ms["log-radius"], "ms/state",
+             "numpy steps", ms["log-radius-numpy"]),
         _row("profile_table_sampled", "curved table states (batched)",
              f"rat preset, kappa0 = 25, 20, 15 /m; {n} configurations x 21 controls",
              ms["sampled"], "ms/state", "constant kappa0 = 20/m", ms["constant"]),
@@ -643,7 +675,8 @@ def sweep_benchmark(config: SweepConfig | None = None, *, quick: bool = False) -
              "recording_size",
              "scene", "sampling",
              "profile_taper", "profile_stiffness", "profile_curved", "profile_sampled",
-             "profile_table",
+             "profile_taper_compiled", "profile_curved_compiled",
+             "profile_table", "profile_table_compiled",
              "profile_table_sampled",
              "skip_broad_phase", "skip_shapes", "skip_recording", "skip_imports"]  # fmt: skip
     doc["rows"] = sorted(rows, key=lambda r: order.index(r["key"]))

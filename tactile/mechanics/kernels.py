@@ -4,8 +4,9 @@ numba (the optional extra ``tactile[fast]``, also brought by ``tactile[validate]
 compiles a loop over plain floats to machine code. A kernel here does what a numpy path
 of the mechanics core does, member by member instead of array by array, and that numpy
 path stays the reference: tests hold the two together to 1e-12. Without numba, or with
-``TACTILE_COMPILED=0`` in the environment, :func:`compiled` gives ``None`` and the
-callers take their numpy path, with the same results to that tolerance.
+``TACTILE_COMPILED=0`` in the environment, or within :func:`numpy_paths`,
+:func:`compiled` gives ``None`` and the callers take their numpy path, with the same
+results to that tolerance.
 
 Kernels are compiled once per machine: numba keeps them in ``NUMBA_CACHE_DIR``, which
 defaults to ``~/.cache/tactile/numba`` (under ``XDG_CACHE_HOME`` if set).
@@ -13,17 +14,19 @@ defaults to ``~/.cache/tactile/numba`` (under ``XDG_CACHE_HOME`` if set).
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import importlib.util
 import math
 import os
 import pathlib
-from collections.abc import Callable
+import threading
+from collections.abc import Callable, Iterator
 from typing import Any
 
 import numpy as np
 
-__all__ = ["ENV", "compiled", "numba_cache"]
+__all__ = ["ENV", "compiled", "numba_cache", "numpy_paths"]
 
 #: The environment variable that turns the compiled kernels off when ``0``.
 ENV = "TACTILE_COMPILED"
@@ -36,10 +39,30 @@ def numba_cache() -> None:
     os.environ.setdefault("NUMBA_CACHE_DIR", str(cache / "tactile" / "numba"))
 
 
-@functools.cache
+#: Set within :func:`numpy_paths`.
+_NUMPY_ONLY = threading.local()
+
+
 def compiled(name: str) -> Callable[..., Any] | None:
     """The compiled kernel ``name`` (a function of this module), or ``None`` where numba is
-    not installed or ``TACTILE_COMPILED=0``."""
+    not installed, ``TACTILE_COMPILED=0``, or within :func:`numpy_paths`."""
+    return None if getattr(_NUMPY_ONLY, "on", False) else _kernel(name)
+
+
+@contextlib.contextmanager
+def numpy_paths() -> Iterator[None]:
+    """Within (in this thread): every caller takes its numpy path, as without numba (the
+    benchmarks time both paths in one run)."""
+    before = getattr(_NUMPY_ONLY, "on", False)
+    _NUMPY_ONLY.on = True
+    try:
+        yield
+    finally:
+        _NUMPY_ONLY.on = before
+
+
+@functools.cache
+def _kernel(name: str) -> Callable[..., Any] | None:
     if os.environ.get(ENV, "1") == "0" or importlib.util.find_spec("numba") is None:
         return None
     numba_cache()

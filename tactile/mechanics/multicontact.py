@@ -36,8 +36,12 @@ Unknowns ``(M, [s_i,] F_ix, F_iy ...)``; equations per tangent contact: tangency
 and ``m = 0`` at the outermost contact. The friction law is ``T = sigma mu N`` while
 sliding (``sigma = +1`` when ``xi`` grows) or ``xi = xi_previous`` while sticking. Each
 inter-contact segment is integrated by Gauss-Legendre collocation
-(:mod:`tactile.mechanics.collocation`), a trial point and all its finite-difference
-perturbations in one vectorised call, and the system is closed by damped Newton.
+(:mod:`tactile.mechanics.collocation`), or, where numba is installed, for a linear taper
+with a constant or no rest curvature (``Profile.cone``) by the compiled fixed-step
+log-radius integration of :mod:`tactile.mechanics.conical` (the sweeps' loads agree
+with collocation's to 1e-11 of full scale, tested), a trial point and all its
+finite-difference perturbations in one vectorised call, and the system is closed by
+damped Newton. The shapes (:func:`shape_at`, dense output) stay with collocation.
 
 :func:`advance` moves a state from one base pose (and disk positions) to the next: it
 chooses the active set (a contact is removed when ``N < 0``, a tangent contact that
@@ -58,7 +62,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from tactile.errors import TactileInputError
+from tactile.mechanics import conical
 from tactile.mechanics.collocation import integrate
+from tactile.mechanics.kernels import compiled
 from tactile.mechanics.profile import Profile
 
 Array = NDArray[np.float64]
@@ -258,12 +264,29 @@ def _along(
     g = forces.sum(axis=0)
     out = np.empty((k, 4, b))
     prev = np.zeros(b)
+    cone = _stepped(profile)
     for i in range(k):
-        y = integrate(y, prev, arcs[i] - prev, g, profile)
+        if cone is not None:  # NaN past a full cone's tip, as collocation fails
+            with np.errstate(all="ignore"):
+                y = conical.integrate(y, prev, arcs[i], g, *cone)
+        else:
+            y = integrate(y, prev, arcs[i] - prev, g, profile)
         out[i] = y
         g = g - forces[i]
         prev = arcs[i]
     return out
+
+
+def _stepped(profile: Profile) -> tuple[float, float, None] | None:
+    """The arguments of :func:`tactile.mechanics.conical.integrate` when :func:`_along`
+    integrates ``profile`` in its fixed log-radius steps: a linear taper (or none) with a
+    constant rest curvature, not the uniform straight whisker (whatever its parameters
+    say, it is solved as ``Profile()`` is), and the compiled kernel at hand (the numpy
+    steps are slower than collocation on a Newton step's few states)."""
+    cone = profile.cone
+    if cone is None or cone[2] is not None or callable(cone[1]) or profile.uniform:
+        return None
+    return (cone[0], cone[1], None) if compiled("conical_steps") is not None else None
 
 
 def shape_at(state: MultiState, s: NDArray[np.float64]) -> NDArray[np.float64]:

@@ -1,6 +1,7 @@
 """The compiled kernels (tactile.mechanics.kernels) against their numpy references."""
 
 import os
+import pathlib
 import subprocess
 import sys
 
@@ -8,6 +9,8 @@ import numpy as np
 import pytest
 
 from tactile.mechanics import conical, kernels
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
 
 
 def _batch(seed: int, size: int, slope: float):  # type: ignore[no-untyped-def]
@@ -54,20 +57,54 @@ def test_a_varying_curvature_takes_the_array_path():
     assert np.array_equal(got, conical.stepped(y0, s0, s1, g, 0.5, curvature))
 
 
-def test_without_numba_or_with_it_turned_off_the_array_path_runs(monkeypatch):
+def test_without_numba_turned_off_or_within_numpy_paths_the_array_path_runs(monkeypatch):
     y0, s0, s1, g = _batch(7, 8, 0.5)
     ref = conical.stepped(y0, s0, s1, g, 0.5, 3.0)
     real = kernels.importlib.util.find_spec
     monkeypatch.setattr(kernels.importlib.util, "find_spec",
                         lambda name, *a: None if name == "numba" else real(name, *a))  # fmt: skip
-    kernels.compiled.cache_clear()
+    kernels._kernel.cache_clear()
     try:
         assert kernels.compiled("conical_steps") is None
         assert np.array_equal(conical.integrate(y0, s0, s1, g, 0.5, 3.0), ref)
     finally:
-        kernels.compiled.cache_clear()
+        kernels._kernel.cache_clear()
+    with kernels.numpy_paths():
+        assert kernels.compiled("conical_steps") is None
+        assert np.array_equal(conical.integrate(y0, s0, s1, g, 0.5, 3.0), ref)
     code = ("from tactile.mechanics import kernels; "
             "print(kernels.compiled('conical_steps'))")  # fmt: skip
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True, env={**os.environ, kernels.ENV: "0"})  # fmt: skip
     assert (out.stdout, out.stderr) == ("None\n", "")
+
+
+def _loads(scene):  # type: ignore[no-untyped-def]
+    from tactile.simulate import sweep_scene
+
+    s = sweep_scene(scene)
+    assert not s.status.any()
+    return np.column_stack([s.m, s.fx, s.fy])
+
+
+@pytest.mark.parametrize("whisker", ["tapered", "curved", "rat_array"])
+def test_frame_wise_sweeps_on_the_log_radius_steps_are_the_collocation_ones(whisker, monkeypatch):
+    """The multi-contact solver integrates a taper with a constant rest curvature in fixed
+    log-radius steps (compiled), other profiles and the shapes by collocation: the loads
+    of whole sweeps agree to 1e-11 of full scale (measured: 8e-13 on rat_array)."""
+    from tactile.bench.sweep import profile_scene
+    from tactile.mechanics import multicontact
+    from tactile.scene import load_scene
+    from tactile.whisker import Whisker
+
+    rat = Whisker.preset("rat")
+    scene = {"tapered": lambda: profile_scene(60, {"preset": "rat"}),
+             "curved": lambda: profile_scene(60, {"length": rat.length, "EI": rat.EI,
+                                                  "rest_curvature": 20.0}),
+             "rat_array": lambda: load_scene(ROOT / "scenes" / "rat_array.toml")}[whisker]()
+    stepped = _loads(scene)
+    monkeypatch.setattr(multicontact, "_stepped", lambda profile: None)
+    collocated = _loads(scene)
+    scale = np.max(np.abs(collocated), axis=0)
+    assert np.all(scale > 0)
+    assert np.max(np.abs(stepped - collocated) / scale) <= 1e-11
