@@ -851,8 +851,9 @@ def _shaped_values(spec: TableSpec, progress: Any, cluster: Any) -> Array:
         unit = len(c_axis) if cluster is None else parts
         progress.total = unit * (int(ahead.size > 0) + 2 * int(rows.size > 0))
     first = np.empty((len(dd), len(c_axis), 4))
-    first[ahead] = _fields(_traced(spec, (dd[ahead], mm[ahead], uu[ahead]), progress, cluster,
-                                   parts), dd[ahead])  # fmt: skip
+    if ahead.size:  # as the progress's total counts it
+        first[ahead] = _fields(_traced(spec, (dd[ahead], mm[ahead], uu[ahead]), progress,
+                                       cluster, parts), dd[ahead])  # fmt: skip
     first[np.abs(start.friction[:, 1]) < uu * (1.0 - 1e-9)] = np.nan  # stuck at first touch
     grid = (len(m_axis), len(mu_axis), len(d_axis), len(c_axis))
     if not back.any():

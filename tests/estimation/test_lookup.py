@@ -181,3 +181,20 @@ def test_a_query_next_to_a_nan_node_takes_its_first_move_that_holds(gradient):
                 assert np.array_equal(np.isnan(g[q]), np.isnan(w[0]))
     nan = np.isnan(got[0][:, 0]).sum()
     assert moved >= 20 and nan >= 20, (moved, nan)  # both kinds of query were tried
+
+
+@pytest.mark.parametrize("curvature", [0.5, 5.0, -2.0])
+def test_a_shaped_table_build_s_progress_ends_at_its_total(curvature):
+    """Each trace advances the build's progress by its controls: 0.5 (every first touch
+    slides toward the base), 5 (some do) and -2 (none do) trace 2, 3 and 1 times."""
+    import dataclasses
+    import io
+
+    from tactile.progress import Progress
+
+    spec = dataclasses.replace(TableSpec.shaped("rotation", curvature=curvature),
+                               radius_nodes=4, mu_nodes=4, control_nodes=5, control_max=0.3,
+                               distance_nodes=4)  # fmt: skip
+    progress = Progress("table", 0, stream=io.StringIO(), enabled=False)
+    build_table(spec, progress)
+    assert (progress.done, progress.total) == ({0.5: 10, 5.0: 15, -2.0: 5}[curvature],) * 2
