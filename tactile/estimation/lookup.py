@@ -1062,7 +1062,8 @@ def load_table(spec: TableSpec, *, directory: str | os.PathLike[str] | None = No
         from tactile.progress import Progress
 
         k = spec.curvature
-        shape = f"curvature {k:g}" if not isinstance(k, tuple) else f"{len(k)} curvature samples"
+        shape = (f"curvature {k + 0.0:g}" if not isinstance(k, tuple)  # not "-0" for -0.0
+                 else f"{len(k)} curvature samples")
         ei = f", {len(spec.stiffness)} stiffness samples" if spec.stiffness else ""
         label = f"lookup table ({spec.mode}, taper {spec.taper:g}, {shape}{ei})"
         table = build_table(spec, Progress(label, 0) if spec.has_distance else None,
