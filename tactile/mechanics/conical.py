@@ -37,7 +37,7 @@ from numpy.typing import NDArray
 
 from tactile.mechanics.kernels import compiled
 
-__all__ = ["STEPS", "integrate", "log_radius", "stepped"]
+__all__ = ["STEPS", "compiles", "integrate", "log_radius", "stepped"]
 
 Array = NDArray[np.float64]
 
@@ -94,7 +94,7 @@ def integrate(y0: Array, s0: Array, s1: Array, g: Array, slope: float,
         The states at ``s1``.
     """
     kernel = compiled("conical_steps")
-    if kernel is None or callable(kappa0) or stiffness is not None:
+    if kernel is None or callable(kappa0) or stiffness is not None:  # as compiles() says
         return stepped(y0, s0, s1, g, slope, kappa0, stiffness, steps)
     y0 = np.asarray(y0, dtype=float)
     size = (y0.shape[1],)
@@ -104,6 +104,13 @@ def integrate(y0: Array, s0: Array, s1: Array, g: Array, slope: float,
     out = np.empty((4, *size))
     kernel(y0, sig0, h, g[0], g[1], float(slope), float(kappa0), steps, *_tableau(), out)
     return out
+
+
+def compiles(kappa0: float | Callable[[Array], Array],
+             stiffness: Callable[[Array], Array] | None) -> bool:
+    """Whether :func:`integrate` runs the compiled kernel for these arguments: a constant
+    rest curvature, the taper's own stiffness, and numba at hand."""
+    return not callable(kappa0) and stiffness is None and compiled("conical_steps") is not None
 
 
 def stepped(y0: Array, s0: Array, s1: Array, g: Array, slope: float,

@@ -64,8 +64,7 @@ from numpy.typing import NDArray
 from tactile.errors import TactileInputError
 from tactile.mechanics import conical
 from tactile.mechanics.collocation import integrate
-from tactile.mechanics.kernels import compiled
-from tactile.mechanics.profile import Profile
+from tactile.mechanics.profile import Function, Profile
 
 Array = NDArray[np.float64]
 Pose = tuple[float, float, float]
@@ -277,16 +276,16 @@ def _along(
     return out
 
 
-def _stepped(profile: Profile) -> tuple[float, float, None] | None:
+def _stepped(profile: Profile) -> tuple[float, float | Function, Function | None] | None:
     """The arguments of :func:`tactile.mechanics.conical.integrate` when :func:`_along`
-    integrates ``profile`` in its fixed log-radius steps: a linear taper (or none) with a
-    constant rest curvature, not the uniform straight whisker (whatever its parameters
-    say, it is solved as ``Profile()`` is), and the compiled kernel at hand (the numpy
-    steps are slower than collocation on a Newton step's few states)."""
+    integrates ``profile`` in its fixed log-radius steps: where they run compiled
+    (:func:`tactile.mechanics.conical.compiles`; the numpy steps are slower than
+    collocation on a Newton step's few states), and not for the uniform straight
+    whisker (whatever its parameters say, it is solved as ``Profile()`` is)."""
     cone = profile.cone
-    if cone is None or cone[2] is not None or callable(cone[1]) or profile.uniform:
+    if cone is None or profile.uniform or not conical.compiles(cone[1], cone[2]):
         return None
-    return (cone[0], cone[1], None) if compiled("conical_steps") is not None else None
+    return cone
 
 
 def shape_at(state: MultiState, s: NDArray[np.float64]) -> NDArray[np.float64]:
