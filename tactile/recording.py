@@ -381,19 +381,20 @@ def serve_web(path: str | os.PathLike[str], *, ready: Any = print) -> int:
 
 def _stop_group(server: subprocess.Popen[str]) -> None:
     """End ``server`` and every process of its group: SIGTERM, and SIGKILL to what is
-    left of the group after 5 s."""
+    left of the group after 5 s. The wrapper can end before the viewer binary it
+    started, so the group itself is waited for, not the wrapper alone."""
     import signal
+    import time
 
     try:
         os.killpg(server.pid, signal.SIGTERM)
-        server.wait(5.0)
-    except ProcessLookupError:  # the whole group has ended
-        return
-    except subprocess.TimeoutExpired:
-        pass
-    try:
+        deadline = time.monotonic() + 5.0
+        while time.monotonic() < deadline:
+            server.poll()  # reaps the wrapper, whose zombie would keep the group alive
+            os.killpg(server.pid, 0)  # ProcessLookupError once the group is empty
+            time.sleep(0.02)
         os.killpg(server.pid, signal.SIGKILL)
-    except ProcessLookupError:
+    except ProcessLookupError:  # the whole group has ended
         pass
     server.wait()
 
