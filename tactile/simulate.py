@@ -715,15 +715,16 @@ class _Whisker:
         return sorted(times)
 
     def _advance(self, state: MultiState, row: int, disks: dict[int, Disk],
-                 before: dict[int, Disk]) -> MultiResult:  # fmt: skip
+                 before: dict[int, Disk], *, first: bool = False) -> MultiResult:  # fmt: skip
         """Frame-wise solve from ``state`` (at frame ``row - 1``, with disks ``before``) to
-        frame ``row`` (``disks``), through the program's :meth:`_stations` between them."""
+        frame ``row`` (``disks``), through the program's :meth:`_stations` between them;
+        if ``first`` (or at the first frame), ``state`` is at frame ``row`` itself."""
         from tactile.mechanics import multicontact as mc
 
         lw = self.length
         p = self._pose(row)
         pose = (p[0] / lw, p[1] / lw, float(p[2]))
-        if row == 0:
+        if row == 0 or first:
             return mc.advance(state, pose, disks, start_disks=before)
         ta, tb = self._t(row - 1), self._t(row)
         events: list[str] = []
@@ -747,7 +748,9 @@ class _Whisker:
 
         A frame that no equilibrium is found for is marked unsolved, and the next one is
         tried from the last state solved, until one is solved or the undeformed whisker
-        is clear of every obstacle (it is then free).
+        is clear of every obstacle (it is then free). A whisker that starts inside an
+        obstacle has no state solved before it: until one is, each frame is solved from
+        the free whisker at its own pose, as the first frame is.
         """
         from tactile.mechanics import multicontact as mc
 
@@ -760,11 +763,16 @@ class _Whisker:
         before = self._disks(start, [c.disk for c in state.contacts])
         snapped = state.contacts == () and row > 0 and self._touching_now(row - 1)
         failing = False
+        unborn = row == 0  # no state solved yet, from a start inside an obstacle
         while row < n:
             self._tick(row)
             disks = self._disks(row, [c.disk for c in state.contacts])
+            if unborn and row > 0:
+                p = self._pose(row)
+                state = mc.free_state((p[0] / lw, p[1] / lw, float(p[2])), self.profile)
+                before = disks
             clock = time.perf_counter()
-            res = self._advance(state, row, disks, before)
+            res = self._advance(state, row, disks, before, first=unborn)
             if time.perf_counter() - clock > FRAME_BUDGET:
                 involved = [c.disk for c in res.state.contacts] or list(disks)
                 raise SolverStalled(
@@ -783,7 +791,7 @@ class _Whisker:
                 if row < n and not self._touching_now(row):
                     break  # the undeformed whisker is clear: free from here
                 continue  # the next frame, from the last state solved
-            failing = False
+            failing = unborn = False
             self._multi_events(row, state, res, snapped)
             snapped = False
             state, before = res.state, disks

@@ -709,7 +709,9 @@ def advance(
     The motion from ``(state.base, start_disks)`` to ``(base, disks)`` is linear in a
     parameter ``lambda``; it is taken in one step when possible and halved (down to
     ``1/64``) when Newton fails or when a new contact is found deeper than
-    ``_ONSET_DEPTH``, so that friction history and onsets are followed.
+    ``_ONSET_DEPTH``, so that friction history and onsets are followed. On a motion of
+    zero length (an onset at the first frame) every step from the start is the same
+    settle, which is solved once.
 
     Parameters
     ----------
@@ -732,9 +734,12 @@ def advance(
         if c.disk not in disks:
             raise TactileInputError(f"disks: no disk {c.disk} for an active contact")
     start_disks = disks if start_disks is None else start_disks
+    still = tuple(state.base) == tuple(base) and all(
+        start_disks.get(j, d).centre == d.centre for j, d in disks.items())  # fmt: skip
     lam, h, current = 0.0, 1.0, state
     events: list[str] = []
     nfev = 0
+    first: _Settled | str | None = None  # the settle from the start of a still motion
     while lam < 1.0:
         step_to = 1.0 if lam + h >= 1.0 - 1e-12 else lam + h
         pose = _blend(state.base, base, step_to)
@@ -742,17 +747,20 @@ def advance(
             j: d._replace(centre=_blend(start_disks.get(j, d).centre, d.centre, step_to))
             for j, d in disks.items()
         }
-        out = _settle(current, pose, here)
+        repeat = still and lam == 0.0 and first is not None
+        out = first if repeat and first is not None else _settle(current, pose, here)
+        if still and lam == 0.0:
+            first = out
+        spent = out[2] if isinstance(out, tuple) and not repeat else 0
         finest = h <= 1.0 / _MAX_SUBSTEPS
         if isinstance(out, tuple) and (out[3] <= _ONSET_DEPTH or finest):
             current, lam = out[0], step_to
             events.extend(out[1])
-            nfev += out[2]
+            nfev += spent
             h = min(2.0 * h, 1.0)
             continue
-        if isinstance(out, tuple):
-            nfev += out[2]
-        elif finest:
+        nfev += spent
+        if isinstance(out, str) and finest:
             lost = out.startswith(("Newton", "no consistent"))
             snap = _slip_off(current, pose, here) if lost else None
             if snap is not None:

@@ -4,24 +4,26 @@ marked, no shape enters an obstacle, the base loads balance the contact forces, 
 loads at common times agree between a scene's rate and three times it.
 
 Each test module draws :data:`EXAMPLES` scenes of its families (two modules, so that
-the default run's 200 scenes share the test workers); ``TACTILE_SCENE_EXAMPLES=2500``
-draws more per module, ``TACTILE_SCENE_SEED=N`` draws another set of scenes than the
-default (fixed) one, so that a long run can be spread over several runs of distinct
-scenes, and ``TACTILE_SCENE_REPORT=FILE`` writes the counts (scenes, rows, solved, marked
-by cause, frames off the sampling goal) there as JSON, per module and in total, after
-every scene, so that a run that is stopped keeps the counts of the scenes it checked.
+the default run's 200 scenes share the test workers), scene ``i`` from a
+``random.Random`` seeded by the module, the seed and ``i``: the same scenes in any run,
+whatever else the process ran (Hypothesis's derandomized draws are not: they mix in
+constants from the source of every module loaded so far, so a scene set would change
+with the test order and with tactile's own code). ``TACTILE_SCENE_EXAMPLES=2500`` draws
+more per module, ``TACTILE_SCENE_SEED=N`` draws another set of scenes than the default
+(``0``), so that a long run can be spread over several runs of distinct scenes, and
+``TACTILE_SCENE_REPORT=FILE`` writes the counts (scenes, rows, solved, marked by cause,
+frames off the sampling goal) there as JSON, per module and in total, after every scene,
+so that a run that is stopped keeps the counts of the scenes it checked. A scene that
+fails is named by its test id: ``test_...[17]`` is scene 17 of the module's set.
 """
 
 from __future__ import annotations
 
 import math
 import os
+import random
 import time
 from collections import Counter
-
-import hypothesis
-from hypothesis import HealthCheck
-from hypothesis import strategies as st
 
 from tactile.errors import SolverStalled
 from tactile.scene.schema import Scene
@@ -30,20 +32,11 @@ from tests.scene.scene_checks import at_rate, check_sweep, sampling_gap
 from tests.strategies import add_to_report
 
 EXAMPLES = int(os.environ.get("TACTILE_SCENE_EXAMPLES", "100"))
-_SEED = os.environ.get("TACTILE_SCENE_SEED")
+SEED = int(os.environ.get("TACTILE_SCENE_SEED", "0"))
 #: Loads at common times agree to this fraction of each channel's full scale.
 SAMPLING_TOL = 1e-6
 
 COUNTS: Counter[str] = Counter()
-
-
-def drawn_scenes(test):  # type: ignore[no-untyped-def]
-    """Hypothesis's settings of the scene property tests, applied to ``test``: the
-    default run draws a fixed set; ``TACTILE_SCENE_SEED`` another one."""
-    test = hypothesis.settings(
-        max_examples=EXAMPLES, deadline=None, derandomize=_SEED is None, database=None,
-        suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])(test)  # fmt: skip
-    return test if _SEED is None else hypothesis.seed(int(_SEED))(test)
 
 
 def report(module: str) -> None:
@@ -53,67 +46,70 @@ def report(module: str) -> None:
         add_to_report(path, module, dict(sorted(COUNTS.items())))
 
 
-def _whisker(draw, name: str, kind: str, length: float, angle: float, offset) -> dict:  # type: ignore[no-untyped-def]
-    w = {"name": name, "length": length, "EI": draw(st.floats(1e-5, 3e-4)),
-         "mu": draw(st.floats(0.0, 1.0)), "angle": angle, "offset": list(offset)}  # fmt: skip
+def _whisker(rng: random.Random, name: str, kind: str, length: float, angle: float,
+             offset: tuple[float, float]) -> dict:  # fmt: skip
+    w = {"name": name, "length": length, "EI": rng.uniform(1e-5, 3e-4),
+         "mu": rng.uniform(0.0, 1.0), "angle": angle, "offset": list(offset)}  # fmt: skip
     if kind == "tapered":
-        w["taper"] = draw(st.floats(1.5, 4.0))
+        w["taper"] = rng.uniform(1.5, 4.0)
     elif kind == "curved":
-        w["rest_curvature"] = draw(st.floats(-15.0, 15.0))
+        w["rest_curvature"] = rng.uniform(-15.0, 15.0)
     return w
 
 
-def _posts(draw, count: int, reach: float, heading: float, moving: bool) -> list[dict]:  # type: ignore[no-untyped-def]
+def _posts(rng: random.Random, count: int, reach: float, heading: float,
+           moving: bool) -> list[dict]:  # fmt: skip
     """Posts within reach on either side of a whisker pointing along ``heading``."""
     posts = []
     for _ in range(count):
-        d = draw(st.floats(0.3, 0.9)) * reach
-        a = heading + draw(st.sampled_from([-1.0, 1.0])) * draw(st.floats(0.05, 0.6))
-        post = {"centre": [d * math.cos(a), d * math.sin(a)], "radius": draw(st.floats(5e-4, 5e-3))}
+        d = rng.uniform(0.3, 0.9) * reach
+        a = heading + rng.choice([-1.0, 1.0]) * rng.uniform(0.05, 0.6)
+        post = {"centre": [d * math.cos(a), d * math.sin(a)], "radius": rng.uniform(5e-4, 5e-3)}
         if moving:
             side = math.copysign(1.0, a - heading)
-            post["velocity"] = [0.0, -side * draw(st.floats(0.005, 0.05))]
+            post["velocity"] = [0.0, -side * rng.uniform(0.005, 0.05)]
         posts.append(post)
     return posts
 
 
-@st.composite
-def scenes(draw, families: tuple[str, ...]) -> tuple[Scene, str]:  # type: ignore[no-untyped-def]
-    """A generated scene of one of ``families`` (``whisk``, ``moving``, ``drive``,
-    ``array``, ``shaped``) and the name of its family."""
-    family = draw(st.sampled_from(families))
-    length = draw(st.floats(0.04, 0.1))
+def drawn_scene(module: str, index: int, families: tuple[str, ...]) -> tuple[Scene, str]:
+    """Scene ``index`` of ``module``'s set (:data:`SEED`): a generated scene of one of
+    ``families`` (``whisk``, ``moving``, ``drive``, ``array``, ``shaped``) and the name
+    of its family."""
+    rng = random.Random(f"{module}:{SEED}:{index}")
+    family = rng.choice(families)
+    length = rng.uniform(0.04, 0.1)
     motions: list[dict] = []
-    frequency = draw(st.floats(1.0, 6.0))
-    whisk = {"kind": "whisk", "frequency": frequency, "amplitude": draw(st.floats(0.15, 0.6)),
-             "phase": draw(st.floats(0.0, 2 * math.pi))}  # fmt: skip
+    frequency = rng.uniform(1.0, 6.0)
+    whisk = {"kind": "whisk", "frequency": frequency, "amplitude": rng.uniform(0.15, 0.6),
+             "phase": rng.uniform(0.0, 2 * math.pi)}  # fmt: skip
     # The whisk's peaks on, near or between frames: a rate of k or k + 1/2 frames per
     # half cycle, or a random one.
-    per_half = draw(st.integers(6, 30)) + draw(st.sampled_from([0.0, 0.5, 1e-6, 0.37]))
+    per_half = rng.randint(6, 30) + rng.choice([0.0, 0.5, 1e-6, 0.37])
     rate = 2.0 * frequency * per_half
-    frames = draw(st.integers(12, 30))
+    frames = rng.randint(12, 30)
     kinds = ["uniform"]
     nw = 1
     moving = False
     if family == "whisk":
         motions = [whisk]
     elif family == "moving":
-        moving, rate = True, draw(st.floats(50.0, 400.0))
+        moving, rate = True, rng.uniform(50.0, 400.0)
     elif family == "drive":
-        speed = draw(st.floats(0.005, 0.05))
+        speed = rng.uniform(0.005, 0.05)
         motions = [{"kind": "translation", "velocity": [speed, 0.0]}, whisk]
     elif family == "array":
-        motions, nw = [whisk], draw(st.integers(2, 5))
-        frames = draw(st.integers(8, 14))
+        motions, nw = [whisk], rng.randint(2, 5)
+        frames = rng.randint(8, 14)
     else:
-        motions, kinds = [whisk], [draw(st.sampled_from(["tapered", "curved"]))]
-        frames = draw(st.integers(5, 8))
+        motions, kinds = [whisk], [rng.choice(["tapered", "curved"])]
+        frames = rng.randint(5, 8)
     whiskers = []
     for k in range(nw):
         angle = (k - (nw - 1) / 2) * 0.5
         offset = (0.0, 0.01 * (k - (nw - 1) / 2))
-        whiskers.append(_whisker(draw, f"w{k}", kinds[0], length, angle, offset))
-    posts = _posts(draw, draw(st.integers(1, 4 if nw == 1 else 2)), length, 0.0, moving)
+        whiskers.append(_whisker(rng, f"w{k}", kinds[0], length, angle, offset))
+    posts = _posts(rng, rng.randint(1, 4 if nw == 1 else 2), length, 0.0, moving)
     doc = {"base": {"motion": motions}, "whiskers": whiskers, "obstacles": posts,
            "sensor": {"rate": rate, "frames": frames}}  # fmt: skip
     return Scene.from_dict(doc), f"{family}-{kinds[0]}"
@@ -134,11 +130,11 @@ def _sweep(scene, **kwargs):  # type: ignore[no-untyped-def]
     return s
 
 
-def check_generated(drawn, module: str) -> None:  # type: ignore[no-untyped-def]
-    """Sweep a drawn scene, check its invariants, count what was seen and report the
-    counts under ``module``."""
+def check_generated(module: str, index: int, families: tuple[str, ...]) -> None:
+    """Sweep scene ``index`` of ``module`` (:func:`drawn_scene`), check its invariants, count
+    what was seen and report the counts under ``module``."""
     try:
-        _check(*drawn)
+        _check(*drawn_scene(module, index, families))
     except Exception:
         COUNTS["scenes that failed an invariant"] += 1
         raise

@@ -2,7 +2,6 @@
 whisking in place or on a driving robot, at random rates."""
 
 import pytest
-from hypothesis import given
 
 from tests.properties import scene_generation as gen
 
@@ -15,7 +14,6 @@ def _report():
     gen.COUNTS.clear()
 
 
-@gen.drawn_scenes
-@given(gen.scenes(("whisk", "whisk", "drive")))
-def test_whisking_scenes_keep_the_sweep_invariants(drawn):
-    gen.check_generated(drawn, __name__)
+@pytest.mark.parametrize("index", range(gen.EXAMPLES))
+def test_whisking_scenes_keep_the_sweep_invariants(index):
+    gen.check_generated(__name__, index, ("whisk", "whisk", "drive"))

@@ -2,7 +2,6 @@
 across a fixed whisker, arrays of 2-5 whiskers, tapered and curved whiskers."""
 
 import pytest
-from hypothesis import given
 
 from tests.properties import scene_generation as gen
 
@@ -15,7 +14,6 @@ def _report():
     gen.COUNTS.clear()
 
 
-@gen.drawn_scenes
-@given(gen.scenes(("moving", "array", "shaped")))
-def test_moving_array_and_shaped_scenes_keep_the_sweep_invariants(drawn):
-    gen.check_generated(drawn, __name__)
+@pytest.mark.parametrize("index", range(gen.EXAMPLES))
+def test_moving_array_and_shaped_scenes_keep_the_sweep_invariants(index):
+    gen.check_generated(__name__, index, ("moving", "array", "shaped"))

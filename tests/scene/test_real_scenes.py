@@ -16,6 +16,7 @@ from tactile.mechanics import multicontact as mc
 from tactile.mechanics.drive import Rotation, TimedPath
 from tactile.mechanics.quasistatic import ContactProblem, sweep
 from tactile.scene import default_scene, load_scene, loads_scene, motion, program
+from tactile.scene.schema import Scene
 from tactile.simulate import UNSOLVED, sweep_scene
 from tests.scene.scene_checks import check_sweep, full_scale, sampling_gap
 
@@ -254,6 +255,31 @@ def test_unsolved_frames_are_marked_never_written_as_free(tmp_path, monkeypatch,
     assert main(["sweep", str(scene_file), "--out", str(out), "--strict"]) == 1
     summary = json.loads(capsys.readouterr().out)
     assert summary["unsolved"] == int(bad.sum())
+
+
+def _inside_posts(phase: float) -> dict:  # type: ignore[type-arg]
+    """A whisker that starts inside two of three posts and finds no equilibrium there."""
+    return {"base": {"motion": [{"kind": "whisk", "frequency": 5.0, "amplitude": 0.27,
+                                 "phase": phase}]},
+            "whiskers": [{"name": "w", "length": 0.048, "EI": 2.7e-4, "mu": 0.12}],
+            "obstacles": [{"centre": [0.0229, -0.00404], "radius": 0.00196},
+                          {"centre": [0.01724, -0.00101], "radius": 0.00474},
+                          {"centre": [0.02883, -0.01016], "radius": 0.00385}],
+            "sensor": {"rate": 223.0, "frames": 12}}  # fmt: skip
+
+
+def test_a_whisker_that_starts_inside_posts_is_solved_as_if_it_started_where_it_solves():
+    """No state is solved before the first frame, so a frame after unsolved ones is the
+    first frame of the same motion started there: the two sweeps agree row for row."""
+    s = sweep_scene(Scene.from_dict(_inside_posts(3.25)))
+    first = int(np.argmax(s.status == 0))
+    assert first > 0 and np.all(s.status[:first] == UNSOLVED) and np.all(s.contact[:first])
+    later = sweep_scene(Scene.from_dict(_inside_posts(3.25 + 2 * math.pi * 5.0 * first / 223.0)))
+    rows = slice(first, first + 4)
+    assert np.all(s.status[rows] == 0) and np.all(later.status[:4] == 0)
+    for name in ("m", "fx", "fy"):
+        got, want = getattr(s, name)[rows], getattr(later, name)[:4]
+        assert np.allclose(got, want, rtol=1e-9, atol=1e-12 * np.max(np.abs(want))), name
 
 
 def test_an_episode_the_core_returns_empty_goes_on_frame_by_frame(monkeypatch):
