@@ -5,6 +5,8 @@
 * :mod:`tactile.bench.estimator`: estimators on the standard suite (``estimator``),
   whose sweeps are :mod:`tactile.bench.suite`;
 * :mod:`tactile.bench.stress`: the numerical-stability stress harness (``stress``);
+* :mod:`tactile.bench.scaling`: one task list in this process and on local Dask
+  clusters of 1 and 2 workers (``scaling``);
 * :mod:`tactile.bench.textbook_solvers`: hand-written solvers the contact benchmark
   compares the library's with;
 * :mod:`tactile.bench.report` and :mod:`tactile.bench.timing`: what every benchmark
@@ -26,7 +28,7 @@ from typing import Any
 __all__ = ["TARGETS", "run_bench"]
 
 #: The targets of ``tactile bench`` besides ``all``, in the order ``all`` runs them.
-TARGETS = ("contact", "sweep", "estimator", "stress")
+TARGETS = ("contact", "sweep", "estimator", "stress", "scaling")
 
 
 def _target(target: str, quick: bool) -> tuple[dict[str, Any], Callable[[dict[str, Any]], str]]:
@@ -46,6 +48,11 @@ def _target(target: str, quick: bool) -> tuple[dict[str, Any], Callable[[dict[st
         from tactile.bench import stress
 
         return clean(stress.stress_benchmark(quick=quick)), stress.format_report
+    if target == "scaling":
+        from tactile.bench import scaling
+
+        doc = scaling.scaling_benchmark(scaling.QUICK if quick else scaling.FULL, quick=quick)
+        return clean(doc), scaling.format_report
     from tactile.bench import contact
 
     config = contact.QUICK if quick else contact.FULL
@@ -64,12 +71,12 @@ def run_bench(
 
     Parameters
     ----------
-    target : {"contact", "sweep", "estimator", "stress", "all"}
+    target : {"contact", "sweep", "estimator", "stress", "scaling", "all"}
         What to benchmark (``contact``: :mod:`tactile.bench.contact`; ``sweep``:
         :mod:`tactile.bench.sweep`; ``estimator``: the built-ins on the standard suite,
         :mod:`tactile.bench.estimator`; ``stress``: the stress harness,
-        :mod:`tactile.bench.stress`; ``all``: the four in turn, one JSON document with a
-        key each).
+        :mod:`tactile.bench.stress`; ``scaling``: :mod:`tactile.bench.scaling`; ``all``:
+        the five in turn, one JSON document with a key each).
     as_json : bool
         Print one JSON document (keys in each benchmark's module docstring) instead of
         tables.

@@ -56,6 +56,14 @@ EXPLAINED = {
         "reported failure, never a silent one. The table counts the outcomes; "
         "`tactile bench stress` also lists each case that did not converge.",
     ),
+    "scaling": (
+        "Scaling on local Dask clusters (`tactile bench scaling`)",
+        "One task list, `tactile sweep --seeds` of the built-in scene, mapped in this "
+        "process and on local Dask clusters of 1 and 2 worker processes, each repeat from "
+        "cold caches and a fresh cluster. `vs serial` above 1 is a cluster's overhead; the "
+        "speed-up is the 1-worker cluster's map time over each one's (strong scaling); "
+        "`identical` compares every task's output with the serial run's.",
+    ),
 }
 
 _PREAMBLE = (

@@ -16,3 +16,23 @@ def test_the_scaling_benchmark_times_each_engine_on_the_same_tasks():
     text = format_report(doc)
     assert "Scaling on local Dask clusters" in text and "3 tasks" in text
     assert text.count("\nlocal ") == 1 and text.count("\nserial ") == 1
+
+
+def test_bench_scaling_runs_the_quick_configuration_with_quick(monkeypatch, capsys):
+    import json
+
+    from tactile.bench import scaling
+    from tactile.cli import main
+
+    seen = []
+
+    def fake(config, *, quick):  # type: ignore[no-untyped-def]
+        seen.append((config, quick))
+        return {"benchmark": "scaling", "quick": quick}
+
+    monkeypatch.setattr(scaling, "scaling_benchmark", fake)
+    assert main(["bench", "scaling", "--quick", "--json"]) == 0
+    assert seen == [(scaling.QUICK, True)]
+    assert json.loads(capsys.readouterr().out) == {"benchmark": "scaling", "quick": True}
+    assert main(["bench", "scaling", "--json"]) == 0
+    assert seen[-1] == (scaling.FULL, False)
