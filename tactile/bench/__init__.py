@@ -7,6 +7,7 @@
 * :mod:`tactile.bench.stress`: the numerical-stability stress harness (``stress``);
 * :mod:`tactile.bench.scaling`: one task list in this process and on local Dask
   clusters of 1 and 2 workers (``scaling``);
+* :mod:`tactile.bench.profile`: where the general paths' time goes (``profile``);
 * :mod:`tactile.bench.textbook_solvers`: hand-written solvers the contact benchmark
   compares the library's with;
 * :mod:`tactile.bench.report` and :mod:`tactile.bench.timing`: what every benchmark
@@ -28,7 +29,7 @@ from typing import Any
 __all__ = ["TARGETS", "run_bench"]
 
 #: The targets of ``tactile bench`` besides ``all``, in the order ``all`` runs them.
-TARGETS = ("contact", "sweep", "estimator", "stress", "scaling")
+TARGETS = ("contact", "sweep", "estimator", "stress", "scaling", "profile")
 
 
 def _target(target: str, quick: bool) -> tuple[dict[str, Any], Callable[[dict[str, Any]], str]]:
@@ -53,6 +54,11 @@ def _target(target: str, quick: bool) -> tuple[dict[str, Any], Callable[[dict[st
 
         doc = scaling.scaling_benchmark(scaling.QUICK if quick else scaling.FULL, quick=quick)
         return clean(doc), scaling.format_report
+    if target == "profile":
+        from tactile.bench import profile
+
+        doc = profile.profile_benchmark(profile.QUICK if quick else profile.FULL, quick=quick)
+        return clean(doc), profile.format_report
     from tactile.bench import contact
 
     config = contact.QUICK if quick else contact.FULL
@@ -71,12 +77,13 @@ def run_bench(
 
     Parameters
     ----------
-    target : {"contact", "sweep", "estimator", "stress", "scaling", "all"}
+    target : {"contact", "sweep", "estimator", "stress", "scaling", "profile", "all"}
         What to benchmark (``contact``: :mod:`tactile.bench.contact`; ``sweep``:
         :mod:`tactile.bench.sweep`; ``estimator``: the built-ins on the standard suite,
         :mod:`tactile.bench.estimator`; ``stress``: the stress harness,
-        :mod:`tactile.bench.stress`; ``scaling``: :mod:`tactile.bench.scaling`; ``all``:
-        the five in turn, one JSON document with a key each).
+        :mod:`tactile.bench.stress`; ``scaling``: :mod:`tactile.bench.scaling`;
+        ``profile``: :mod:`tactile.bench.profile`; ``all``: the six in turn, one JSON
+        document with a key each).
     as_json : bool
         Print one JSON document (keys in each benchmark's module docstring) instead of
         tables.

@@ -64,6 +64,18 @@ EXPLAINED = {
         "speed-up is the 1-worker cluster's map time over each one's (strong scaling); "
         "`identical` compares every task's output with the serial run's.",
     ),
+    "profile": (
+        "Where the time goes (`tactile bench profile`)",
+        "Each general-path workload (the contact core's whisk, tapered, curved and two-post "
+        "frames solved frame by frame, the tapered table's batched states) profiled by "
+        "cProfile in a fresh interpreter: a cold call (its share in imports) and a warm "
+        "one, whose own time is split by kind. `tactile` is tactile's functions with the "
+        "numpy operators inside them (Python overhead and the arithmetic it drives), "
+        "`numpy` numpy's and scipy's functions, `allocation` array construction, "
+        "`compiled` the numba kernels; `in residual` is the share inside residual "
+        "evaluations and `evaluations` their count. The profile slows Python calls: read "
+        "the shares, and the other tables for the times.",
+    ),
 }
 
 _PREAMBLE = (

@@ -136,13 +136,13 @@ def test_bench_all_runs_every_benchmark_into_one_document(monkeypatch):
         assert main(["bench", "all", "--quick", "--json"]) == 0
     doc = json.loads(out.getvalue())
     assert calls == [("contact", True), ("sweep", True), ("estimator", True), ("stress", True),
-                     ("scaling", True)]  # fmt: skip
+                     ("scaling", True), ("profile", True)]  # fmt: skip
     assert doc["benchmark"] == "all" and doc["sweep"] == {"benchmark": "sweep"}
     out = io.StringIO()
     with contextlib.redirect_stdout(out):
         assert main(["bench", "all"]) == 0
     assert out.getvalue() == ("report contact\n\nreport sweep\n\nreport estimator\n\n"
-                              "report stress\n\nreport scaling\n")  # fmt: skip
+                              "report stress\n\nreport scaling\n\nreport profile\n")  # fmt: skip
 
 
 def test_bench_stress_runs_the_harness_and_prints_its_counts(monkeypatch):
