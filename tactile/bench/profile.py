@@ -103,7 +103,7 @@ QUICK = ProfileConfig(frames=20, whisk_frames=200, table_configs=2)
 
 
 def _scene_job(kind: str, config: ProfileConfig) -> tuple[Callable[[], Any], Callable[[Any], int]]:
-    from tactile.bench.sweep import profile_scene, whisk_scene
+    from tactile.bench.sweep import profile_scene, two_post_scene, whisk_scene
     from tactile.simulate import sweep_scene
     from tactile.whisker import Whisker
 
@@ -142,22 +142,6 @@ WORKLOADS = {
     "two_posts": ("uniform whisker turned into two posts (frame-wise)", "contact frame"),
     "table": ("tapered table states (batched)", "state"),
 }
-
-
-def two_post_scene(frames: int) -> Any:
-    """The ``profile_*`` scene (:func:`tactile.bench.sweep.profile_scene`) of a uniform
-    whisker with a second post near its base: the whisker, pressed on the first post,
-    turns onto the second (frame-wise frames with both in contact)."""
-    from tactile.scene import Scene
-
-    return Scene.from_dict({
-        "name": "bench two posts",
-        "base": {"motion": [{"kind": "rotation", "rate": 2.0}]},
-        "whiskers": [{"name": "C2", "mu": 0.2, "length": 0.03, "EI": 1e-6}],
-        "obstacles": [{"centre": [0.015, 0.003], "radius": 0.001},
-                      {"centre": [0.008, 0.0022], "radius": 0.001}],
-        "sensor": {"rate": 200.0, "frames": frames},
-    })  # fmt: skip
 
 
 def _kind(key: tuple[str, int, str]) -> str:

@@ -55,6 +55,11 @@ Rows
 ``profile_sampled``
     The same with the curvature sampled as :data:`SAMPLED_CURVATURE` (25, 20 and 15 per
     metre, base to tip), against the constant 20/m of ``profile_curved``.
+``profile_two_posts``
+    :func:`two_post_scene`: a uniform whisker pressed on the ``profile_*`` post turns onto
+    a second post near its base, and is solved frame by frame from there (the
+    multi-contact solver), against the one-post uniform sweep on the closed-form core:
+    time per frame in contact. Goal <= 0.5 ms.
 ``profile_taper_compiled``, ``profile_curved_compiled``
     ``profile_taper`` and ``profile_curved`` as they run (the multi-contact solver's
     segments in compiled log-radius steps, :mod:`tactile.mechanics.kernels`) against the
@@ -239,6 +244,7 @@ GOALS = {
     "recording_size": ("10,000-frame recording of five whiskers, blueprint included (MB)",
                        50.0, "value"),
     "scene": ("example scene at full length, no unsolved frame (s)", 10.0, "value"),
+    "profile_two_posts": ("frame-wise frame with two posts (ms)", 0.5, "value"),
     "sampling": (
         "built-in scene at 3x its rate, largest load difference (of full scale)",
         1e-6,
@@ -431,6 +437,22 @@ def profile_scene(frames: int, whisker: dict[str, Any]) -> Any:
     })  # fmt: skip
 
 
+def two_post_scene(frames: int) -> Any:
+    """:func:`profile_scene`'s uniform whisker with a second post near its base: pressed
+    on the first post, it turns onto the second (frames with both in contact), and is
+    solved frame by frame from there: the scene of the ``profile_two_posts`` row."""
+    from tactile.scene import Scene
+
+    return Scene.from_dict({
+        "name": "bench two posts",
+        "base": {"motion": [{"kind": "rotation", "rate": 2.0}]},
+        "whiskers": [{"name": "C2", "mu": 0.2, "length": 0.03, "EI": 1e-6}],
+        "obstacles": [{"centre": [0.015, 0.003], "radius": 0.001},
+                      {"centre": [0.008, 0.0022], "radius": 0.001}],
+        "sensor": {"rate": 200.0, "frames": frames},
+    })  # fmt: skip
+
+
 def _profile_rows(config: SweepConfig) -> list[dict[str, Any]]:
     """Frame-wise solver (tapered, curved, sampled stiffness and curvature) against the
     closed-form core (uniform)."""
@@ -449,6 +471,7 @@ def _profile_rows(config: SweepConfig) -> list[dict[str, Any]]:
     jobs: dict[str, Callable[[], Any]] = {k: functools.partial(sweep_scene, s)
                                           for k, s in scenes.items()}  # fmt: skip
     jobs.update({f"{k}-numpy": _numpy_steps(jobs[k]) for k in ("taper", "curved")})
+    jobs["two_posts"] = functools.partial(sweep_scene, two_post_scene(config.profile_frames))
     out = _interleaved(jobs, config.repeats)
     ms = {k: 1e3 * t / max(int(np.sum(sig.contact)), 1) for k, (t, sig) in out.items()}
     case = "ms per contact frame, {} frames"
@@ -465,6 +488,9 @@ def _profile_rows(config: SweepConfig) -> list[dict[str, Any]]:
         _row("profile_sampled", "sampled curvature (frame-wise)",
              f"kappa0 = 25, 20, 15 /m base to tip; {case.format(config.profile_frames)}",
              ms["sampled"], "ms/frame", "constant kappa0 = 20/m", ms["curved"]),
+        _row("profile_two_posts", "two posts (frame-wise)",
+             f"uniform whisker; {case.format(config.profile_frames)}", ms["two_posts"],
+             "ms/frame", "one post (closed-form core)", ms["uniform"]),
         _row("profile_taper_compiled", "tapered whisker, compiled steps",
              f"rat preset; {case.format(config.profile_frames)}", ms["taper"], "ms/frame",
              "collocation (no numba)", ms["taper-numpy"]),
@@ -675,7 +701,7 @@ def sweep_benchmark(config: SweepConfig | None = None, *, quick: bool = False) -
              "recording_size",
              "scene", "sampling",
              "profile_taper", "profile_stiffness", "profile_curved", "profile_sampled",
-             "profile_taper_compiled", "profile_curved_compiled",
+             "profile_two_posts", "profile_taper_compiled", "profile_curved_compiled",
              "profile_table", "profile_table_compiled",
              "profile_table_sampled",
              "skip_broad_phase", "skip_shapes", "skip_recording", "skip_imports"]  # fmt: skip

@@ -23,7 +23,7 @@ ROW_KEYS = {
 }  # fmt: skip
 ROWS = ["free_frame", "long_sweep", "many_obstacles", "world_build", "recording",
         "profile_taper", "profile_stiffness", "profile_curved", "profile_sampled",
-        "profile_taper_compiled", "profile_curved_compiled",
+        "profile_two_posts", "profile_taper_compiled", "profile_curved_compiled",
         "profile_table", "profile_table_compiled", "profile_table_sampled",
         "skip_broad_phase", "skip_shapes", "skip_recording", "skip_imports"]  # fmt: skip
 
