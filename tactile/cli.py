@@ -114,7 +114,9 @@ def _parser() -> _Parser:
         "(t, whisker, base_x, base_y, base_angle, fx, fy, m, contact, obstacle, contact_x, "
         "contact_y; SI units, forces on the base in the base frame).",
     )
-    w.add_argument("scene", help="scene file (TOML, see docs/scenes.md)")
+    w.add_argument("scene", nargs="+",
+                   help="scene file (TOML, see docs/scenes.md); several: one CSV each, to "
+                   "OUT with -NAME (the file's name) before its suffix")  # fmt: skip
     w.add_argument("--out", required=True, help="signals CSV to write")
     w.add_argument("--frames", type=_number("--frames", int), help="only the first N frames")
     w.add_argument("--no-noise", action="store_true", help="write the clean signals")
@@ -124,7 +126,7 @@ def _parser() -> _Parser:
     w.add_argument("--seeds", type=_seed_range, metavar="A:B",
                    help="one sweep per sensor seed A..B-1, to OUT with -seedS before its "
                    "suffix (docs/cluster.md)")  # fmt: skip
-    _engine_flags(w, "--seeds: the seeds' sweeps")
+    _engine_flags(w, "several scenes or --seeds: the sweeps")
 
     v = sub.add_parser(
         "view",
@@ -413,8 +415,8 @@ def _check_room(scene: Any, frames: int | None, out: str, rrd: str | None,
                 copies: int = 1) -> None:  # fmt: skip
     """Refuse a sweep whose chunk would not fit in the memory available, or whose CSV,
     recording or recording's spool might not fit on its file system, before any work,
-    naming the sizes. ``copies`` CSVs of one sweep each (``--seeds``) are held here as
-    text until the last is swept, and go to the folder of ``out``."""
+    naming the sizes. ``copies`` CSVs of one sweep each (several scenes or ``--seeds``)
+    are held here as text until the last is swept, and go to the folder of ``out``."""
     import os
     import shutil
     import tempfile
@@ -476,20 +478,21 @@ def _sweep(args: argparse.Namespace) -> int:
 
     if args.frames is not None and args.frames < 1:
         raise TactileInputError(f"--frames: must be >= 1, got {args.frames!r}")
-    if args.seeds is not None:
-        return _sweep_seeds(args)
+    if args.seeds is not None or len(args.scene) > 1:
+        return _sweep_tasks(args)
     for flag in ("workers", "scheduler"):
         if getattr(args, flag) is not None:
-            raise TactileInputError(f"--{flag}: only with --seeds (one sweep is one task)")
-    _check_output("--out", args.out, [args.scene])
+            raise TactileInputError(f"--{flag}: only with several scenes or --seeds (one "
+                                    f"sweep is one task)")  # fmt: skip
+    _check_output("--out", args.out, args.scene)
     if args.rrd is not None:
         from tactile.recording import check_recording_path
 
-        _check_output("--rrd", args.rrd, [args.scene])
+        _check_output("--rrd", args.rrd, args.scene)
         check_recording_path(args.rrd)
         if os.path.realpath(args.rrd) == os.path.realpath(args.out):
             raise TactileInputError(f"--rrd: the same file as --out, got {args.rrd!r}")
-    scene = load_scene(args.scene)
+    scene = load_scene(args.scene[0])
     _check_room(scene, args.frames, args.out, args.rrd)
     from tactile.fileio import atomic_path
     from tactile.progress import Progress
@@ -514,40 +517,65 @@ def _sweep(args: argparse.Namespace) -> int:
     return _unsolved_status(swept, args.strict)
 
 
-def seed_outputs(out: str, seeds: range) -> list[str]:
-    """The CSV of each seed of ``tactile sweep --seeds``: ``OUT`` with ``-seedS`` before
-    its suffix (``signals.csv``, seed 7: ``signals-seed7.csv``)."""
+def task_outputs(out: str, names: Sequence[str] | None, seeds: range | None) -> list[str]:
+    """The CSV of each task of ``tactile sweep`` over several scenes or seeds: ``OUT``
+    with ``-NAME`` (several scenes) and ``-seedS`` (``--seeds``) before its suffix
+    (``signals.csv``, scene ``a.toml``, seed 7: ``signals-a-seed7.csv``), scene by scene
+    and each scene's seeds in order."""
     import os
 
     root, suffix = os.path.splitext(out)
-    return [f"{root}-seed{seed}{suffix}" for seed in seeds]
+    scenes = [f"-{name}" for name in names] if names is not None else [""]
+    tails = [""] if seeds is None else [f"-seed{seed}" for seed in seeds]
+    return [f"{root}{scene}{tail}{suffix}" for scene in scenes for tail in tails]
 
 
-def _sweep_seeds(args: argparse.Namespace) -> int:
-    """``tactile sweep --seeds A:B``: one task per seed on the engine
-    (:func:`tactile.simulate.sweep_seed_csv`); the CSVs are written here once every task
-    is done, all or none."""
+def _scene_names(paths: Sequence[str]) -> list[str]:
+    """Each scene file's name without its suffix; two that are the same are refused (their
+    CSVs would be one file)."""
+    import os
+
+    names = [os.path.splitext(os.path.basename(p))[0] for p in paths]
+    for i, name in enumerate(names):
+        if name in names[:i]:
+            raise TactileInputError(f"scene: {paths[names.index(name)]!r} and {paths[i]!r} "
+                                    f"have the same name {name!r}, and would write the "
+                                    f"same CSV")  # fmt: skip
+    return names
+
+
+def _sweep_tasks(args: argparse.Namespace) -> int:
+    """``tactile sweep`` of several scenes or ``--seeds A:B``: one task per scene and seed
+    on the engine (:func:`tactile.simulate.sweep_csv`); the CSVs are written here once
+    every task is done, all or none."""
     from tactile.cluster import map_tasks
     from tactile.fileio import atomic_path
     from tactile.progress import Progress
     from tactile.scene import load_scene
-    from tactile.simulate import SweepSummary, sweep_seed_csv
+    from tactile.simulate import SweepSummary, sweep_csv
 
-    for flag, given in (("--rrd", args.rrd is not None), ("--no-noise", args.no_noise)):
-        if given:
-            raise TactileInputError(f"{flag}: not with --seeds (the seed draws the "
-                                    f"sensor's noise; one CSV per seed)")  # fmt: skip
-    outs = seed_outputs(args.out, args.seeds)
+    seeded = args.seeds is not None
+    if args.rrd is not None:
+        raise TactileInputError("--rrd: one scene and no --seeds (one recording per sweep)")
+    if seeded and args.no_noise:
+        raise TactileInputError("--no-noise: not with --seeds (the seed draws the sensor's "
+                                "noise; one CSV per seed)")  # fmt: skip
+    several = len(args.scene) > 1
+    outs = task_outputs(args.out, _scene_names(args.scene) if several else None, args.seeds)
     for out in outs:
-        _check_output("--out", out, [args.scene])
+        _check_output("--out", out, args.scene)
     engine = _engine(args)
-    scene = load_scene(args.scene)
-    _check_room(scene, args.frames, args.out, None, copies=len(outs))
-    bar = Progress("sweep", len(outs))
+    scenes = tuple(load_scene(p) for p in args.scene)
+    seeds = list(args.seeds) if seeded else [None]
+    items = [(i, seed) for i in range(len(scenes)) for seed in seeds]
+    for scene in scenes:  # the largest scene's check bounds all the CSVs held
+        _check_room(scene, args.frames, args.out, None, copies=len(items))
+    bar = Progress("sweep", len(items))
     with engine.open() as cluster:
         try:
-            results = map_tasks(cluster, sweep_seed_csv, list(args.seeds), progress=bar,
-                                shared={"scene": scene, "frames": args.frames})  # fmt: skip
+            results = map_tasks(cluster, sweep_csv, items, progress=bar,
+                                shared={"scenes": scenes, "frames": args.frames,
+                                        "noise": not args.no_noise})  # fmt: skip
         finally:
             bar.close()
     with contextlib.ExitStack() as written:  # every temporary file moves into place last

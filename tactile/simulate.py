@@ -52,7 +52,7 @@ _Onset = tuple[float, NDArray[np.float64], NDArray[np.float64], float]
 
 __all__ = [
     "Event", "Signals", "ContactTable", "sweep_scene", "sweep_chunks", "join", "measured",
-    "SweepSummary", "write_sweep", "sweep_seed_csv", "COLUMNS", "CHUNK",
+    "SweepSummary", "write_sweep", "sweep_csv", "COLUMNS", "CHUNK",
     "SHAPE_POINTS", "SOLVED", "UNSOLVED", "FRAME_BUDGET",
 ]  # fmt: skip
 
@@ -1080,19 +1080,25 @@ def write_sweep(
     return SweepSummary(rows, unsolved, dict(sorted(kinds.items())), failure)
 
 
-def sweep_seed_csv(seed: int, *, scene: Scene, frames: int | None = None
-                   ) -> tuple[str, SweepSummary]:  # fmt: skip
-    """The signals CSV (text) of ``scene`` with its sensor's noise drawn from ``seed``:
-    one task of ``tactile sweep --seeds`` (:func:`tactile.cluster.map_tasks`).
+def sweep_csv(
+    item: tuple[int, int | None], *, scenes: Sequence[Scene], frames: int | None = None,
+    noise: bool = True,
+) -> tuple[str, SweepSummary]:
+    """The signals CSV (text) of one scene, its sensor's noise drawn from a given seed:
+    one task of ``tactile sweep`` over several scenes or seeds
+    (:func:`tactile.cluster.map_tasks`).
 
     Parameters
     ----------
-    seed : int
-        Replaces ``scene.sensor.seed``.
-    scene : tactile.scene.Scene
-        The scene.
+    item : (int, int or None)
+        The scene's index in ``scenes``, and the seed that replaces its
+        ``sensor.seed`` (``None``: its own).
+    scenes : sequence of tactile.scene.Scene
+        The scenes.
     frames : int, optional
         As :func:`sweep_chunks`.
+    noise : bool
+        As :func:`write_sweep`.
 
     Returns
     -------
@@ -1102,7 +1108,10 @@ def sweep_seed_csv(seed: int, *, scene: Scene, frames: int | None = None
     """
     import io
 
-    reseeded = replace(scene, sensor=replace(scene.sensor, seed=seed))
+    index, seed = item
+    scene = scenes[index]
+    if seed is not None:
+        scene = replace(scene, sensor=replace(scene.sensor, seed=seed))
     text = io.StringIO()
-    summary = write_sweep(reseeded, text, frames=frames)
+    summary = write_sweep(scene, text, frames=frames, noise=noise)
     return text.getvalue(), summary

@@ -1,7 +1,7 @@
 """Scaling of one task list: in this process, and on local Dask clusters of 1 and 2 workers.
 
 The tasks are those of ``tactile sweep --seeds``
-(:func:`tactile.simulate.sweep_seed_csv`): the built-in scene
+(:func:`tactile.simulate.sweep_csv`): the built-in scene
 (:func:`tactile.scene.default_scene`, 501 frames) swept once per seed, ``seeds`` tasks
 in all, mapped with :func:`tactile.cluster.map_tasks` on each :class:`ScalingConfig`
 engine. Every repeat starts from a cold state: this process's caches are cleared
@@ -72,13 +72,14 @@ def _run(engine: Any, tasks: Sequence[int], scene: Any) -> tuple[float, float, l
     """One cold repeat: seconds of the map, seconds to start and close the cluster, and
     the results."""
     from tactile.cluster import map_tasks
-    from tactile.simulate import sweep_seed_csv
+    from tactile.simulate import sweep_csv
 
     clear_caches()
     t0 = time.perf_counter()
     with engine.open() as cluster:
         t1 = time.perf_counter()
-        results = map_tasks(cluster, sweep_seed_csv, tasks, shared={"scene": scene})
+        results = map_tasks(cluster, sweep_csv, [(0, seed) for seed in tasks],
+                            shared={"scenes": (scene,)})  # fmt: skip
         t2 = time.perf_counter()
     t3 = time.perf_counter()
     return t2 - t1, (t1 - t0) + (t3 - t2), results

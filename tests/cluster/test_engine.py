@@ -1,6 +1,7 @@
 """The engine without a cluster: the flags, the addresses refused and unreachable, the
 serial map, and the CLI's one-line errors (no Dask cluster is started here)."""
 
+import json
 import pathlib
 import socket
 import subprocess
@@ -170,6 +171,48 @@ def test_a_seeds_sweep_in_this_process_writes_one_csv_per_seed(tmp_path, monkeyp
     texts = [(tmp_path / n).read_bytes() for n in names]
     assert texts[1] == (tmp_path / "own.csv").read_bytes()
     assert len(set(texts)) == 3  # the noise differs by seed
+
+
+def test_several_scenes_write_one_csv_each_the_bytes_of_their_own_sweeps(tmp_path, monkeypatch):
+    """Each scene's CSV is its sweep alone (with ``--no-noise`` too), whatever its place in
+    the call; with ``--seeds``, one per scene and seed, scene by scene."""
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "a.toml").write_text(TINY_SCENE)
+    (tmp_path / "b.toml").write_text(TINY_SCENE.replace("seed = 1", "seed = 5"))
+    for flags in ([], ["--no-noise"]):
+        for name in "ab":
+            assert run_cli(["sweep", f"{name}.toml", "--out", f"own-{name}.csv", *flags])[0] == 0
+        status, out, err = run_cli(["sweep", "b.toml", "a.toml", "--out", "o.csv", *flags])
+        assert (status, err) == (0, "")
+        assert json.loads(out)["out"] == ["o-b.csv", "o-a.csv"]
+        for name in "ab":
+            assert (tmp_path / f"o-{name}.csv").read_bytes() == (
+                tmp_path / f"own-{name}.csv").read_bytes()
+    status, out, _ = run_cli(["sweep", "a.toml", "b.toml", "--out", "s.csv", "--seeds", "0:2"])
+    assert status == 0
+    assert json.loads(out)["out"] == ["s-a-seed0.csv", "s-a-seed1.csv", "s-b-seed0.csv",
+                                      "s-b-seed1.csv"]  # fmt: skip
+    # Seed 1 of scene a is its own sensor seed; seed 0 of a and of b are the same scene.
+    assert (tmp_path / "s-a-seed1.csv").read_bytes() != (tmp_path / "s-a-seed0.csv").read_bytes()
+    assert (tmp_path / "s-a-seed0.csv").read_bytes() == (tmp_path / "s-b-seed0.csv").read_bytes()
+
+
+@pytest.mark.parametrize(("argv", "flag"), [
+    (["a.toml", "sub/a.toml"], "scene"),
+    (["a.toml", "b.toml", "--rrd", "x.rrd"], "--rrd"),
+    (["a.toml", "missing.toml"], "scene"),
+])  # fmt: skip
+def test_several_scenes_refuse_what_would_collide_or_is_missing(tmp_path, monkeypatch, argv,
+                                                                flag):  # fmt: skip
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "sub").mkdir()
+    for name in ("a.toml", "b.toml", "sub/a.toml"):
+        (tmp_path / name).write_text(TINY_SCENE)
+    before = sorted(p.name for p in tmp_path.rglob("*"))
+    status, out, err = run_cli(["sweep", *argv, "--out", "o.csv"])
+    assert (status, out) == (2, "")
+    assert err.count("\n") == 1 and err.startswith("tactile: error: ")
+    assert sorted(p.name for p in tmp_path.rglob("*")) == before
 
 
 def test_importing_the_adapter_and_the_cli_imports_no_dask():
