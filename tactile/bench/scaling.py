@@ -4,10 +4,13 @@ The tasks are those of ``tactile sweep --seeds``
 (:func:`tactile.simulate.sweep_csv`): the built-in scene
 (:func:`tactile.scene.default_scene`, 501 frames) swept once per seed, ``seeds`` tasks
 in all, mapped with :func:`tactile.cluster.map_tasks` on each :class:`ScalingConfig`
-engine. Every repeat starts from a cold state: this process's caches are cleared
-(:func:`tactile.bench.timing.clear_caches`) and each cluster is started afresh (the
-workers' caches start empty), so no engine reuses another's or an earlier repeat's
-work. Speed is reported, never asserted.
+engine. Every repeat starts from a cold state: each cluster is started afresh, and
+every process that sweeps (this one for the serial engine, each worker for a cluster)
+first sweeps one task untimed, to import what sweeping needs (this process has it
+imported already), then clears its caches (:func:`tactile.bench.timing.clear_caches`),
+so no engine reuses another's or an earlier repeat's work, and the map times the same
+work on every engine. The workers' warm-up counts in their start-up. Speed is reported,
+never asserted.
 
 Rows (one per engine)
 ---------------------
@@ -16,7 +19,8 @@ Rows (one per engine)
 ``map_s``
     Median wall time of the map alone, the cluster running, s.
 ``start_s``
-    Median wall time to start and close the cluster, s (0 for ``serial``).
+    Median wall time to start, warm and close the cluster, s (the serial engine's
+    warm-up alone).
 ``per_task_ms``
     ``map_s`` per task, ms.
 ``vs_serial``
@@ -68,15 +72,27 @@ FULL = ScalingConfig()
 QUICK = ScalingConfig(seeds=8, repeats=1)
 
 
+def _warm(task: tuple[int, int], scenes: tuple[Any, ...]) -> None:
+    """One task, untimed, then the caches cleared: what a process imports to sweep is
+    imported, and the map starts from cold caches."""
+    from tactile.simulate import sweep_csv
+
+    sweep_csv(task, scenes=scenes)
+    clear_caches()
+
+
 def _run(engine: Any, tasks: Sequence[int], scene: Any) -> tuple[float, float, list[Any]]:
-    """One cold repeat: seconds of the map, seconds to start and close the cluster, and
-    the results."""
+    """One cold repeat: seconds of the map, seconds to start the cluster (its workers
+    warmed: :func:`_warm`) and close it, and the results."""
     from tactile.cluster import map_tasks
     from tactile.simulate import sweep_csv
 
-    clear_caches()
     t0 = time.perf_counter()
     with engine.open() as cluster:
+        if cluster is None:
+            _warm((0, tasks[0]), (scene,))
+        else:
+            cluster.run(_warm, (0, tasks[0]), (scene,))
         t1 = time.perf_counter()
         results = map_tasks(cluster, sweep_csv, [(0, seed) for seed in tasks],
                             shared={"scenes": (scene,)})  # fmt: skip
