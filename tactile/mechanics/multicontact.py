@@ -552,7 +552,9 @@ def _settle(previous: MultiState, base: Pose, disks: dict[int, Disk]) -> _Settle
     Starting from the previous state's contacts and modes, solve; then fix the first
     violation found (tangent contact past the tip -> tip contact; ``N < 0`` -> release;
     sticking beyond the friction cone -> slide; sliding against the slip -> stick; a
-    penetrated disk -> new contact) and solve again.
+    penetrated disk -> new contact) and solve again. Where Newton fails right after a
+    new contact, its other friction direction is tried, then the active set without
+    each earlier contact (latest first).
     """
     target = {c.disk: c.slip for c in previous.contacts}
     contacts = list(previous.contacts)
@@ -573,6 +575,13 @@ def _settle(previous: MultiState, base: Pose, disks: dict[int, Disk]) -> _Settle
             if not ok and retry:
                 i = next(k for k, c in enumerate(contacts) if c.disk == retry[-1])
                 mode = untried[retry[-1]].pop(0)
+                if mode.startswith("release"):
+                    # The new contact may lift the whisker off another: the active set
+                    # without it, the new contact sliding as it began.
+                    k = int(mode.split()[1])
+                    contacts = [c for c in _switch(contacts, i, "slide+") if c.disk != k]
+                    events.append(mode)
+                    continue
                 contacts = _switch(contacts, i, mode)
                 if events and events[-1] == f"stick {retry[-1]}":
                     events[-1] = f"slide {retry[-1]}"
@@ -608,14 +617,17 @@ def _settle(previous: MultiState, base: Pose, disks: dict[int, Disk]) -> _Settle
             own = next((i for i, c in enumerate(contacts) if c.disk == j), None)
             kind = "tip" if arc >= 1.0 and own is None else "tangent"
             new = _new_contact(j, disks[j], min(arc, 1.0 - 1e-9), point, kind)
+            # Should Newton fail: the other friction direction, then (a new contact) the
+            # active set without each earlier contact, the latest first.
+            untried[j] = ["slide-"]
             if own is not None:  # the whisker lies along the disk: tip contact -> tangent
                 contacts[own] = replace(new, force=contacts[own].force)
                 events.append(f"wrap {j}")
             else:
+                untried[j] += [f"release {c.disk}" for c in contacts[::-1]]
                 contacts.append(new)
                 events.append(f"add {j}")
             fresh.add(j)
-            untried[j] = ["slide-"]
             onset = max(onset, depth)
             continue
         if isinstance(change, str):

@@ -282,6 +282,25 @@ def test_a_whisker_that_starts_inside_posts_is_solved_as_if_it_started_where_it_
         assert np.allclose(got, want, rtol=1e-9, atol=1e-12 * np.max(np.abs(want))), name
 
 
+def test_a_post_met_near_the_base_may_lift_the_whisker_off_a_post_farther_out():
+    """Pressed on a post 15 mm out, the turning whisker meets one 7 mm out: no equilibrium
+    holds both as they were, one without the outer post does, and the outer post is
+    touched again from there. Every frame is solved and keeps the invariants."""
+    scene = Scene.from_dict({
+        "base": {"motion": [{"kind": "rotation", "rate": 2.0}]},
+        "whiskers": [{"name": "w", "mu": 0.2, "length": 0.03, "EI": 1e-6}],
+        "obstacles": [{"centre": [0.015, 0.003], "radius": 0.001},
+                      {"centre": [0.007, 0.0025], "radius": 0.001}],
+        "sensor": {"rate": 200.0, "frames": 50},
+    })  # fmt: skip
+    s = sweep_scene(scene, detail=True)
+    assert np.all(s.status == 0)
+    said = [e.message for e in s.events]
+    assert said.index("multi-contact solver: release 0") < said.index("multi-contact solver: add 0")
+    assert check_sweep(scene, s)["rows"] == 50
+    assert np.all(s.contact[-5:])
+
+
 def test_an_episode_the_core_returns_empty_goes_on_frame_by_frame(monkeypatch):
     """Regression: a contact sweep with no point (continuation failure, or a whisker that
     springs free at once) made the scene sweep revisit the same frame for ever."""
