@@ -759,11 +759,13 @@ def advance(
             j: d._replace(centre=_blend(start_disks.get(j, d).centre, d.centre, step_to))
             for j, d in disks.items()
         }
-        repeat = still and lam == 0.0 and first is not None
-        out = first if repeat and first is not None else _settle(current, pose, here)
-        if still and lam == 0.0:
-            first = out
-        spent = out[2] if isinstance(out, tuple) and not repeat else 0
+        if still and lam == 0.0 and first is not None:
+            out, spent = first, 0  # the same settle again: solved once
+        else:
+            out = _settle(current, pose, here)
+            spent = out[2] if isinstance(out, tuple) else 0
+            if still and lam == 0.0:
+                first = out
         finest = h <= 1.0 / _MAX_SUBSTEPS
         if isinstance(out, tuple) and (out[3] <= _ONSET_DEPTH or finest):
             current, lam = out[0], step_to
