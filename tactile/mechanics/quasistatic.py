@@ -88,6 +88,10 @@ DEFAULT_OPTIONS = Options()
 #: ten times the residual tolerance, so a load that is zero to the solver's accuracy (a
 #: stick from it would have no friction cone to stay in) releases.
 _UNLOADED = 10 * DEFAULT_OPTIONS.tol
+#: Phase changes in a row that leave the path parameter where it was, past which the
+#: sweep ends as a failure: each new phase ending at once where it starts (stick and
+#: slide each giving way to the other) would otherwise alternate without end.
+_STANDSTILL = 8
 
 #: Loaded length (units of ``L``) beyond which continuation steps grow with it.
 LONG_SCALE = 10.0
@@ -307,6 +311,7 @@ def sweep(
     outcome = Detachment("none")
     release = None
     status, message = 0, "completed"
+    still, tau_before = 0, float(x[-1])
     while True:
         events = _events(problem, phase)
         orient = np.zeros(len(x))
@@ -341,6 +346,16 @@ def sweep(
             break
         last = res.points[-1] = _onto_stop(res.points[-1], stop)
         ev = res.event
+        tau = float(last.x[-1])
+        still = still + 1 if abs(tau - tau_before) <= 1e-12 * max(1.0, abs(tau)) else 0
+        tau_before = tau
+        if still > _STANDSTILL:
+            status = 2
+            message = (
+                f"{phase.name} phase: {still} phase changes in a row at path parameter "
+                f"{tau:.10g}, each ending where it began ({ev} again)"
+            )
+            break
         loads = phase.loads(last.x, drive)
         lam = drive.control(float(last.x[-1]))[0]
         if ev == "end":

@@ -301,6 +301,28 @@ def test_a_post_met_near_the_base_may_lift_the_whisker_off_a_post_farther_out():
     assert np.all(s.contact[-5:])
 
 
+def test_a_stick_and_a_slide_that_each_end_at_once_hand_over_instead_of_alternating():
+    """At one whisk's reversal the stick phase ends at once in a slide and the slide at
+    once in a stick, at the same path parameter: the contact core ends there (it would
+    alternate without end) and the frame-wise solver goes on; every frame is solved."""
+    scene = Scene.from_dict({
+        "base": {"motion": [{"kind": "whisk", "frequency": 4.850404479379883,
+                             "amplitude": 0.28761799423173257, "phase": 4.236736363321937}]},
+        "whiskers": [{"name": "w", "length": 0.07347160731503696, "EI": 0.0002461391682794652,
+                      "mu": 0.2492780655338266}],
+        "obstacles": [{"centre": [0.032440199782398746, 0.015903790401576474],
+                       "radius": 0.002535958083075193},
+                      {"centre": [0.06089177772079548, -0.0201547297069389],
+                       "radius": 0.002333275523896469}],
+        "sensor": {"rate": 61.7941530672997, "frames": 13},
+    })  # fmt: skip
+    s = sweep_scene(scene, detail=True)
+    assert np.all(s.status == 0)
+    handovers = [e.message for e in s.events if e.kind == "handover"]
+    assert len(handovers) == 1 and "phase changes in a row at path parameter" in handovers[0]
+    check_sweep(scene, s)
+
+
 def test_an_episode_the_core_returns_empty_goes_on_frame_by_frame(monkeypatch):
     """Regression: a contact sweep with no point (continuation failure, or a whisker that
     springs free at once) made the scene sweep revisit the same frame for ever."""
