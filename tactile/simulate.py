@@ -757,9 +757,13 @@ class _Whisker:
         lw = self.length
         n = self.n
         start = max(row - 1, 0)
+
+        def free_at(k: int) -> MultiState:
+            p = self._pose(k)
+            return mc.free_state((p[0] / lw, p[1] / lw, float(p[2])), self.profile)
+
         if state is None:
-            p = self._pose(start)
-            state = mc.free_state((p[0] / lw, p[1] / lw, float(p[2])), self.profile)
+            state = free_at(start)
         before = self._disks(start, [c.disk for c in state.contacts])
         snapped = state.contacts == () and row > 0 and self._touching_now(row - 1)
         failing = False
@@ -768,9 +772,7 @@ class _Whisker:
             self._tick(row)
             disks = self._disks(row, [c.disk for c in state.contacts])
             if unborn and row > 0:
-                p = self._pose(row)
-                state = mc.free_state((p[0] / lw, p[1] / lw, float(p[2])), self.profile)
-                before = disks
+                state, before = free_at(row), disks
             clock = time.perf_counter()
             res = self._advance(state, row, disks, before, first=unborn)
             if time.perf_counter() - clock > FRAME_BUDGET:

@@ -103,18 +103,13 @@ QUICK = ProfileConfig(frames=20, whisk_frames=200, table_configs=2)
 
 
 def _scene_job(kind: str, config: ProfileConfig) -> tuple[Callable[[], Any], Callable[[Any], int]]:
-    from tactile.bench.sweep import profile_scene, two_post_scene, whisk_scene
+    from tactile.bench.sweep import profile_scene, profile_whiskers, two_post_scene, whisk_scene
     from tactile.simulate import sweep_scene
-    from tactile.whisker import Whisker
 
-    rat = Whisker.preset("rat")
     if kind == "whisk":
         scene = whisk_scene(config.whisk_frames)
-    elif kind == "taper":
-        scene = profile_scene(config.frames, {"preset": "rat"})
-    elif kind == "curved":
-        scene = profile_scene(config.frames, {"length": rat.length, "EI": rat.EI,
-                                              "rest_curvature": 20.0})  # fmt: skip
+    elif kind in ("taper", "curved"):
+        scene = profile_scene(config.frames, profile_whiskers()[kind])
     else:
         scene = two_post_scene(config.frames)
     return (lambda: sweep_scene(scene)), (lambda sig: int(sig.contact.sum()))
@@ -123,13 +118,11 @@ def _scene_job(kind: str, config: ProfileConfig) -> tuple[Callable[[], Any], Cal
 def _table_job(config: ProfileConfig) -> tuple[Callable[[], Any], Callable[[Any], int]]:
     import numpy as np
 
+    from tactile.bench.sweep import table_configurations
     from tactile.estimation.lookup import trace_from_rest
     from tactile.mechanics.profile import Profile
 
-    rng = np.random.default_rng(0)
-    n = config.table_configs
-    d, m, mu = rng.uniform(0.1, 0.9, n), rng.uniform(0.0, 1.0, n), rng.uniform(0.0, 1.0, n)
-    controls = np.linspace(0.0, 1.0, 21)
+    d, m, mu, controls = table_configurations(config.table_configs, 0)
     return (lambda: trace_from_rest("rotation", Profile.conical(15.0), d, m, mu, controls)), (
         lambda res: int(np.sum(res.status == 0)))  # fmt: skip
 
@@ -165,18 +158,21 @@ def _kind(key: tuple[str, int, str]) -> str:
     return "other"
 
 
+def _is_residual(key: tuple[str, int, str]) -> bool:
+    return any(key[0].endswith(suffix) and key[2] == name for suffix, name in _RESIDUALS)
+
+
 def _split(stats: pstats.Stats) -> tuple[dict[str, float], float, int, float]:
     """``(seconds by kind, total s, residual evaluations, their cumulative s)``."""
     seconds = dict.fromkeys(KINDS, 0.0)
     residual, calls = 0.0, 0
     table = stats.stats  # type: ignore[attr-defined]
-    for key, (_, ncalls, tottime, cumtime, _) in table.items():
+    for key, (_, ncalls, tottime, cumtime, callers) in table.items():
         seconds[_kind(key)] += tottime
-        if any(key[0].endswith(s) and key[2] == f for s, f in _RESIDUALS):
+        if _is_residual(key):
             calls += ncalls
             # Outermost calls only: an evaluation inside another is already counted.
-            inner = sum(v[3] for k, v in table[key][4].items()
-                        if any(k[0].endswith(s) and k[2] == f for s, f in _RESIDUALS))  # fmt: skip
+            inner = sum(v[3] for k, v in callers.items() if _is_residual(k))
             residual += cumtime - min(inner, cumtime)
     return seconds, sum(seconds.values()), calls, residual
 

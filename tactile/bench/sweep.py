@@ -453,21 +453,29 @@ def two_post_scene(frames: int) -> Any:
     })  # fmt: skip
 
 
-def _profile_rows(config: SweepConfig) -> list[dict[str, Any]]:
-    """Frame-wise solver (tapered, curved, sampled stiffness and curvature) against the
-    closed-form core (uniform)."""
-    from tactile.simulate import sweep_scene
+def profile_whiskers() -> dict[str, dict[str, Any]]:
+    """The whiskers of the ``profile_*`` rows (scene keys besides ``name`` and ``mu``), by
+    name: the rat preset (``taper``), a uniform whisker of its length and base stiffness,
+    the taper as 65 samples of ``EI(s)``, the uniform one curved at 20/m, and curved as
+    :data:`SAMPLED_CURVATURE`."""
     from tactile.whisker import Whisker
 
     rat = Whisker.preset("rat")
     uniform = {"length": rat.length, "EI": rat.EI}
     a = 1.0 - 1.0 / rat.taper
     ei = [(1.0 - a * s) ** 4 for s in np.linspace(0.0, 1.0, 65)]  # the taper, sampled
-    whiskers: dict[str, dict[str, Any]] = {"taper": {"preset": "rat"}, "uniform": uniform,
-                "stiffness": {**uniform, "stiffness": ei},
-                "curved": {**uniform, "rest_curvature": 20.0},
-                "sampled": {**uniform, "rest_curvature": list(SAMPLED_CURVATURE)}}  # fmt: skip
-    scenes = {k: profile_scene(config.profile_frames, w) for k, w in whiskers.items()}
+    return {"taper": {"preset": "rat"}, "uniform": uniform,
+            "stiffness": {**uniform, "stiffness": ei},
+            "curved": {**uniform, "rest_curvature": 20.0},
+            "sampled": {**uniform, "rest_curvature": list(SAMPLED_CURVATURE)}}  # fmt: skip
+
+
+def _profile_rows(config: SweepConfig) -> list[dict[str, Any]]:
+    """Frame-wise solver (tapered, curved, sampled stiffness and curvature) against the
+    closed-form core (uniform)."""
+    from tactile.simulate import sweep_scene
+
+    scenes = {k: profile_scene(config.profile_frames, w) for k, w in profile_whiskers().items()}
     jobs: dict[str, Callable[[], Any]] = {k: functools.partial(sweep_scene, s)
                                           for k, s in scenes.items()}  # fmt: skip
     jobs.update({f"{k}-numpy": _numpy_steps(jobs[k]) for k in ("taper", "curved")})
@@ -511,6 +519,15 @@ def _numpy_steps(job: Callable[[], Any]) -> Callable[[], Any]:
     return run
 
 
+def table_configurations(n: int, seed: int) -> tuple[np.ndarray, ...]:
+    """The ``profile_table`` rows' configurations: ``n`` seeded ``(L, m, mu)`` (``L`` in
+    ``[0.1, 0.9] L_w``, ``m`` and ``mu`` in ``[0, 1]``), each of shape (n,), and the 21
+    controls (0 to 1 rad) they are whisked over."""
+    rng = np.random.default_rng(seed)
+    d, m, mu = rng.uniform(0.1, 0.9, n), rng.uniform(0.0, 1.0, n), rng.uniform(0.0, 1.0, n)
+    return d, m, mu, np.linspace(0.0, 1.0, 21)
+
+
 def _table_rows(config: SweepConfig) -> list[dict[str, Any]]:
     """The tapered table's sliding solver: log-radius DOP853 against collocation; and a
     curved table's: a sampled curvature against the constant one."""
@@ -519,10 +536,8 @@ def _table_rows(config: SweepConfig) -> list[dict[str, Any]]:
     from tactile.estimation.lookup import trace_from_rest
     from tactile.mechanics.profile import Profile
 
-    rng = np.random.default_rng(config.seed)
     n = config.table_configs
-    d, m, mu = rng.uniform(0.1, 0.9, n), rng.uniform(0.0, 1.0, n), rng.uniform(0.0, 1.0, n)
-    controls = np.linspace(0.0, 1.0, 21)
+    d, m, mu, controls = table_configurations(n, config.seed)
     rat = Profile.conical(15.0)
 
     def solve(profile: Profile) -> Any:
